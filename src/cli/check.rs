@@ -1,0 +1,132 @@
+//! `cosim check`: what is installed and whether the scenarios are sound.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::bail;
+
+use crate::backend::python;
+use crate::config::Override;
+use crate::scenario::Scenario;
+use crate::sumo::{SumoArgs, binary, headless};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scenario files to validate [default: every scenarios/*.toml that is a scenario].
+    pub scenarios: Vec<PathBuf>,
+    /// Override a scenario key, e.g. --set traffic.density=1.5 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<Override>,
+    /// Also run each scenario's SUMO headless for this many simulated seconds.
+    #[arg(long, value_name = "SECONDS")]
+    pub simulate: Option<f64>,
+    /// SUMO seed of those simulations.
+    #[arg(long, default_value_t = 42)]
+    pub seed: u64,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut problems: Vec<String> = Vec::new();
+    let mut report = |what: &str, result: Result<String, String>| match result {
+        Ok(text) => println!("{what:<10} {text}"),
+        Err(text) => {
+            println!("{what:<10} FAILED: {text}");
+            problems.push(format!("{what}: {text}"));
+        }
+    };
+
+    report("cosim", Ok(env!("CARGO_PKG_VERSION").to_owned()));
+    report(
+        "sumo",
+        binary::find("sumo")
+            .and_then(|path| Ok(format!("{}  {}", binary::version(&path)?, path.display())))
+            .map_err(|e| e.to_string()),
+    );
+    report(
+        "libsumo",
+        python::probe_libsumo()
+            .map(|i| format!("{}  (embedded Python {}, {})", i.libsumo_version, i.python_version, i.module_path))
+            .map_err(|e| e.to_string()),
+    );
+    report("libtorch", probe_libtorch());
+
+    let files = if args.scenarios.is_empty() { scenario_files(Path::new("scenarios"))? } else { args.scenarios };
+    for file in &files {
+        let loaded = match Scenario::load(file, &args.overrides) {
+            Ok(loaded) => loaded,
+            Err(e) => {
+                report("scenario", Err(e.to_string()));
+                continue;
+            }
+        };
+        let s = &loaded.scenario;
+        report(
+            "scenario",
+            Ok(format!(
+                "{} ok: {}, ego {} from lane position {:.1} m, {} actions, {}×{} observation",
+                file.display(),
+                s.name,
+                s.ego.route.join(" → "),
+                loaded.start_lane_pos_m,
+                s.actions.set.len(),
+                s.observation.vehicles,
+                s.observation.features.len(),
+            )),
+        );
+        if let Some(end) = args.simulate {
+            let result = SumoArgs::for_scenario(&loaded, args.seed)
+                .map_err(|e| e.to_string())
+                .and_then(|sumo| headless::run(&sumo, end).map_err(|e| e.to_string()))
+                .and_then(|run| {
+                    let arrived: u64 = run.arrived_by_edge.values().sum();
+                    let text = format!(
+                        "{}: {end} s simulated in {:.2} s, {} vehicles inserted, {arrived} arrived, \
+                         {} teleports, {} collisions, {} warnings",
+                        s.name,
+                        run.wall_time.as_secs_f64(),
+                        run.inserted,
+                        run.teleports,
+                        run.collisions,
+                        run.warnings.len()
+                    );
+                    if run.inserted == 0 { Err(format!("{text}: no traffic")) } else { Ok(text) }
+                });
+            report("simulate", result);
+        }
+    }
+
+    if !problems.is_empty() {
+        bail!("{} problem(s) found:\n  {}", problems.len(), problems.join("\n  "));
+    }
+    Ok(())
+}
+
+fn probe_libtorch() -> Result<String, String> {
+    let version = option_env!("COSIM_LIBTORCH_VERSION").unwrap_or("unknown");
+    let sum = std::panic::catch_unwind(|| {
+        tch::Tensor::from_slice(&[1.0f32, 2.0, 3.0]).sum(tch::Kind::Float).double_value(&[])
+    })
+    .map_err(|_| "libtorch failed to compute a sum".to_owned())?;
+    if sum != 6.0 {
+        return Err(format!("libtorch {version} computed 1 + 2 + 3 = {sum}"));
+    }
+    Ok(format!("{version}  (CPU, {} threads)", tch::get_num_threads()))
+}
+
+/// Every `*.toml` in `dir` that is a scenario (has a `[sumo]` table), sorted.
+fn scenario_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        bail!("no scenario files given and no {}/ folder here; pass scenario files as arguments", dir.display());
+    };
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .filter(|p| {
+            std::fs::read_to_string(p)
+                .ok()
+                .and_then(|t| t.parse::<toml::Table>().ok())
+                .is_some_and(|t| t.contains_key("sumo"))
+        })
+        .collect();
+    files.sort();
+    Ok(files)
+}

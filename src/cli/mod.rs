@@ -1,0 +1,43 @@
+//! The command line: one file per subcommand, each with its `Args` and its `run`.
+
+use clap::{Parser, Subcommand};
+
+pub mod check;
+
+#[derive(Debug, Parser)]
+#[command(name = "cosim", version, about = "SUMO co-simulation for the safety of deep RL at road junctions")]
+pub struct Cli {
+    /// More log output (-v debug, -vv trace). RUST_LOG overrides.
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+    /// Less log output (-q warnings only, -qq errors only).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count, conflicts_with = "verbose")]
+    pub quiet: u8,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Probe SUMO, libsumo and libtorch, validate scenario files, optionally simulate them.
+    Check(check::Args),
+}
+
+impl Cli {
+    /// The default log filter for the -v/-q flags.
+    pub fn log_filter(&self) -> &'static str {
+        match (self.verbose, self.quiet) {
+            (0, 0) => "info",
+            (1, _) => "debug",
+            (v, _) if v >= 2 => "trace",
+            (_, 1) => "warn",
+            _ => "error",
+        }
+    }
+}
+
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Check(args) => check::run(args),
+    }
+}

@@ -1,0 +1,23 @@
+//! cosim: a co-simulation bridge between Eclipse SUMO and deep reinforcement learning, for
+//! measuring how safe a learned driving policy is at a road junction.
+//!
+//! # Layout
+//!
+//! - [`cli`]: the command line, one module per subcommand (`cosim check`, ...).
+//! - [`config`]: TOML files with `--set` overrides and errors that name file, line and key.
+//! - [`scenario`]: a scenario file — network, demand, ego route and goal, horizon, actions,
+//!   reward, observation — validated against its network.
+//! - [`sumo`]: SUMO's programs, the one builder of SUMO command lines ([`sumo::SumoArgs`]),
+//!   network and demand files, headless runs.
+//! - [`backend`]: the simulation backends (today the embedded Python that hosts libsumo).
+//!
+//! # Data flow
+//!
+//! `scenarios/X.toml` + `--set` → [`config`] → [`scenario::Scenario`] → [`sumo::SumoArgs`] →
+//! SUMO (headless today; through a backend to the environment and the agents as they land).
+
+pub mod backend;
+pub mod cli;
+pub mod config;
+pub mod scenario;
+pub mod sumo;

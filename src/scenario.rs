@@ -1,0 +1,411 @@
+//! A scenario: the SUMO network and demand, the ego's route, start and goal, the episode's
+//! horizon, the action set, the reward terms and the observation. Read from
+//! `scenarios/*.toml` (every number is in the file; paths are relative to it) and validated
+//! against the network before anything runs.
+
+use std::collections::{BTreeSet, HashSet};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{self, ConfigError, Loaded, Override};
+use crate::sumo::args::MANAGED_OPTIONS;
+use crate::sumo::net::Net;
+use crate::sumo::xml;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name, used in tables and run ids (`intersection`, `roundabout`).
+    pub name: String,
+    pub sumo: SumoFiles,
+    pub traffic: Traffic,
+    pub ego: Ego,
+    pub episode: Episode,
+    pub actions: Actions,
+    pub reward: Reward,
+    pub observation: Observation,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SumoFiles {
+    /// The network (`.net.xml`), junction centre at the origin.
+    pub net: PathBuf,
+    /// Demand files (`.rou.xml`).
+    pub routes: Vec<PathBuf>,
+    /// Additional files: vehicle types (the `traffic` distribution and the ego's type).
+    pub additional: Vec<PathBuf>,
+    /// SUMO's `--step-length`, seconds.
+    pub step_length_s: f64,
+    /// Further SUMO options, appended as they are.
+    #[serde(default)]
+    pub extra_args: Vec<String>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Traffic {
+    /// Demand multiplier, SUMO's `--scale` (1 = the route files as written).
+    pub density: f64,
+    /// Share of drivers drawn as the `anomalous` type (ignores right of way), 0 to 1.
+    pub anomalous_share: f64,
+    /// Simulated seconds of traffic before the ego is inserted.
+    pub warmup_s: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ego {
+    /// The ego's vType id (defined in one of the additional or route files).
+    pub vtype: String,
+    /// The ego's route, as edge ids of the net.
+    pub route: Vec<String>,
+    /// Start: straight-line distance of the ego's front bumper from the junction centre (the
+    /// origin), on the first lane of its route.
+    pub start_distance_m: f64,
+    pub start_speed_mps: f64,
+    /// Success: the ego is at least `goal_distance_m` along `goal_edge`.
+    pub goal_edge: String,
+    pub goal_distance_m: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Episode {
+    /// Simulated seconds from the ego's departure after which the episode is truncated.
+    pub time_limit_s: f64,
+    /// Seconds between decisions; a whole number of SUMO steps. The action is held between.
+    pub decision_period_s: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum Action {
+    LaneLeft,
+    Idle,
+    LaneRight,
+    Faster,
+    Slower,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Actions {
+    /// The discrete actions, in the order of the agent's action indices.
+    pub set: Vec<Action>,
+    /// FASTER and SLOWER move the target-speed index over these speeds, ascending.
+    pub target_speeds_mps: Vec<f64>,
+}
+
+/// How the high-speed reward term measures speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedMeasure {
+    /// The ego's speed mapped linearly from `high_speed_range_mps` to [0, 1], clipped.
+    Speed,
+    /// The target-speed index divided by the highest index.
+    TargetIndex,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Reward {
+    /// Reward of the decision in which the ego collides.
+    pub collision: f64,
+    /// Weight of the high-speed term, measured as `high_speed_by` says.
+    pub high_speed: f64,
+    pub high_speed_by: SpeedMeasure,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub high_speed_range_mps: Option<[f64; 2]>,
+    /// Reward of each decision that commands a lane change.
+    pub lane_change: f64,
+    /// Reward of the decision in which the ego reaches its goal.
+    pub arrived: f64,
+    /// When set, each decision's reward is mapped linearly from this range to [0, 1].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normalize_from: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Feature {
+    Presence,
+    X,
+    Y,
+    Vx,
+    Vy,
+    CosH,
+    SinH,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Frame {
+    /// Positions in the net's frame (junction centre at the origin).
+    Absolute,
+    /// Other vehicles' positions and velocities relative to the ego.
+    Relative,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Order {
+    /// Other vehicles nearest first.
+    Sorted,
+    /// Other vehicles in a random order each decision.
+    Shuffled,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Observation {
+    /// Rows V: the ego first, then up to V − 1 other vehicles.
+    pub vehicles: usize,
+    /// Columns F, in this order.
+    pub features: Vec<Feature>,
+    /// Other vehicles farther than this from the ego are not observed, metres.
+    pub perception_radius_m: f64,
+    /// x and y are divided by this (metres) ...
+    pub position_range_m: f64,
+    /// ... and vx, vy by this (m/s) ...
+    pub velocity_range_mps: f64,
+    /// ... then clipped to [−1, 1] when `clip` is set.
+    pub clip: bool,
+    pub frame: Frame,
+    pub order: Order,
+}
+
+/// A scenario read from its file, validated, with every path resolved.
+#[derive(Debug, Clone)]
+pub struct LoadedScenario {
+    pub scenario: Scenario,
+    /// The file it came from.
+    pub path: PathBuf,
+    pub net: Net,
+    /// The ego's lane position (metres) on the first lane of its route at the start.
+    pub start_lane_pos_m: f64,
+}
+
+impl Scenario {
+    /// Reads, overrides and validates a scenario file.
+    pub fn load(path: &Path, overrides: &[Override]) -> Result<LoadedScenario, ConfigError> {
+        let mut loaded: Loaded<Scenario> = config::load(path, overrides)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let files = &mut loaded.value.sumo;
+        files.net = dir.join(&files.net);
+        for f in files.routes.iter_mut().chain(files.additional.iter_mut()) {
+            *f = dir.join(&*f);
+        }
+        validate(&loaded)
+    }
+
+    /// Seconds of the decision period as a whole number of SUMO steps.
+    pub fn steps_per_decision(&self) -> usize {
+        (self.episode.decision_period_s / self.sumo.step_length_s).round() as usize
+    }
+}
+
+fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
+    let s = &loaded.value;
+    let bad = |key: &str, message: String| Err(loaded.invalid(key, message));
+    let positive = |key: &str, v: f64| -> Result<(), ConfigError> {
+        if v.is_finite() && v > 0.0 { Ok(()) } else { bad(key, format!("{v} must be a number > 0")) }
+    };
+    let non_negative = |key: &str, v: f64| -> Result<(), ConfigError> {
+        if v.is_finite() && v >= 0.0 { Ok(()) } else { bad(key, format!("{v} must be a number >= 0")) }
+    };
+    let finite = |key: &str, v: f64| -> Result<(), ConfigError> {
+        if v.is_finite() { Ok(()) } else { bad(key, format!("{v} must be a finite number")) }
+    };
+
+    if s.name.trim().is_empty() || s.name.contains(['/', ' ']) {
+        bad("name", format!("{:?} must be a non-empty name without spaces or slashes", s.name))?;
+    }
+
+    // [sumo]
+    let f = &s.sumo;
+    if !(f.step_length_s.is_finite() && f.step_length_s > 0.0 && f.step_length_s <= 1.0) {
+        bad("sumo.step_length_s", format!("{} must be in (0, 1] seconds", f.step_length_s))?;
+    }
+    for (key, files) in [("sumo.routes", &f.routes), ("sumo.additional", &f.additional)] {
+        for file in files {
+            if !file.is_file() {
+                bad(key, format!("file {} does not exist", file.display()))?;
+            }
+        }
+    }
+    if let Some(opt) = f.extra_args.iter().find(|a| MANAGED_OPTIONS.contains(&a.split('=').next().unwrap_or_default())) {
+        bad("sumo.extra_args", format!("{opt} is set by cosim itself (from the scenario and the run's seed); remove it"))?;
+    }
+    if f.routes.is_empty() {
+        bad("sumo.routes", "needs at least one route file (the demand)".into())?;
+    }
+    if !f.net.is_file() {
+        bad("sumo.net", format!("file {} does not exist", f.net.display()))?;
+    }
+    let net = Net::load(&f.net).map_err(|e| loaded.invalid("sumo.net", e.to_string()))?;
+
+    // [traffic]
+    let t = &s.traffic;
+    positive("traffic.density", t.density)?;
+    if !(0.0..=1.0).contains(&t.anomalous_share) {
+        bad("traffic.anomalous_share", format!("{} must be a share from 0 to 1", t.anomalous_share))?;
+    }
+    non_negative("traffic.warmup_s", t.warmup_s)?;
+
+    // [episode]
+    let e = &s.episode;
+    positive("episode.time_limit_s", e.time_limit_s)?;
+    positive("episode.decision_period_s", e.decision_period_s)?;
+    let steps = e.decision_period_s / f.step_length_s;
+    if (steps - steps.round()).abs() > 1e-6 || steps.round() < 1.0 {
+        bad(
+            "episode.decision_period_s",
+            format!(
+                "{} s is not a whole number of SUMO steps of {} s (sumo.step_length_s)",
+                e.decision_period_s, f.step_length_s
+            ),
+        )?;
+    }
+
+    // [ego]
+    let ego = &s.ego;
+    if ego.route.is_empty() {
+        bad("ego.route", "needs at least one edge".into())?;
+    }
+    for edge in &ego.route {
+        if net.edge(edge).is_none() {
+            let known: Vec<&str> = net.normal_edge_ids().collect();
+            bad(
+                "ego.route",
+                format!("edge {edge:?} is not in {}; its edges are: {}", net.path.display(), known.join(", ")),
+            )?;
+        }
+    }
+    for pair in ego.route.windows(2) {
+        if !net.connected(&pair[0], &pair[1]) {
+            bad(
+                "ego.route",
+                format!("edge {:?} has no connection to {:?} in {}", pair[0], pair[1], net.path.display()),
+            )?;
+        }
+    }
+    if !ego.route.contains(&ego.goal_edge) {
+        bad("ego.goal_edge", format!("{:?} is not on ego.route {:?}", ego.goal_edge, ego.route))?;
+    }
+    let goal = net.edge(&ego.goal_edge).expect("checked: on the route, so in the net");
+    let goal_len = goal.lanes.iter().map(|l| l.length).fold(f64::INFINITY, f64::min);
+    if !(ego.goal_distance_m.is_finite() && ego.goal_distance_m >= 0.0 && ego.goal_distance_m <= goal_len) {
+        bad(
+            "ego.goal_distance_m",
+            format!("{} m must be from 0 to the length of {:?} ({goal_len:.2} m)", ego.goal_distance_m, ego.goal_edge),
+        )?;
+    }
+    non_negative("ego.start_speed_mps", ego.start_speed_mps)?;
+    positive("ego.start_distance_m", ego.start_distance_m)?;
+    let first = net.edge(&ego.route[0]).expect("checked: in the net");
+    let start_lane_pos_m = first
+        .lanes
+        .first()
+        .and_then(|lane| lane.position_at_distance_from((0.0, 0.0), ego.start_distance_m))
+        .ok_or_else(|| {
+            loaded.invalid(
+                "ego.start_distance_m",
+                format!(
+                    "no point of edge {:?} (the route's first) is {} m from the junction centre",
+                    first.id, ego.start_distance_m
+                ),
+            )
+        })?;
+    let vtypes = vtype_ids(f.additional.iter().chain(&f.routes))
+        .map_err(|e| loaded.invalid("sumo.additional", e.to_string()))?;
+    if !vtypes.contains(&ego.vtype) {
+        let listed: Vec<&str> = vtypes.iter().map(String::as_str).collect();
+        bad(
+            "ego.vtype",
+            format!("{:?} is not defined in sumo.additional or sumo.routes; they define: {}", ego.vtype, listed.join(", ")),
+        )?;
+    }
+
+    // [actions]
+    let a = &s.actions;
+    if a.set.is_empty() {
+        bad("actions.set", "needs at least one action (LANE_LEFT, IDLE, LANE_RIGHT, FASTER, SLOWER)".into())?;
+    }
+    let mut seen = HashSet::new();
+    if let Some(dup) = a.set.iter().find(|x| !seen.insert(**x)) {
+        bad("actions.set", format!("{dup:?} is listed twice"))?;
+    }
+    if a.target_speeds_mps.is_empty() {
+        bad("actions.target_speeds_mps", "needs at least one speed".into())?;
+    }
+    for &v in &a.target_speeds_mps {
+        non_negative("actions.target_speeds_mps", v)?;
+    }
+    if a.target_speeds_mps.windows(2).any(|w| w[0] >= w[1]) {
+        bad("actions.target_speeds_mps", format!("{:?} must be strictly ascending", a.target_speeds_mps))?;
+    }
+
+    // [reward]
+    let r = &s.reward;
+    for (key, v) in [
+        ("reward.collision", r.collision),
+        ("reward.high_speed", r.high_speed),
+        ("reward.lane_change", r.lane_change),
+        ("reward.arrived", r.arrived),
+    ] {
+        finite(key, v)?;
+    }
+    match (r.high_speed_by, r.high_speed_range_mps) {
+        (SpeedMeasure::Speed, None) => bad(
+            "reward.high_speed_range_mps",
+            "is required when reward.high_speed_by = \"speed\" (for example [7.0, 9.0])".into(),
+        )?,
+        (_, Some([lo, hi])) if !(lo.is_finite() && hi.is_finite() && lo < hi) => {
+            bad("reward.high_speed_range_mps", format!("[{lo}, {hi}] must be [low, high] with low < high"))?
+        }
+        _ => {}
+    }
+    if let Some([lo, hi]) = r.normalize_from {
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            bad("reward.normalize_from", format!("[{lo}, {hi}] must be [low, high] with low < high"))?;
+        }
+    }
+
+    // [observation]
+    let o = &s.observation;
+    if !(1..=1024).contains(&o.vehicles) {
+        bad("observation.vehicles", format!("{} must be from 1 to 1024 rows", o.vehicles))?;
+    }
+    let mut seen = BTreeSet::new();
+    if o.features.is_empty() {
+        bad("observation.features", "needs at least one feature".into())?;
+    }
+    if let Some(dup) = o.features.iter().find(|x| !seen.insert(format!("{x:?}"))) {
+        bad("observation.features", format!("{dup:?} is listed twice"))?;
+    }
+    positive("observation.perception_radius_m", o.perception_radius_m)?;
+    positive("observation.position_range_m", o.position_range_m)?;
+    positive("observation.velocity_range_mps", o.velocity_range_mps)?;
+
+    Ok(LoadedScenario { scenario: s.clone(), path: loaded.path.clone(), net, start_lane_pos_m })
+}
+
+/// Every vType id defined in `files`.
+fn vtype_ids<'a>(files: impl Iterator<Item = &'a PathBuf>) -> Result<BTreeSet<String>, xml::XmlError> {
+    let mut ids = BTreeSet::new();
+    for file in files {
+        xml::read_elements(
+            file,
+            |el| {
+                if el.name == "vType" || el.name == "vTypeDistribution" {
+                    if let Some(id) = el.attr("id") {
+                        ids.insert(id.to_owned());
+                    }
+                }
+            }
+        )?;
+    }
+    Ok(ids)
+}

@@ -1,0 +1,91 @@
+//! [`SumoArgs`], the one builder of SUMO command lines. Every simulation cosim starts goes
+//! through it, so the settings that make episodes comparable (DESIGN.md §3) are always there.
+
+use std::path::PathBuf;
+
+use super::demand::{self, DemandError};
+use crate::scenario::LoadedScenario;
+
+/// Options cosim always sets itself; a scenario's `sumo.extra_args` may not repeat them.
+pub const MANAGED_OPTIONS: &[&str] = &[
+    "--net-file",
+    "--route-files",
+    "--additional-files",
+    "--step-length",
+    "--seed",
+    "--random",
+    "--scale",
+    "--no-step-log",
+    "--collision.action",
+    "--collision.check-junctions",
+    "--collision.mingap-factor",
+    "--time-to-teleport",
+    "--remote-port",
+];
+
+/// A SUMO command line (without the program name).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SumoArgs {
+    pub net: PathBuf,
+    pub routes: Vec<PathBuf>,
+    pub additional: Vec<PathBuf>,
+    pub step_length_s: f64,
+    pub seed: u64,
+    /// Demand multiplier (`--scale`).
+    pub scale: f64,
+    /// Options appended after cosim's own, in order.
+    pub extra: Vec<String>,
+}
+
+impl SumoArgs {
+    /// The command line of `scenario` with SUMO seed `seed`. With a non-zero anomalous share,
+    /// the vehicle-type file is replaced by a copy with that share (see [`demand`]).
+    pub fn for_scenario(scenario: &LoadedScenario, seed: u64) -> Result<SumoArgs, DemandError> {
+        let s = &scenario.scenario;
+        Ok(SumoArgs {
+            net: s.sumo.net.clone(),
+            routes: s.sumo.routes.clone(),
+            additional: demand::with_anomalous_share(&s.sumo.additional, s.traffic.anomalous_share)?,
+            step_length_s: s.sumo.step_length_s,
+            seed,
+            scale: s.traffic.density,
+            extra: s.sumo.extra_args.clone(),
+        })
+    }
+
+    /// Appends options (e.g. `--end 120`, an output file).
+    pub fn with(mut self, args: impl IntoIterator<Item = impl Into<String>>) -> SumoArgs {
+        self.extra.extend(args.into_iter().map(Into::into));
+        self
+    }
+
+    /// The arguments, in a fixed order.
+    pub fn to_args(&self) -> Vec<String> {
+        let list = |paths: &[PathBuf]| paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(",");
+        let mut args = vec![
+            "--net-file".to_owned(),
+            self.net.display().to_string(),
+            "--route-files".to_owned(),
+            list(&self.routes),
+        ];
+        if !self.additional.is_empty() {
+            args.extend(["--additional-files".to_owned(), list(&self.additional)]);
+        }
+        args.extend(
+            [
+                ("--step-length", self.step_length_s.to_string()),
+                ("--seed", self.seed.to_string()),
+                ("--scale", self.scale.to_string()),
+                ("--no-step-log", "true".to_owned()),
+                ("--collision.action", "warn".to_owned()),
+                ("--collision.check-junctions", "true".to_owned()),
+                ("--collision.mingap-factor", "0".to_owned()),
+                ("--time-to-teleport", "-1".to_owned()),
+            ]
+            .into_iter()
+            .flat_map(|(k, v)| [k.to_owned(), v]),
+        );
+        args.extend(self.extra.iter().cloned());
+        args
+    }
+}

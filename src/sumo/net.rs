@@ -1,0 +1,179 @@
+//! A SUMO network (`.net.xml`) as cosim needs it: edges, their lanes (length and shape) and
+//! the connections between edges. Read once per scenario with quick-xml.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use super::xml::{self, Node, XmlError};
+
+#[derive(Debug, thiserror::Error)]
+pub enum NetError {
+    #[error(transparent)]
+    Xml(#[from] XmlError),
+    #[error("{}: {message}", path.display())]
+    Invalid { path: PathBuf, message: String },
+}
+
+/// A point in the net's frame, metres.
+pub type Point = (f64, f64);
+
+#[derive(Debug, Clone)]
+pub struct Lane {
+    pub id: String,
+    pub index: usize,
+    pub length: f64,
+    pub speed: f64,
+    pub shape: Vec<Point>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Edge {
+    pub id: String,
+    /// `None` for a normal edge, else SUMO's function (`internal`, `walkingarea`, ...).
+    pub function: Option<String>,
+    pub lanes: Vec<Lane>,
+}
+
+impl Edge {
+    pub fn is_internal(&self) -> bool {
+        self.function.is_some()
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Net {
+    pub path: PathBuf,
+    /// Every edge by id, internal ones included.
+    pub edges: BTreeMap<String, Edge>,
+    /// `(from edge, to edge)` for every connection between normal edges.
+    pub connections: BTreeSet<(String, String)>,
+}
+
+impl Net {
+    pub fn load(path: &Path) -> Result<Net, NetError> {
+        let mut edges = BTreeMap::new();
+        let mut connections = BTreeSet::new();
+        let mut current: Option<Edge> = None;
+        let mut bad: Option<String> = None;
+        let mut saw_net = false;
+        xml::read_nodes(path, |node| match node {
+            Node::Element(el) => match el.name.as_str() {
+                "net" => saw_net = true,
+                "edge" => {
+                    let id = el.attr("id").unwrap_or_default().to_owned();
+                    let function = el.attr("function").filter(|f| *f != "normal").map(str::to_owned);
+                    let edge = Edge { id, function, lanes: Vec::new() };
+                    if el.has_children {
+                        current = Some(edge);
+                    } else {
+                        edges.insert(edge.id.clone(), edge);
+                    }
+                }
+                "lane" => match (current.as_mut(), lane(el)) {
+                    (Some(edge), Ok(lane)) => edge.lanes.push(lane),
+                    (_, Err(message)) => {
+                        bad.get_or_insert(message);
+                    }
+                    (None, Ok(_)) => {}
+                },
+                "connection" => {
+                    if let (Some(from), Some(to)) = (el.attr("from"), el.attr("to")) {
+                        if !from.starts_with(':') {
+                            connections.insert((from.to_owned(), to.to_owned()));
+                        }
+                    }
+                }
+                _ => {}
+            },
+            Node::End("edge") => {
+                if let Some(edge) = current.take() {
+                    edges.insert(edge.id.clone(), edge);
+                }
+            }
+            Node::End(_) => {}
+        })?;
+        let invalid = |message: String| NetError::Invalid { path: path.to_owned(), message };
+        if let Some(message) = bad {
+            return Err(invalid(message));
+        }
+        if !saw_net {
+            return Err(invalid("no <net> element: not a SUMO network file".into()));
+        }
+        Ok(Net { path: path.to_owned(), edges, connections })
+    }
+
+    /// A normal (non-internal) edge by id.
+    pub fn edge(&self, id: &str) -> Option<&Edge> {
+        self.edges.get(id).filter(|e| !e.is_internal())
+    }
+
+    pub fn normal_edge_ids(&self) -> impl Iterator<Item = &str> {
+        self.edges.values().filter(|e| !e.is_internal()).map(|e| e.id.as_str())
+    }
+
+    pub fn connected(&self, from: &str, to: &str) -> bool {
+        self.connections.contains(&(from.to_owned(), to.to_owned()))
+    }
+}
+
+fn lane(el: &xml::Element) -> Result<Lane, String> {
+    let id = el.attr("id").unwrap_or_default().to_owned();
+    let number = |key: &str| -> Result<f64, String> {
+        el.attr(key)
+            .ok_or_else(|| format!("lane {id:?} has no {key}"))?
+            .parse::<f64>()
+            .map_err(|_| format!("lane {id:?}: {key} is not a number"))
+    };
+    let shape = parse_shape(el.attr("shape").unwrap_or_default())
+        .ok_or_else(|| format!("lane {id:?}: shape is not a list of x,y points"))?;
+    Ok(Lane { index: number("index")? as usize, length: number("length")?, speed: number("speed")?, shape, id })
+}
+
+/// SUMO's shape syntax: `x,y x,y ...` (a third coordinate, if any, is dropped).
+pub fn parse_shape(text: &str) -> Option<Vec<Point>> {
+    text.split_whitespace()
+        .map(|pair| {
+            let mut parts = pair.split(',').map(str::parse::<f64>);
+            match (parts.next(), parts.next()) {
+                (Some(Ok(x)), Some(Ok(y))) => Some((x, y)),
+                _ => None,
+            }
+        })
+        .collect()
+}
+
+impl Lane {
+    /// The lane position (metres from the lane's start) of the last point on the lane whose
+    /// straight-line distance from `centre` is `distance`, searching from the lane's end
+    /// backwards. `None` when no point of the lane is that far.
+    pub fn position_at_distance_from(&self, centre: Point, distance: f64) -> Option<f64> {
+        let dist = |p: Point| ((p.0 - centre.0).powi(2) + (p.1 - centre.1).powi(2)).sqrt();
+        let geometric: f64 = self.shape.windows(2).map(|w| seg_len(w[0], w[1])).sum();
+        // SUMO's lane length may differ from the drawn shape's length; positions scale.
+        let scale = if geometric > 0.0 { self.length / geometric } else { 1.0 };
+        let mut end_offset = geometric;
+        for w in self.shape.windows(2).rev() {
+            let (a, b) = (w[0], w[1]);
+            let len = seg_len(a, b);
+            let (da, db) = (dist(a), dist(b));
+            if (da - distance) * (db - distance) <= 0.0 && len > 0.0 {
+                // Bisect along the segment: distance from the centre is continuous there.
+                let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+                let at = |t: f64| dist((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+                let increasing_towards_b = db >= da;
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if (at(mid) < distance) == increasing_towards_b { lo = mid } else { hi = mid }
+                }
+                let t = 0.5 * (lo + hi);
+                return Some((end_offset - len + t * len) * scale);
+            }
+            end_offset -= len;
+        }
+        None
+    }
+}
+
+fn seg_len(a: Point, b: Point) -> f64 {
+    ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt()
+}
