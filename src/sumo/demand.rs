@@ -151,31 +151,3 @@ fn write_by_content(original: &Path, text: &str) -> Result<PathBuf, DemandError>
 fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn share_replaces_probabilities_keeping_the_rest() {
-        let text = r#"<additional><vType id="car"/><vTypeDistribution id="traffic" vTypes="car anomalous" probabilities="1 0"/></additional>"#;
-        let out = rewrite_share(text, 0.25).unwrap().unwrap();
-        assert!(out.contains(r#"vTypes="car anomalous""#), "{out}");
-        assert!(out.contains(r#"probabilities="0.75 0.25""#), "{out}");
-        assert!(out.contains(r#"<vType id="car"/>"#), "{out}");
-    }
-
-    #[test]
-    fn other_members_keep_their_proportions() {
-        let text = r#"<a><vTypeDistribution id="traffic" vTypes="car anomalous truck" probabilities="3 0 1"/></a>"#;
-        let out = rewrite_share(text, 0.2).unwrap().unwrap();
-        assert!(out.contains(r#"probabilities="0.6 0.2 0.2""#), "{out}");
-    }
-
-    #[test]
-    fn a_file_without_the_distribution_is_left_alone() {
-        assert_eq!(rewrite_share(r#"<a><vType id="x"/></a>"#, 0.5).unwrap(), None);
-        let err = rewrite_share(r#"<a><vTypeDistribution id="traffic" vTypes="car"/></a>"#, 0.5).unwrap_err();
-        assert!(err.contains("no member \"anomalous\""), "{err}");
-    }
-}

@@ -1,1 +1,8 @@
-fn main(){}
+//! The one integration-test binary (tch and polars link slowly: one binary, one link).
+//! Tests that need SUMO run the real `sumo` from the set-up and fail when it is missing.
+
+mod cli;
+mod config;
+mod nets;
+mod scenarios;
+mod support;

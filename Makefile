@@ -1,0 +1,34 @@
+# The two commands of the README: `make run` (the main job) and `make test` (the suite).
+# Each first runs the idempotent set-up (scripts/setup.sh: .venv/ with SUMO, libsumo and
+# libtorch from PyPI), so both work on a fresh machine with Rust and Python 3.11.
+
+CARGO ?= cargo
+# cargo-nextest runs each test in its own process (libsumo allows one simulation per
+# process); plain `cargo test` is the fallback where it is not installed.
+TEST_RUNNER := $(shell command -v cargo-nextest >/dev/null 2>&1 && echo "nextest run" || echo test)
+
+.PHONY: setup build run test check nets clean
+
+setup:
+	@bash scripts/setup.sh
+
+build: setup
+	$(CARGO) build --release
+
+# Until `cosim run` lands: probe everything, validate the scenarios and simulate both
+# networks headless for two minutes of traffic.
+run: build
+	target/release/cosim check --simulate 120
+
+test: setup
+	$(CARGO) $(TEST_RUNNER)
+
+check: setup
+	$(CARGO) run --release -- check
+
+# Rebuild sumo_nets/*.net.xml from their plain-XML sources.
+nets: setup
+	bash sumo_nets/build.sh
+
+clean:
+	$(CARGO) clean

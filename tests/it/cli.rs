@@ -1,0 +1,66 @@
+//! The `cosim` binary as a user runs it.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+use crate::support::{root, variant};
+
+fn cosim() -> Command {
+    let mut cmd = Command::cargo_bin("cosim").unwrap();
+    cmd.current_dir(root());
+    cmd
+}
+
+#[test]
+fn check_reports_versions_and_validates_the_scenarios() {
+    cosim()
+        .args(["check", "--simulate", "30"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("sumo       1.28.0"))
+        .stdout(predicate::str::contains("libsumo    1.28.0"))
+        .stdout(predicate::str::contains("libtorch   2.15.0"))
+        .stdout(predicate::str::contains("scenarios/intersection.toml ok"))
+        .stdout(predicate::str::contains("scenarios/roundabout.toml ok"))
+        .stdout(predicate::str::contains("intersection: 30 s simulated"))
+        .stdout(predicate::str::contains("roundabout: 30 s simulated"));
+}
+
+#[test]
+fn check_runs_without_any_environment_set_by_hand() {
+    // The binary finds libtorch, libpython, the venv and SUMO by itself (rpaths, baked paths).
+    let bin = assert_cmd::cargo::cargo_bin("cosim");
+    let out = std::process::Command::new(bin)
+        .arg("check")
+        .current_dir(root())
+        .env_clear()
+        .env("PATH", "/usr/bin:/bin")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("libsumo    1.28.0"), "{stdout}");
+}
+
+#[test]
+fn a_bad_scenario_fails_with_a_message_not_a_panic() {
+    let (_dir, path) = variant("roundabout", |t| t.replace("vehicles = 15", "vehicles = 0"));
+    cosim()
+        .arg("check")
+        .arg(&path)
+        .assert()
+        .failure()
+        .stdout(predicate::str::contains("observation.vehicles"))
+        .stderr(predicate::str::contains("error: 1 problem(s) found"))
+        .stderr(predicate::str::contains("panicked").not());
+}
+
+#[test]
+fn a_bad_override_is_a_usage_error() {
+    cosim()
+        .args(["check", "--set", "nonsense"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("is not key=value"))
+        .stderr(predicate::str::contains("panicked").not());
+}

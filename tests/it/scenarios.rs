@@ -1,0 +1,178 @@
+//! Scenario files: the shipped ones validate; each class of bad input gets its own error that
+//! names the file, the key (and line) and what is accepted.
+
+use cosim::scenario::{Action, Frame, Order, SpeedMeasure};
+use cosim::sumo::SumoArgs;
+
+use crate::support::{assert_mentions, load, load_error, variant};
+
+#[test]
+fn shipped_scenarios_validate_with_the_studys_numbers() {
+    let i = load("intersection");
+    let s = &i.scenario;
+    assert_eq!(s.actions.set, [Action::Slower, Action::Idle, Action::Faster]);
+    assert_eq!(s.actions.target_speeds_mps, [0.0, 4.5, 9.0]);
+    assert_eq!((s.reward.collision, s.reward.high_speed, s.reward.arrived), (-5.0, 1.0, 1.0));
+    assert_eq!(s.reward.high_speed_by, SpeedMeasure::Speed);
+    assert_eq!((s.episode.time_limit_s, s.episode.decision_period_s), (13.0, 1.0));
+    assert_eq!(s.steps_per_decision(), 10);
+    assert_eq!((s.ego.start_distance_m, s.ego.goal_distance_m), (60.0, 25.0));
+    // The south approach lane ends 7.2 m before the centre, 1.6 m right of the axis: the
+    // point 60 m from the centre lies 140 m along the 192.8 m lane.
+    assert!((i.start_lane_pos_m - 140.0).abs() < 0.05, "{}", i.start_lane_pos_m);
+
+    let r = load("roundabout");
+    let s = &r.scenario;
+    assert_eq!(
+        s.actions.set,
+        [Action::LaneLeft, Action::Idle, Action::LaneRight, Action::Faster, Action::Slower]
+    );
+    assert_eq!(s.actions.target_speeds_mps, [0.0, 8.0, 16.0]);
+    assert_eq!((s.reward.collision, s.reward.high_speed, s.reward.lane_change), (-1.0, 0.5, -0.05));
+    assert_eq!(s.reward.normalize_from, Some([-1.05, 1.0]));
+    assert_eq!(s.ego.route.last().map(String::as_str), Some("north_out"));
+    assert_eq!((s.ego.start_distance_m, s.ego.goal_distance_m), (125.0, 10.0));
+
+    for o in [&i.scenario.observation, &r.scenario.observation] {
+        assert_eq!((o.vehicles, o.features.len()), (15, 7));
+        assert_eq!((o.perception_radius_m, o.position_range_m, o.velocity_range_mps), (180.0, 100.0, 20.0));
+        assert_eq!((o.frame, o.order, o.clip), (Frame::Absolute, Order::Sorted, true));
+    }
+}
+
+#[test]
+fn overrides_change_values_before_validation() {
+    let path = crate::support::scenario_path("intersection");
+    let overrides = ["traffic.density=1.5", "observation.order=shuffled", "actions.target_speeds_mps=[0, 5, 10]"]
+        .map(|o| o.parse().unwrap());
+    let s = cosim::scenario::Scenario::load(&path, &overrides).unwrap().scenario;
+    assert_eq!(s.traffic.density, 1.5);
+    assert_eq!(s.observation.order, Order::Shuffled);
+    assert_eq!(s.actions.target_speeds_mps, [0.0, 5.0, 10.0]);
+}
+
+#[test]
+fn toml_syntax_error_names_file_and_line() {
+    let (_dir, path) = variant("intersection", |t| t.replace("density = 1.0", "density = = 1.0"));
+    let err = load_error(&path, &[]);
+    assert_mentions(&err, &["intersection.toml", "line 14"]);
+}
+
+#[test]
+fn unknown_key_is_refused_with_the_accepted_keys() {
+    let (_dir, path) = variant("intersection", |t| t.replace("density = 1.0", "densty = 1.0"));
+    let err = load_error(&path, &[]);
+    assert_mentions(&err, &["intersection.toml", "line 14", "unknown field `densty`", "density"]);
+}
+
+#[test]
+fn wrong_type_is_refused() {
+    let (_dir, path) = variant("intersection", |t| t.replace("vehicles = 15", "vehicles = \"many\""));
+    let err = load_error(&path, &[]);
+    assert_mentions(&err, &["intersection.toml", "line 43", "vehicles", "expected usize"]);
+}
+
+#[test]
+fn unknown_action_lists_the_accepted_ones() {
+    let (_dir, path) = variant("intersection", |t| t.replace("\"FASTER\"]", "\"TURBO\"]"));
+    let err = load_error(&path, &[]);
+    assert_mentions(&err, &["TURBO", "LANE_LEFT", "IDLE", "FASTER", "SLOWER"]);
+}
+
+#[test]
+fn out_of_range_number_names_key_and_line() {
+    let (_dir, path) = variant("intersection", |t| t.replace("anomalous_share = 0.0", "anomalous_share = 1.5"));
+    let err = load_error(&path, &[]);
+    assert_mentions(&err, &["intersection.toml:15", "traffic.anomalous_share", "1.5", "from 0 to 1"]);
+
+    let (_dir, path) = variant("intersection", |t| t.replace("decision_period_s = 1.0", "decision_period_s = 0.25"));
+    let err = load_error(&path, &[]);
+    assert_mentions(&err, &["episode.decision_period_s", "whole number of SUMO steps"]);
+
+    let (_dir, path) = variant("intersection", |t| t.replace("[0.0, 4.5, 9.0]", "[0.0, 9.0, 4.5]"));
+    assert_mentions(&load_error(&path, &[]), &["actions.target_speeds_mps", "ascending"]);
+}
+
+#[test]
+fn missing_files_are_named() {
+    let (_dir, path) = variant("intersection", |t| t.replace("intersection.net.xml", "nowhere.net.xml"));
+    assert_mentions(&load_error(&path, &[]), &["sumo.net", "nowhere.net.xml", "does not exist"]);
+    let (_dir, path) = variant("roundabout", |t| t.replace("roundabout.rou.xml", "nowhere.rou.xml"));
+    assert_mentions(&load_error(&path, &[]), &["sumo.routes", "nowhere.rou.xml", "does not exist"]);
+    let missing = crate::support::root().join("scenarios/nowhere.toml");
+    assert_mentions(&load_error(&missing, &[]), &["cannot read", "nowhere.toml"]);
+}
+
+#[test]
+fn malformed_net_is_reported_with_its_path() {
+    let (dir, path) = variant("intersection", |t| t);
+    let net = dir.path().join("broken.net.xml");
+    std::fs::write(&net, "<net><edge id=\"a\"><lane id=\"a_0\" index=\"0\"></net>").unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let nets = format!("{}/intersection.net.xml", crate::support::root().join("sumo_nets").display());
+    std::fs::write(&path, text.replace(&nets, &net.display().to_string())).unwrap();
+    assert_mentions(&load_error(&path, &[]), &["sumo.net", "broken.net.xml"]);
+}
+
+#[test]
+fn ego_route_must_exist_in_the_net() {
+    let (_dir, path) = variant("intersection", |t| t.replace("[\"south_in\", \"west_out\"]", "[\"south_in\", \"moon_out\"]"));
+    let err = load_error(&path, &[]);
+    assert_mentions(&err, &["ego.route", "\"moon_out\"", "intersection.net.xml", "west_out"]);
+
+    // Edges that exist but do not connect (no U-turns in the net).
+    let (_dir, path) = variant("intersection", |t| {
+        t.replace("[\"south_in\", \"west_out\"]", "[\"south_in\", \"south_out\"]").replace("goal_edge = \"west_out\"", "goal_edge = \"south_out\"")
+    });
+    assert_mentions(&load_error(&path, &[]), &["ego.route", "\"south_in\" has no connection to \"south_out\""]);
+
+    let (_dir, path) = variant("intersection", |t| t.replace("goal_edge = \"west_out\"", "goal_edge = \"east_out\""));
+    assert_mentions(&load_error(&path, &[]), &["ego.goal_edge", "east_out", "not on ego.route"]);
+
+    let (_dir, path) = variant("intersection", |t| t.replace("start_distance_m = 60.0", "start_distance_m = 600.0"));
+    assert_mentions(&load_error(&path, &[]), &["ego.start_distance_m", "600 m from the junction centre"]);
+
+    let (_dir, path) = variant("intersection", |t| t.replace("vtype = \"ego\"", "vtype = \"spaceship\""));
+    assert_mentions(&load_error(&path, &[]), &["ego.vtype", "spaceship", "car", "anomalous"]);
+}
+
+#[test]
+fn bad_overrides_are_refused() {
+    let path = crate::support::scenario_path("roundabout");
+    let err = load_error(&path, &["traffic.densty=2"]);
+    assert_mentions(&err, &["roundabout.toml", "--set traffic.densty=2", "unknown field `densty`"]);
+    let err = load_error(&path, &["traffic.density=lots"]);
+    assert_mentions(&err, &["--set traffic.density=lots", "density"]);
+    let err = load_error(&path, &["name.inner=1"]);
+    assert_mentions(&err, &["name is a value, not a table"]);
+    assert!("no-equals-sign".parse::<cosim::config::Override>().is_err());
+}
+
+#[test]
+fn options_cosim_manages_may_not_be_repeated() {
+    let (_dir, path) = variant("intersection", |t| t.replace("extra_args = []", "extra_args = [\"--seed\", \"7\"]"));
+    assert_mentions(&load_error(&path, &[]), &["sumo.extra_args", "--seed", "set by cosim"]);
+}
+
+#[test]
+fn sumo_args_always_carry_the_comparability_flags() {
+    let args = SumoArgs::for_scenario(&load("roundabout"), 7).unwrap().to_args();
+    let joined = args.join(" ");
+    assert_mentions(
+        &joined,
+        &[
+            "--step-length 0.1",
+            "--seed 7",
+            "--scale 1",
+            "--no-step-log true",
+            "--collision.action warn",
+            "--collision.check-junctions true",
+            "--collision.mingap-factor 0",
+            "--time-to-teleport -1",
+            "roundabout.net.xml",
+            "roundabout.rou.xml",
+            "vtypes.add.xml",
+        ],
+    );
+    assert!(!joined.contains("--random"));
+}

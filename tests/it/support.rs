@@ -1,0 +1,47 @@
+//! Helpers shared by the test modules.
+
+use std::path::{Path, PathBuf};
+
+use cosim::scenario::{LoadedScenario, Scenario};
+
+/// The repository root.
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn scenario_path(name: &str) -> PathBuf {
+    root().join("scenarios").join(format!("{name}.toml"))
+}
+
+pub fn load(name: &str) -> LoadedScenario {
+    Scenario::load(&scenario_path(name), &[]).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// A copy of scenario `name` edited by `edit`, written to a temporary directory; its paths
+/// still point at the repository's sumo_nets/.
+pub fn variant(name: &str, edit: impl FnOnce(String) -> String) -> (tempfile::TempDir, PathBuf) {
+    let text = std::fs::read_to_string(scenario_path(name)).unwrap();
+    let nets = format!("{}/", root().join("sumo_nets").display());
+    let text = edit(text.replace("../sumo_nets/", &nets));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    (dir, path)
+}
+
+/// The error text of loading `path`, which must fail.
+pub fn load_error(path: &Path, overrides: &[&str]) -> String {
+    let overrides: Vec<_> = overrides.iter().map(|o| o.parse().unwrap()).collect();
+    match Scenario::load(path, &overrides) {
+        Ok(_) => panic!("{} loaded, but an error was expected", path.display()),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// Asserts that `text` contains every one of `parts`.
+#[track_caller]
+pub fn assert_mentions(text: &str, parts: &[&str]) {
+    for part in parts {
+        assert!(text.contains(part), "expected {part:?} in:\n{text}");
+    }
+}
