@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod check;
+pub mod trace;
 
 #[derive(Debug, Parser)]
 #[command(name = "cosim", version, about = "SUMO co-simulation for the safety of deep RL at road junctions")]
@@ -21,6 +22,8 @@ pub struct Cli {
 pub enum Command {
     /// Probe SUMO, libsumo and libtorch, validate scenario files, optionally simulate them.
     Check(check::Args),
+    /// Record every vehicle's state at every step of a simulation (CSV), to compare clients.
+    Trace(trace::Args),
 }
 
 impl Cli {
@@ -39,5 +42,6 @@ impl Cli {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check(args) => check::run(args),
+        Command::Trace(args) => trace::run(args),
     }
 }

@@ -6,8 +6,12 @@ use std::path::PathBuf;
 use super::demand::{self, DemandError};
 use crate::scenario::LoadedScenario;
 
+/// SUMO's step length when nothing else says (DESIGN.md §3), seconds.
+pub const DEFAULT_STEP_LENGTH_S: f64 = 0.1;
+
 /// Options cosim always sets itself; a scenario's `sumo.extra_args` may not repeat them.
 pub const MANAGED_OPTIONS: &[&str] = &[
+    "--configuration-file",
     "--net-file",
     "--route-files",
     "--additional-files",
@@ -23,12 +27,18 @@ pub const MANAGED_OPTIONS: &[&str] = &[
     "--remote-port",
 ];
 
+/// Where SUMO takes its network and demand from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Inputs {
+    Files { net: PathBuf, routes: Vec<PathBuf>, additional: Vec<PathBuf> },
+    /// A `.sumocfg` file (its own settings are overridden by cosim's).
+    Config(PathBuf),
+}
+
 /// A SUMO command line (without the program name).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SumoArgs {
-    pub net: PathBuf,
-    pub routes: Vec<PathBuf>,
-    pub additional: Vec<PathBuf>,
+    pub inputs: Inputs,
     pub step_length_s: f64,
     pub seed: u64,
     /// Demand multiplier (`--scale`).
@@ -43,14 +53,27 @@ impl SumoArgs {
     pub fn for_scenario(scenario: &LoadedScenario, seed: u64) -> Result<SumoArgs, DemandError> {
         let s = &scenario.scenario;
         Ok(SumoArgs {
-            net: s.sumo.net.clone(),
-            routes: s.sumo.routes.clone(),
-            additional: demand::with_anomalous_share(&s.sumo.additional, s.traffic.anomalous_share)?,
+            inputs: Inputs::Files {
+                net: s.sumo.net.clone(),
+                routes: s.sumo.routes.clone(),
+                additional: demand::with_anomalous_share(&s.sumo.additional, s.traffic.anomalous_share)?,
+            },
             step_length_s: s.sumo.step_length_s,
             seed,
             scale: s.traffic.density,
             extra: s.sumo.extra_args.clone(),
         })
+    }
+
+    /// The command line of a `.sumocfg` file with SUMO seed `seed`, at cosim's step length.
+    pub fn for_config(config: &std::path::Path, seed: u64) -> SumoArgs {
+        SumoArgs {
+            inputs: Inputs::Config(config.to_owned()),
+            step_length_s: DEFAULT_STEP_LENGTH_S,
+            seed,
+            scale: 1.0,
+            extra: Vec::new(),
+        }
     }
 
     /// Appends options (e.g. `--end 120`, an output file).
@@ -62,14 +85,16 @@ impl SumoArgs {
     /// The arguments, in a fixed order.
     pub fn to_args(&self) -> Vec<String> {
         let list = |paths: &[PathBuf]| paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(",");
-        let mut args = vec![
-            "--net-file".to_owned(),
-            self.net.display().to_string(),
-            "--route-files".to_owned(),
-            list(&self.routes),
-        ];
-        if !self.additional.is_empty() {
-            args.extend(["--additional-files".to_owned(), list(&self.additional)]);
+        let mut args = Vec::new();
+        match &self.inputs {
+            Inputs::Files { net, routes, additional } => {
+                args.extend(["--net-file".to_owned(), net.display().to_string()]);
+                args.extend(["--route-files".to_owned(), list(routes)]);
+                if !additional.is_empty() {
+                    args.extend(["--additional-files".to_owned(), list(additional)]);
+                }
+            }
+            Inputs::Config(path) => args.extend(["--configuration-file".to_owned(), path.display().to_string()]),
         }
         args.extend(
             [

@@ -16,8 +16,8 @@ pub const ANOMALOUS_VTYPE: &str = "anomalous";
 pub enum DemandError {
     #[error("cannot read {}: {source}", path.display())]
     Read { path: PathBuf, source: std::io::Error },
-    #[error("cannot write {}: {source}", path.display())]
-    Write { path: PathBuf, source: std::io::Error },
+    #[error(transparent)]
+    Write(#[from] crate::atomic_file::WriteError),
     #[error("{}: {message}", path.display())]
     Malformed { path: PathBuf, message: String },
     #[error(
@@ -130,8 +130,7 @@ fn with_share(tag: &BytesStart<'_>, share: f64) -> Result<BytesStart<'static>, S
     Ok(out.into_owned())
 }
 
-/// Writes `text` as `<tmp>/cosim/<stem>-<hash>.xml` unless it is there already (atomically:
-/// a temporary file renamed into place).
+/// Writes `text` as `<tmp>/cosim/<stem>-<hash>.xml` unless it is there already.
 fn write_by_content(original: &Path, text: &str) -> Result<PathBuf, DemandError> {
     let dir = std::env::temp_dir().join("cosim");
     let stem = original.file_name().and_then(|n| n.to_str()).unwrap_or("additional.xml");
@@ -140,11 +139,7 @@ fn write_by_content(original: &Path, text: &str) -> Result<PathBuf, DemandError>
     if path.is_file() {
         return Ok(path);
     }
-    let write = |source| DemandError::Write { path: path.clone(), source };
-    std::fs::create_dir_all(&dir).map_err(write)?;
-    let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(write)?;
-    std::fs::write(tmp.path(), text).map_err(write)?;
-    tmp.persist(&path).map_err(|e| write(e.error))?;
+    crate::atomic_file::write_atomically(&path, |w| w.write_all(text.as_bytes()))?;
     Ok(path)
 }
 

@@ -6,6 +6,7 @@ pub mod binary;
 pub mod demand;
 pub mod headless;
 pub mod net;
+pub mod process;
 pub mod xml;
 
 pub use args::SumoArgs;

@@ -107,7 +107,8 @@ fn ego_routes_are_drivable_in_sumo() {
         )
         .unwrap();
         let mut args = SumoArgs::for_scenario(&scenario, 1).unwrap();
-        args.routes = vec![routes];
+        let cosim::sumo::args::Inputs::Files { routes: r, .. } = &mut args.inputs else { unreachable!() };
+        *r = vec![routes];
         let r = headless::run(&args, 120.0).unwrap();
         let goal = ego.route.last().unwrap();
         assert_eq!(r.arrived_by_edge.get(goal), Some(&1), "{name}: the ego did not arrive on {goal}: {r:?}");

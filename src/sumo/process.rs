@@ -1,0 +1,145 @@
+//! A SUMO child process serving TraCI on a loopback port: spawned from [`SumoArgs`], its
+//! output forwarded to `tracing`, killed when dropped (and by the kernel if cosim dies).
+
+use std::collections::VecDeque;
+use std::io::{BufRead, BufReader, Read};
+use std::net::{Ipv4Addr, SocketAddr, TcpListener};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::{Arc, Mutex};
+
+use super::SumoArgs;
+
+/// How many of SUMO's last output lines are kept for error messages.
+const TAIL_LINES: usize = 20;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ProcessError {
+    #[error("cannot find a free loopback port: {0}")]
+    NoPort(std::io::Error),
+    #[error("cannot start {}: {source}", program.display())]
+    Spawn { program: PathBuf, source: std::io::Error },
+    #[error("{} exited ({status}) before accepting a TraCI connection{}", program.display(), tail_text(tail))]
+    Exited { program: PathBuf, status: ExitStatus, tail: String },
+}
+
+fn tail_text(tail: &str) -> String {
+    if tail.is_empty() { String::new() } else { format!(":\n{tail}") }
+}
+
+/// A free TCP port on the loopback interface (free now; SUMO may still lose a race for it).
+pub fn free_port() -> Result<u16, ProcessError> {
+    let listener = TcpListener::bind((Ipv4Addr::LOCALHOST, 0)).map_err(ProcessError::NoPort)?;
+    Ok(listener.local_addr().map_err(ProcessError::NoPort)?.port())
+}
+
+pub struct SumoProcess {
+    child: Child,
+    program: PathBuf,
+    port: u16,
+    tail: Arc<Mutex<VecDeque<String>>>,
+}
+
+impl SumoProcess {
+    /// Starts `program` (sumo or sumo-gui) with `args` and `--remote-port port`.
+    pub fn spawn(program: &Path, args: &SumoArgs, port: u16) -> Result<SumoProcess, ProcessError> {
+        let mut command = Command::new(program);
+        command
+            .args(args.to_args())
+            .args(["--remote-port", &port.to_string()])
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
+        // SAFETY: prctl is async-signal-safe; it only asks the kernel to kill SUMO when its
+        // parent (cosim) dies, so no SUMO outlives a crashed or killed cosim.
+        unsafe {
+            use std::os::unix::process::CommandExt;
+            command.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                Ok(())
+            });
+        }
+        let mut child = command
+            .spawn()
+            .map_err(|source| ProcessError::Spawn { program: program.to_owned(), source })?;
+        let tail = Arc::new(Mutex::new(VecDeque::with_capacity(TAIL_LINES)));
+        let pid = child.id();
+        if let Some(stderr) = child.stderr.take() {
+            forward(stderr, pid, Arc::clone(&tail));
+        }
+        if let Some(stdout) = child.stdout.take() {
+            forward(stdout, pid, Arc::clone(&tail));
+        }
+        tracing::debug!(pid, port, program = %program.display(), "started SUMO");
+        Ok(SumoProcess { child, program: program.to_owned(), port, tail })
+    }
+
+    pub fn port(&self) -> u16 {
+        self.port
+    }
+
+    pub fn address(&self) -> SocketAddr {
+        SocketAddr::from((Ipv4Addr::LOCALHOST, self.port))
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// The exit status if SUMO has exited, as an error with its last output lines.
+    pub fn exited(&mut self) -> Option<ProcessError> {
+        match self.child.try_wait() {
+            Ok(Some(status)) => {
+                // Give the forwarding threads a moment to catch SUMO's last words.
+                std::thread::sleep(std::time::Duration::from_millis(20));
+                Some(ProcessError::Exited { program: self.program.clone(), status, tail: self.output_tail() })
+            }
+            _ => None,
+        }
+    }
+
+    /// SUMO's last output lines.
+    pub fn output_tail(&self) -> String {
+        self.tail.lock().map(|t| t.iter().cloned().collect::<Vec<_>>().join("\n")).unwrap_or_default()
+    }
+
+    /// Kills SUMO and reaps it.
+    pub fn kill(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+        }
+        let _ = self.child.wait();
+    }
+
+    /// Waits for SUMO to exit by itself (after a TraCI close).
+    pub fn wait(&mut self) -> std::io::Result<ExitStatus> {
+        self.child.wait()
+    }
+}
+
+impl Drop for SumoProcess {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// Forwards each line of SUMO's output to `tracing` (errors at warn, the rest at debug),
+/// keeping the last few for error messages.
+fn forward(stream: impl Read + Send + 'static, pid: u32, tail: Arc<Mutex<VecDeque<String>>>) {
+    std::thread::spawn(move || {
+        for line in BufReader::new(stream).lines() {
+            let Ok(line) = line else { break };
+            if line.starts_with("Error") {
+                tracing::warn!(target: "sumo", pid, "{line}");
+            } else {
+                tracing::debug!(target: "sumo", pid, "{line}");
+            }
+            if let Ok(mut t) = tail.lock() {
+                if t.len() == TAIL_LINES {
+                    t.pop_front();
+                }
+                t.push_back(line);
+            }
+        }
+    });
+}
