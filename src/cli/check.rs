@@ -8,6 +8,7 @@ use crate::backend::python;
 use crate::config::Override;
 use crate::scenario::Scenario;
 use crate::sumo::{SumoArgs, binary, headless};
+use crate::traci::{Client, ConnectOptions};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -50,6 +51,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     report("libtorch", probe_libtorch());
 
     let files = if args.scenarios.is_empty() { scenario_files(Path::new("scenarios"))? } else { args.scenarios };
+    let mut traci_probed = false;
     for file in &files {
         let loaded = match Scenario::load(file, &args.overrides) {
             Ok(loaded) => loaded,
@@ -72,6 +74,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 s.observation.features.len(),
             )),
         );
+        if !traci_probed {
+            traci_probed = true;
+            report("traci", probe_traci(&loaded, args.seed));
+        }
         if let Some(end) = args.simulate {
             let result = SumoArgs::for_scenario(&loaded, args.seed)
                 .map_err(|e| e.to_string())
@@ -98,6 +104,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("{} problem(s) found:\n  {}", problems.len(), problems.join("\n  "));
     }
     Ok(())
+}
+
+/// Starts SUMO on `scenario` over TraCI and reports the handshake.
+fn probe_traci(scenario: &crate::scenario::LoadedScenario, seed: u64) -> Result<String, String> {
+    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(|e| e.to_string())?;
+    runtime.block_on(async {
+        let sumo_args = SumoArgs::for_scenario(scenario, seed).map_err(|e| e.to_string())?;
+        let program = binary::find("sumo").map_err(|e| e.to_string())?;
+        let started = std::time::Instant::now();
+        let client = Client::launch(&program, &sumo_args, &ConnectOptions::default()).await.map_err(|e| e.to_string())?;
+        let text = format!(
+            "API {} ({}), connected in {} ms",
+            client.api_version(),
+            client.sumo_version(),
+            started.elapsed().as_millis()
+        );
+        client.close().await.map_err(|e| e.to_string())?;
+        Ok(text)
+    })
 }
 
 fn probe_libtorch() -> Result<String, String> {

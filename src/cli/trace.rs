@@ -20,8 +20,12 @@ pub enum Backend {
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The SUMO configuration to run.
-    #[arg(long, value_name = "FILE")]
-    pub sumocfg: PathBuf,
+    #[arg(long, value_name = "FILE", required_unless_present = "connect")]
+    pub sumocfg: Option<PathBuf>,
+    /// Trace a SUMO that is already running (e.g. `sumo-gui -c X.sumocfg --remote-port 8813`)
+    /// instead of starting one; no arguments file is written then.
+    #[arg(long, value_name = "HOST:PORT", conflicts_with = "sumocfg")]
+    pub connect: Option<std::net::SocketAddr>,
     /// SUMO's random seed.
     #[arg(long, default_value_t = 42)]
     pub seed: u64,
@@ -45,23 +49,33 @@ pub fn args_path(csv: &Path) -> PathBuf {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if !args.sumocfg.is_file() {
-        anyhow::bail!("--sumocfg {}: no such file", args.sumocfg.display());
-    }
-    // Absolute, so that the recorded arguments replay from any directory.
-    let sumocfg = std::fs::canonicalize(&args.sumocfg)?;
-    let sumo_args = SumoArgs::for_config(&sumocfg, args.seed);
+    let sumo_args = match &args.sumocfg {
+        Some(path) if !path.is_file() => anyhow::bail!("--sumocfg {}: no such file", path.display()),
+        // Absolute, so that the recorded arguments replay from any directory.
+        Some(path) => Some(SumoArgs::for_config(&std::fs::canonicalize(path)?, args.seed)),
+        None => None,
+    };
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
     let rows = match args.backend {
-        Backend::Traci => runtime.block_on(trace_traci(&sumo_args, args.steps))?,
+        Backend::Traci => runtime.block_on(async {
+            let options = ConnectOptions::default();
+            let client = match (&sumo_args, args.connect) {
+                (Some(sumo_args), _) => Client::launch(&binary::find("sumo")?, sumo_args, &options).await,
+                (None, Some(addr)) => Client::connect(addr, &options).await,
+                (None, None) => unreachable!("clap requires --sumocfg or --connect"),
+            };
+            trace_traci(client.context("starting SUMO")?, args.steps).await
+        })?,
     };
     let arguments = args_path(&args.out);
-    write_atomically(&arguments, |w| {
-        for a in sumo_args.to_args() {
-            writeln!(w, "{a}")?;
-        }
-        Ok(())
-    })?;
+    if let Some(sumo_args) = &sumo_args {
+        write_atomically(&arguments, |w| {
+            for a in sumo_args.to_args() {
+                writeln!(w, "{a}")?;
+            }
+            Ok(())
+        })?;
+    }
     write_atomically(&args.out, |w| {
         writeln!(w, "{HEADER}")?;
         for row in &rows {
@@ -69,13 +83,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Ok(())
     })?;
-    tracing::info!("{} rows over {} steps written to {} (SUMO arguments in {})", rows.len(), args.steps, args.out.display(), arguments.display());
+    tracing::info!("{} rows over {} steps written to {}", rows.len(), args.steps, args.out.display());
     Ok(())
 }
 
-async fn trace_traci(sumo_args: &SumoArgs, steps: u64) -> anyhow::Result<Vec<String>> {
-    let sumo = binary::find("sumo")?;
-    let mut client = Client::launch(&sumo, sumo_args, &ConnectOptions::default()).await.context("starting SUMO")?;
+async fn trace_traci(mut client: Client, steps: u64) -> anyhow::Result<Vec<String>> {
     let mut rows = Vec::new();
     for step in 1..=steps {
         client.step(0.0).await?;

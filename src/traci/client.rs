@@ -14,10 +14,10 @@ use std::time::{Duration, Instant};
 use bytes::{Bytes, BytesMut};
 use tokio::net::TcpStream;
 
-use super::codec::{self, Reader, Status, SubscriptionResult, Value};
+use super::codec::{self, Reader, Status, SubscriptionResult};
 use super::connection::Connection;
 use super::constants::*;
-use super::domain::{Command, Decoder, Expect, Get, Set, Subscription};
+use super::domain::{Command, Decoder, Expect, Get, Set, Subscription, control};
 use super::error::{CommandError, Error, FatalError};
 use crate::sumo::SumoArgs;
 use crate::sumo::process::{ProcessError, SumoProcess, free_port};
@@ -97,10 +97,7 @@ impl Client {
         let mut client = Client { conn, api_version: 0, sumo_version: String::new(), process };
         let not_sumo = |detail: String| FatalError::NotSumo { peer, detail };
         let mut batch = Batch::new();
-        let slot = batch.command(
-            Command::raw(CMD_GETVERSION, Expect::Response(CMD_GETVERSION), |_| {}),
-            |r: &mut Reader<'_>| Ok((r.int()?, r.string()?)),
-        );
+        let slot = batch.command(control::get_version(), control::decode_version);
         let replies = match client.execute(batch).await {
             Ok(replies) => replies,
             Err(FatalError::Protocol { detail, .. }) => return Err(not_sumo(detail)),
@@ -163,7 +160,7 @@ impl Client {
     /// internal steps as that takes in one command, and returns every subscription's results.
     pub async fn step(&mut self, target_time: f64) -> Result<Vec<SubscriptionResult>, Error> {
         let mut batch = Batch::new();
-        let slot = batch.push(Command::raw(CMD_SIMSTEP, Expect::Step, |b| bytes::BufMut::put_f64(b, target_time)));
+        let slot = batch.push(control::simulation_step(target_time));
         let replies = self.execute(batch).await?;
         replies.take(&slot)?;
         Ok(replies.into_subscriptions())
@@ -183,26 +180,22 @@ impl Client {
     /// Replaces the simulation by a new one started with `args` (SUMO's options, as on its
     /// command line). Subscriptions end with the old simulation.
     pub async fn load(&mut self, args: &[String]) -> Result<(), Error> {
-        let command = Command::raw(CMD_LOAD, Expect::Status, |b| {
-            codec::put_value(b, &Value::StringList(args.to_vec()));
-        });
         let mut batch = Batch::new();
-        let slot = batch.push(command);
+        let slot = batch.push(control::load(args));
         self.execute(batch).await?.take(&slot)
     }
 
     /// Sets this client's position among several clients.
     pub async fn set_order(&mut self, order: i32) -> Result<(), Error> {
-        let command = Command::raw(CMD_SETORDER, Expect::Status, |b| bytes::BufMut::put_i32(b, order));
         let mut batch = Batch::new();
-        let slot = batch.push(command);
+        let slot = batch.push(control::set_order(order));
         self.execute(batch).await?.take(&slot)
     }
 
     /// Ends the simulation and the connection; a SUMO this client started then exits.
     pub async fn close(mut self) -> Result<(), Error> {
         let mut batch = Batch::new();
-        let slot = batch.push(Command::raw(CMD_CLOSE, Expect::Status, |_| {}));
+        let slot = batch.push(control::close());
         let result = self.execute(batch).await.map_err(Error::from).and_then(|r| r.take(&slot));
         if let Some(process) = self.process.as_mut() {
             // SUMO exits by itself after a close; give it a moment before the kill on drop.

@@ -20,6 +20,7 @@ fn check_reports_versions_and_validates_the_scenarios() {
         .stdout(predicate::str::contains("sumo       1.28.0"))
         .stdout(predicate::str::contains("libsumo    1.28.0"))
         .stdout(predicate::str::contains("libtorch   2.15.0"))
+        .stdout(predicate::str::contains("traci      API 22 (SUMO 1.28.0)"))
         .stdout(predicate::str::contains("scenarios/intersection.toml ok"))
         .stdout(predicate::str::contains("scenarios/roundabout.toml ok"))
         .stdout(predicate::str::contains("intersection: 30 s simulated"))

@@ -6,3 +6,6 @@ mod config;
 mod nets;
 mod scenarios;
 mod support;
+mod traci_codec;
+mod traci_fake;
+mod traci_sumo;

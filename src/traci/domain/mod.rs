@@ -13,6 +13,7 @@ use bytes::{BufMut, BytesMut};
 use super::codec::{self, DecodeError, Reader, Value, put_string, put_value};
 use super::constants::*;
 
+pub mod control;
 pub mod edge;
 pub mod gui;
 pub mod lane;
