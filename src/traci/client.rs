@@ -54,6 +54,8 @@ pub struct Client {
     sumo_version: String,
     /// The SUMO this client started, if it did; killed when the client is dropped.
     process: Option<SumoProcess>,
+    /// Set by the first fatal error of a round trip: the client is unusable from then on.
+    given_up: Option<String>,
 }
 
 impl Client {
@@ -94,7 +96,7 @@ impl Client {
     ) -> Result<Client, FatalError> {
         let conn = Connection::new(stream, options.reply_timeout)?;
         let peer = conn.peer();
-        let mut client = Client { conn, api_version: 0, sumo_version: String::new(), process };
+        let mut client = Client { conn, api_version: 0, sumo_version: String::new(), process, given_up: None };
         let not_sumo = |detail: String| FatalError::NotSumo { peer, detail };
         let mut batch = Batch::new();
         let slot = batch.command(control::get_version(), control::decode_version);
@@ -135,11 +137,22 @@ impl Client {
         self.conn.set_timeout(timeout);
     }
 
-    /// Sends every command of `batch` in one message and reads all their replies.
+    /// Sends every command of `batch` in one message and reads all their replies. After a
+    /// fatal error (a timeout, a broken reply) the stream is out of step, so every later call
+    /// fails with [`FatalError::GivenUp`].
     pub async fn execute(&mut self, batch: Batch) -> Result<Replies, FatalError> {
+        if let Some(first) = &self.given_up {
+            return Err(FatalError::GivenUp { first: first.clone() });
+        }
         let peer = self.conn.peer();
-        let message = self.conn.round_trip(batch.message.freeze()).await?;
-        Replies::read(message.freeze(), batch.commands, peer)
+        let result = match self.conn.round_trip(batch.message.freeze()).await {
+            Ok(message) => Replies::read(message.freeze(), batch.commands, peer),
+            Err(e) => Err(e),
+        };
+        if let Err(e) = &result {
+            self.given_up = Some(e.to_string());
+        }
+        result
     }
 
     /// Reads one variable.

@@ -52,7 +52,11 @@ impl Connection {
             self.framed.send(message).await.map_err(|source| FatalError::Io { peer, source })?;
             match self.framed.next().await {
                 Some(Ok(reply)) => Ok(reply),
-                Some(Err(source)) if source.kind() == std::io::ErrorKind::InvalidData => {
+                // The codec reports a length prefix that is too large (InvalidData) or smaller
+                // than itself (InvalidInput): the peer broke the framing, the socket is fine.
+                Some(Err(source))
+                    if matches!(source.kind(), std::io::ErrorKind::InvalidData | std::io::ErrorKind::InvalidInput) =>
+                {
                     Err(FatalError::Protocol { peer, detail: format!("unreadable reply frame: {source}") })
                 }
                 Some(Err(source)) => Err(FatalError::Io { peer, source }),

@@ -72,6 +72,10 @@ pub enum FatalError {
     Version { peer: SocketAddr, found: i32, sumo: String, supported: i32 },
     #[error("the server at {peer} does not answer like SUMO's TraCI server ({detail}); is another program on that port?")]
     NotSumo { peer: SocketAddr, detail: String },
+    /// An earlier fatal error left the connection out of step (a late reply may still be on
+    /// its way): every later call is refused rather than answered wrongly.
+    #[error("the connection to SUMO was given up after an earlier error: {first}")]
+    GivenUp { first: String },
     #[error("SUMO process: {0}")]
     Process(#[from] crate::sumo::process::ProcessError),
 }

@@ -4,9 +4,9 @@ use std::fmt::Debug;
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
 
+use cosim::traci::client::SUPPORTED_API;
 use cosim::traci::constants::*;
 use cosim::traci::domain::vehicle;
-use cosim::traci::client::SUPPORTED_API;
 use cosim::traci::{Client, CommandError, ConnectOptions, Error, FatalError};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
@@ -308,6 +308,10 @@ async fn silent_server_times_out() {
     assert!(started.elapsed() < Duration::from_secs(5), "took {:?}", started.elapsed());
     assert!(matches!(e, FatalError::Timeout { timeout, .. } if timeout == options.reply_timeout), "{e:?}");
     assert_mentions(&e.to_string(), &["did not answer within 300ms"]);
+    // The late reply may still arrive: the client refuses to be used rather than hand it to
+    // the next request.
+    let again = fatal(client.get(vehicle::speed("ego")).await);
+    assert!(matches!(&again, FatalError::GivenUp { first } if first.contains("did not answer")), "{again:?}");
 }
 
 #[tokio::test]
