@@ -5,7 +5,10 @@
 //!   context subscription around the ego and a simulation subscription) on the intersection's
 //!   demand, by cosim's client and by SUMO's official Python client (the same loop in
 //!   scripts/reference/traci_decision_loop.py), next to raw SUMO: the `sumo` binary running
-//!   the same configuration with no client, per 10 steps.
+//!   the same configuration with no client, per 10 steps;
+//! - the same loops `windowed`: SUMO evaluates every subscription after every internal step,
+//!   so the context is subscribed anew each decision for its target time alone (cosim batches
+//!   that with the setSpeed; Python sends it as a command of its own).
 //!
 //! `cargo bench --bench traci`; the summary printed last gives each client's overhead above raw
 //! SUMO and their ratio.
@@ -20,7 +23,7 @@ use cosim::sumo::{SumoArgs, binary};
 use cosim::traci::codec::{self, Reader, Value};
 use cosim::traci::constants::*;
 use cosim::traci::domain::{Domain, Subscription, route, vehicle};
-use cosim::traci::{Client, ConnectOptions};
+use cosim::traci::{Batch, Client, ConnectOptions};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 const WARMUP_S: f64 = 30.0;
@@ -82,7 +85,10 @@ fn bench_codec(c: &mut Criterion) {
 }
 
 /// cosim's client: `decisions` timed decisions over as many episodes as that takes.
-async fn cosim_decisions(client: &mut Client, base: &SumoArgs, decisions: u64, seed: &mut u64) -> Duration {
+async fn cosim_decisions(client: &mut Client, base: &SumoArgs, decisions: u64, seed: &mut u64, windowed: bool) -> Duration {
+    let context = |begin: f64, end: f64| {
+        Subscription::context(Domain::VEHICLE, "ego", Domain::VEHICLE, 180.0, &CONTEXT_VARS).between(begin, end)
+    };
     let (mut timed, mut done) = (Duration::ZERO, 0);
     while done < decisions {
         let mut args = base.clone();
@@ -100,10 +106,9 @@ async fn cosim_decisions(client: &mut Client, base: &SumoArgs, decisions: u64, s
         };
         client.set(vehicle::add("ego", &ego)).await.unwrap();
         client.step(0.0).await.unwrap();
-        client
-            .subscribe(&Subscription::context(Domain::VEHICLE, "ego", Domain::VEHICLE, 180.0, &CONTEXT_VARS))
-            .await
-            .unwrap();
+        if !windowed {
+            client.subscribe(&context(INVALID_DOUBLE_VALUE, INVALID_DOUBLE_VALUE)).await.unwrap();
+        }
         client
             .subscribe(&Subscription::variables(
                 Domain::SIMULATION,
@@ -118,8 +123,13 @@ async fn cosim_decisions(client: &mut Client, base: &SumoArgs, decisions: u64, s
                 break;
             }
             let started = Instant::now();
-            client.set(vehicle::set_speed("ego", SPEEDS[k % 3])).await.unwrap();
             now += 1.0;
+            let mut batch = Batch::new();
+            let set = batch.set(vehicle::set_speed("ego", SPEEDS[k % 3]));
+            let subscribed = if windowed { batch.subscribe(&context(now, now)) } else { Vec::new() };
+            let replies = client.execute(batch).await.unwrap();
+            replies.take(&set).unwrap();
+            subscribed.iter().for_each(|s| replies.take(s).unwrap());
             let results = client.step(now).await.unwrap();
             timed += started.elapsed();
             done += 1;
@@ -132,18 +142,31 @@ async fn cosim_decisions(client: &mut Client, base: &SumoArgs, decisions: u64, s
     timed
 }
 
-/// SUMO's Python client running the same loop; returns the time it measured itself.
-fn python_decisions(args_file: &std::path::Path, decisions: u64) -> Duration {
+/// SUMO's Python client running the same loop; returns the time it measured itself. With
+/// `cpu`, Python and its SUMO are pinned to that CPU as cosim's client and its SUMO are.
+fn python_decisions(args_file: &std::path::Path, decisions: u64, cpu: Option<usize>, windowed: bool) -> Duration {
     let sumo_home = binary::find("sumo").unwrap().parent().unwrap().parent().unwrap().to_owned();
-    let out = Process::new(root().join(".venv/bin/python"))
+    let python = root().join(".venv/bin/python");
+    let mut command = match cpu {
+        Some(cpu) => {
+            let mut c = Process::new("taskset");
+            c.args(["-c", &cpu.to_string()]).arg(python);
+            c
+        }
+        None => Process::new(python),
+    };
+    let out = command
         .arg(root().join("scripts/reference/traci_decision_loop.py"))
         .arg(args_file)
         .arg(decisions.to_string())
+        .args(windowed.then_some("--windowed"))
         .env("SUMO_HOME", sumo_home)
         .output()
         .expect("run the Python reference");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    Duration::from_secs_f64(String::from_utf8_lossy(&out.stdout).trim().parse().expect("seconds"))
+    // traci prints its own connection retries on stdout: the figure is the last line.
+    let text = String::from_utf8_lossy(&out.stdout);
+    Duration::from_secs_f64(text.lines().last().unwrap_or_default().trim().parse().expect("seconds"))
 }
 
 /// Raw SUMO: the wall time of `decisions` seconds of simulation after the warm-up, with no
@@ -169,7 +192,7 @@ fn bench_decisions(c: &mut Criterion) {
     let args = intersection_args();
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
     let mut client = runtime.block_on(async {
-        Client::launch(&binary::find("sumo").unwrap(), &args, &ConnectOptions::default()).await.unwrap()
+        Client::launch(&binary::find("sumo").unwrap(), &args, &ConnectOptions::co_located()).await.unwrap()
     });
     let dir = tempfile::tempdir().unwrap();
     let args_file = dir.path().join("sumo-args.txt");
@@ -178,26 +201,42 @@ fn bench_decisions(c: &mut Criterion) {
     let mut group = c.benchmark_group("decision");
     group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     let mut seed = 1;
-    group.bench_function("cosim_traci", |b| {
-        b.iter_custom(|iters| runtime.block_on(cosim_decisions(&mut client, &args, iters, &mut seed)))
+    let cpu = cosim::sumo::process::current_cpu();
+    for windowed in [false, true] {
+        let suffix = if windowed { "_windowed" } else { "" };
+        group.bench_function(format!("cosim_traci{suffix}"), |b| {
+            b.iter_custom(|iters| runtime.block_on(cosim_decisions(&mut client, &args, iters, &mut seed, windowed)))
+        });
+        for (name, pin) in [("python_traci", None), ("python_traci_same_cpu", cpu)] {
+            group.bench_function(format!("{name}{suffix}"), |b| {
+                b.iter_custom(|iters| {
+                    python_decisions(&args_file, iters.max(50), pin, windowed).mul_f64(iters as f64 / iters.max(50) as f64)
+                })
+            });
+        }
+    }
+    group.bench_function("raw_sumo", |b| {
+        b.iter_custom(|iters| raw_sumo_decisions(&args, iters.max(200)).mul_f64(iters as f64 / iters.max(200) as f64))
     });
-    group.bench_function("python_traci", |b| b.iter_custom(|iters| python_decisions(&args_file, iters.max(50))
-        .mul_f64(iters as f64 / iters.max(50) as f64)));
-    group.bench_function("raw_sumo", |b| b.iter_custom(|iters| raw_sumo_decisions(&args, iters.max(200))
-        .mul_f64(iters as f64 / iters.max(200) as f64)));
     group.finish();
 
     // One summary, measured side by side now, over the same number of decisions each.
     let n = 600;
-    let cosim = runtime.block_on(cosim_decisions(&mut client, &args, n, &mut seed)) / n as u32;
-    let python = python_decisions(&args_file, n) / n as u32;
     let raw = raw_sumo_decisions(&args, n) / n as u32;
-    let over = |d: Duration| d.as_secs_f64() * 1e6 - raw.as_secs_f64() * 1e6;
-    println!("\nper decision (10 SUMO steps), {n} decisions each:");
-    println!("  raw SUMO        {:>8.1} µs", raw.as_secs_f64() * 1e6);
-    println!("  cosim TraCI     {:>8.1} µs  overhead {:>7.1} µs  ({:.2} × raw)", cosim.as_secs_f64() * 1e6, over(cosim), cosim.as_secs_f64() / raw.as_secs_f64());
-    println!("  Python traci    {:>8.1} µs  overhead {:>7.1} µs  ({:.2} × raw)", python.as_secs_f64() * 1e6, over(python), python.as_secs_f64() / raw.as_secs_f64());
-    println!("  overhead ratio Python / cosim: {:.1} ×", over(python) / over(cosim).max(1e-3));
+    let us = |d: Duration| d.as_secs_f64() * 1e6;
+    println!("\nper decision (10 SUMO steps), {n} decisions each; overhead = time above raw SUMO");
+    println!("  raw SUMO                      {:>8.1} µs", us(raw));
+    for windowed in [false, true] {
+        let label = if windowed { "windowed context" } else { "context every step" };
+        let cosim = runtime.block_on(cosim_decisions(&mut client, &args, n, &mut seed, windowed)) / n as u32;
+        let python = python_decisions(&args_file, n, None, windowed) / n as u32;
+        let pinned = python_decisions(&args_file, n, cpu, windowed) / n as u32;
+        for (who, d) in [("cosim TraCI", cosim), ("Python traci", python), ("Python traci, 1 CPU", pinned)] {
+            println!("  {who:<21} {label:<18} {:>8.1} µs  overhead {:>7.1} µs  ({:.2} × raw)", us(d), us(d) - us(raw), us(d) / us(raw));
+        }
+        let ratio = |p: Duration| (us(p) - us(raw)) / (us(cosim) - us(raw)).max(1e-3);
+        println!("  overhead Python / cosim, {label}: {:.1} × ({:.1} × with Python on one CPU too)", ratio(python), ratio(pinned));
+    }
     runtime.block_on(client.close()).ok();
 }
 

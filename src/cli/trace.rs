@@ -58,7 +58,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
     let rows = match args.backend {
         Backend::Traci => runtime.block_on(async {
-            let options = ConnectOptions::default();
+            let options = ConnectOptions::co_located();
             let client = match (&sumo_args, args.connect) {
                 (Some(sumo_args), _) => Client::launch(&binary::find("sumo")?, sumo_args, &options).await,
                 (None, Some(addr)) => Client::connect(addr, &options).await,

@@ -27,6 +27,30 @@ fn tail_text(tail: &str) -> String {
     if tail.is_empty() { String::new() } else { format!(":\n{tail}") }
 }
 
+/// The CPU the calling thread is running on now.
+pub fn current_cpu() -> Option<usize> {
+    // SAFETY: sched_getcpu has no preconditions.
+    let cpu = unsafe { libc::sched_getcpu() };
+    usize::try_from(cpu).ok()
+}
+
+/// Keeps the calling thread on `cpu` from now on (processes it spawns inherit this).
+pub fn pin_current_thread(cpu: usize) -> std::io::Result<()> {
+    set_affinity(cpu)
+}
+
+fn set_affinity(cpu: usize) -> std::io::Result<()> {
+    // SAFETY: the set is zeroed and sized as the kernel expects; pid 0 is the calling thread.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+    }
+    Ok(())
+}
+
 /// A free TCP port on the loopback interface (free now; SUMO may still lose a race for it).
 pub fn free_port() -> Result<u16, ProcessError> {
     let listener = TcpListener::bind((Ipv4Addr::LOCALHOST, 0)).map_err(ProcessError::NoPort)?;
@@ -41,8 +65,9 @@ pub struct SumoProcess {
 }
 
 impl SumoProcess {
-    /// Starts `program` (sumo or sumo-gui) with `args` and `--remote-port port`.
-    pub fn spawn(program: &Path, args: &SumoArgs, port: u16) -> Result<SumoProcess, ProcessError> {
+    /// Starts `program` (sumo or sumo-gui) with `args` and `--remote-port port`, on CPU `cpu`
+    /// when given.
+    pub fn spawn(program: &Path, args: &SumoArgs, port: u16, cpu: Option<usize>) -> Result<SumoProcess, ProcessError> {
         let mut command = Command::new(program);
         command
             .args(args.to_args())
@@ -50,13 +75,17 @@ impl SumoProcess {
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
-        // SAFETY: prctl is async-signal-safe; it only asks the kernel to kill SUMO when its
-        // parent (cosim) dies, so no SUMO outlives a crashed or killed cosim.
+        // SAFETY: prctl and sched_setaffinity are async-signal-safe. The first asks the kernel
+        // to kill SUMO when its parent (cosim) dies, so no SUMO outlives a crashed or killed
+        // cosim; the second keeps SUMO on the CPU its client runs on.
         unsafe {
             use std::os::unix::process::CommandExt;
-            command.pre_exec(|| {
+            command.pre_exec(move || {
                 libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
-                Ok(())
+                match cpu {
+                    Some(cpu) => set_affinity(cpu),
+                    None => Ok(()),
+                }
             });
         }
         let mut child = command
