@@ -123,6 +123,7 @@ fn options() -> ConnectOptions {
         connect_within: Duration::from_secs(2),
         retry_every: Duration::from_millis(10),
         reply_timeout: Duration::from_secs(3),
+        ..ConnectOptions::default()
     }
 }
 
