@@ -236,3 +236,39 @@ async fn many_simulations_start_at_once_and_die_with_their_client() {
         assert!(!Path::new(&format!("/proc/{pid}")).exists(), "SUMO {pid} outlived its client");
     }
 }
+
+#[tokio::test]
+async fn context_filters_narrow_the_context() {
+    let mut client = launch(&scenario_args("roundabout", 4)).await;
+    client.step(60.0).await.unwrap();
+    let ids = client.get(vehicle::id_list()).await.unwrap();
+    let ego = ids.iter().find(|id| id.starts_with("south")).cloned().unwrap_or_else(|| ids[0].clone());
+    let all = Subscription::context(Domain::VEHICLE, &ego, Domain::VEHICLE, 500.0, &[VAR_LANE_ID]);
+    let Some(SubscriptionResult::Context(everyone)) = client.subscribe(&all).await.unwrap() else { panic!("no context") };
+    // Filters are commands of their own after the subscription: they shape the results of
+    // the following steps, not the immediate answer to the subscribe command.
+    let same_lane = all.clone().filter(cosim::traci::Filter::Lanes(vec![0])).filter(cosim::traci::Filter::Downstream(100.0));
+    client.subscribe(&same_lane).await.unwrap();
+    let results = client.step(0.0).await.unwrap();
+    let Some(SubscriptionResult::Context(narrow)) = results.into_iter().next() else { panic!("no context") };
+    assert!(everyone.objects.len() > narrow.objects.len(), "{} vs {}", everyone.objects.len(), narrow.objects.len());
+    assert!(narrow.objects.iter().any(|(id, _)| *id == ego), "the ego stays in its own filtered context");
+}
+
+#[test]
+fn sumo_on_a_taken_port_is_reported_as_the_launch_retry_expects() {
+    // Client::launch retries on a fresh port when SUMO says exactly this; keep the words true.
+    let taken = std::net::TcpListener::bind(("0.0.0.0", 0)).unwrap();
+    let port = taken.local_addr().unwrap().port();
+    let sumo = binary::find("sumo").unwrap();
+    let mut process = cosim::sumo::process::SumoProcess::spawn(&sumo, &scenario_args("intersection", 1), port, None).unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    let exited = loop {
+        if let Some(e) = process.exited() {
+            break e;
+        }
+        assert!(std::time::Instant::now() < deadline, "SUMO did not give up on a taken port");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    assert!(exited.to_string().contains("Address already in use"), "{exited}");
+}
