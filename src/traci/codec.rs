@@ -149,7 +149,8 @@ pub fn put_untyped(buf: &mut BytesMut, value: &Value) {
             buf.put_u8(*lane);
         }
         Value::Polygon(points) => {
-            if points.len() <= 255 {
+            // A zero count byte announces a 4-byte count, so an empty polygon takes that form.
+            if (1..=255).contains(&points.len()) {
                 buf.put_u8(points.len() as u8);
             } else {
                 buf.put_u8(0);

@@ -127,6 +127,7 @@ fn golden_values_from_the_traci_protocol_docs() {
         (Value::LonLat(0.0, 1.0), "0000000000000000003ff0000000000000"),
         (Value::Color(1, 2, 3, 4), "1101020304"),
         (Value::Polygon(vec![(1.0, 2.0)]), "06013ff00000000000004000000000000000"),
+        (Value::Polygon(vec![]), "060000000000"),
     ];
     for (value, expected) in cases {
         let mut b = BytesMut::new();
