@@ -1,4 +1,121 @@
-//! Simulation backends. Today: the embedded Python interpreter that hosts SUMO's `libsumo`
-//! module in-process ([`python`]).
+//! Simulation backends: one small synchronous trait with exactly what the environment needs,
+//! and its two implementations — [`traci::TraciBackend`] (a SUMO process driven by cosim's
+//! TraCI client) and [`libsumo::LibsumoBackend`] (SUMO in this process, through SUMO's
+//! libsumo Python module hosted by [`python`]).
 
+use crate::sumo::SumoArgs;
+
+pub mod libsumo;
 pub mod python;
+pub mod traci;
+
+/// A vehicle as the backends report it. Positions are SUMO's: the front bumper's centre.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleState {
+    pub id: String,
+    pub x: f64,
+    pub y: f64,
+    pub speed: f64,
+    /// Navigational degrees: 0 is north, clockwise.
+    pub angle: f64,
+    pub lane: String,
+    pub lane_index: i32,
+    /// Metres from the start of its lane.
+    pub lane_position: f64,
+    pub length: f64,
+}
+
+/// A collision between two vehicles, from SUMO's collision report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collision {
+    pub collider: String,
+    pub victim: String,
+    /// SUMO's kind: "collision", "frontal", "side", "junction", ...
+    pub kind: String,
+    pub lane: String,
+}
+
+/// What one advance of the simulation did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StepReport {
+    /// Simulated seconds after the advance.
+    pub time: f64,
+    /// Vehicles that entered, left, or were in a collision during any internal step of the
+    /// advance; and those that started teleporting.
+    pub departed: Vec<String>,
+    pub arrived: Vec<String>,
+    pub colliding: Vec<String>,
+    pub teleporting: Vec<String>,
+    /// The collisions of the advance's last internal step (empty without collisions).
+    pub collisions: Vec<Collision>,
+    /// The watched vehicle and every vehicle within the watch radius, the watched one first;
+    /// empty when nothing is watched or the watched vehicle is gone.
+    pub watched: Vec<VehicleState>,
+}
+
+/// A command to the simulation, applied before the next advance.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Control {
+    /// Inserts a vehicle on a new route made of `route`'s edges (route id = vehicle id).
+    AddVehicle { id: String, route: Vec<String>, vtype: String, depart_lane: String, depart_pos: f64, depart_speed: f64 },
+    SetSpeed { id: String, speed: f64 },
+    SetSpeedMode { id: String, mode: i32 },
+    SetLaneChangeMode { id: String, mode: i32 },
+    /// Changes to lane `lane` of the current edge and stays there for `duration` seconds.
+    ChangeLane { id: String, lane: i8, duration: f64 },
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum BackendError {
+    /// SUMO refused a command; the simulation goes on.
+    #[error("{0}")]
+    Refused(String),
+    /// The simulation is gone (SUMO died, the connection broke): the episode is a sim_error.
+    #[error("{0}")]
+    Lost(String),
+    /// The backend cannot be used as asked (e.g. a second libsumo in one process).
+    #[error("{0}")]
+    Unavailable(String),
+}
+
+impl BackendError {
+    pub fn is_lost(&self) -> bool {
+        matches!(self, BackendError::Lost(_))
+    }
+}
+
+/// A SUMO simulation the environment drives.
+pub trait Backend {
+    /// Starts the simulation with `args`, or replaces the running one (a reset).
+    fn load(&mut self, args: &SumoArgs) -> Result<(), BackendError>;
+    /// From the next advance on, reports `vehicle` and everything within `radius_m` of it.
+    fn watch(&mut self, vehicle: &str, radius_m: f64) -> Result<(), BackendError>;
+    /// Applies `controls` (in order) before the next advance.
+    fn apply(&mut self, controls: &[Control]) -> Result<(), BackendError>;
+    /// Advances to `target_time` seconds in one go (every internal step of it).
+    fn step(&mut self, target_time: f64) -> Result<StepReport, BackendError>;
+    /// Every vehicle in the network now, sorted by id.
+    fn vehicles(&mut self) -> Result<Vec<VehicleState>, BackendError>;
+    /// Ends the simulation.
+    fn close(&mut self) -> Result<(), BackendError>;
+}
+
+/// Which backend to use (`--backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BackendKind {
+    /// SUMO in this process through libsumo: no socket, no second process.
+    Libsumo,
+    /// A SUMO process driven over TCP by cosim's TraCI client.
+    Traci,
+}
+
+impl BackendKind {
+    /// A backend of this kind, not yet loaded.
+    pub fn open(self) -> Result<Box<dyn Backend>, BackendError> {
+        Ok(match self {
+            BackendKind::Libsumo => Box::new(libsumo::LibsumoBackend::new()?),
+            BackendKind::Traci => Box::new(traci::TraciBackend::new(crate::traci::ConnectOptions::co_located())?),
+        })
+    }
+}

@@ -7,15 +7,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 
 use crate::atomic_file::write_atomically;
-use crate::sumo::{SumoArgs, binary};
-use crate::traci::domain::{simulation, vehicle};
-use crate::traci::{Batch, Client, ConnectOptions};
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Backend {
-    /// cosim's native TraCI client over TCP.
-    Traci,
-}
+use crate::backend::traci::TraciBackend;
+use crate::backend::{Backend, BackendKind, Control};
+use crate::sumo::SumoArgs;
+use crate::sumo::args::DEFAULT_STEP_LENGTH_S;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -23,8 +18,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE", required_unless_present = "connect")]
     pub sumocfg: Option<PathBuf>,
     /// Trace a SUMO that is already running (e.g. `sumo-gui -c X.sumocfg --remote-port 8813`)
-    /// instead of starting one; no arguments file is written then.
-    #[arg(long, value_name = "HOST:PORT", conflicts_with = "sumocfg")]
+    /// over TraCI instead of starting one; no arguments file is written then.
+    #[arg(long, value_name = "HOST:PORT", conflicts_with_all = ["sumocfg", "backend"])]
     pub connect: Option<std::net::SocketAddr>,
     /// SUMO's random seed.
     #[arg(long, default_value_t = 42)]
@@ -35,12 +30,24 @@ pub struct Args {
     /// The CSV to write; the SUMO arguments go beside it as <stem>.sumo-args.txt.
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
-    #[arg(long, value_enum, default_value_t = Backend::Traci)]
-    pub backend: Backend,
+    #[arg(long, value_enum, default_value_t = BackendKind::Traci)]
+    pub backend: BackendKind,
+    /// Also drive an ego vehicle under TraCI control along these edges (comma-separated): it
+    /// is inserted at the first step, keeps its acceleration limits but ignores safe speeds
+    /// and right of way (speed mode 38), and is told a new speed (0, 4.5, 9 m/s in turn) every
+    /// second until it arrives.
+    #[arg(long, value_name = "EDGES", value_delimiter = ',')]
+    pub ego_route: Vec<String>,
+    /// The ego's departure position on its first edge, metres.
+    #[arg(long, default_value_t = 0.0)]
+    pub ego_depart_pos: f64,
 }
 
 /// The header of a trace file.
 pub const HEADER: &str = "step,time,id,x,y,speed,angle,lane";
+
+/// The id of the ego that `--ego-route` drives.
+pub const EGO: &str = "ego";
 
 /// The arguments file that goes beside `csv`: `trace.csv` → `trace.sumo-args.txt`.
 pub fn args_path(csv: &Path) -> PathBuf {
@@ -49,27 +56,22 @@ pub fn args_path(csv: &Path) -> PathBuf {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let sumo_args = match &args.sumocfg {
-        Some(path) if !path.is_file() => anyhow::bail!("--sumocfg {}: no such file", path.display()),
-        // Absolute, so that the recorded arguments replay from any directory.
-        Some(path) => Some(SumoArgs::for_config(&std::fs::canonicalize(path)?, args.seed)),
-        None => None,
+    let (mut backend, sumo_args): (Box<dyn Backend>, _) = match (&args.sumocfg, args.connect) {
+        (Some(path), _) => {
+            anyhow::ensure!(path.is_file(), "--sumocfg {}: no such file", path.display());
+            // Absolute, so that the recorded arguments replay from any directory.
+            let sumo_args = SumoArgs::for_config(&std::fs::canonicalize(path)?, args.seed);
+            let mut backend = args.backend.open()?;
+            backend.load(&sumo_args).context("starting SUMO")?;
+            (backend, Some(sumo_args))
+        }
+        (None, Some(addr)) => (Box::new(TraciBackend::connect(addr)?), None),
+        (None, None) => unreachable!("clap requires --sumocfg or --connect"),
     };
-    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
-    let rows = match args.backend {
-        Backend::Traci => runtime.block_on(async {
-            let options = ConnectOptions::co_located();
-            let client = match (&sumo_args, args.connect) {
-                (Some(sumo_args), _) => Client::launch(&binary::find("sumo")?, sumo_args, &options).await,
-                (None, Some(addr)) => Client::connect(addr, &options).await,
-                (None, None) => unreachable!("clap requires --sumocfg or --connect"),
-            };
-            trace_traci(client.context("starting SUMO")?, args.steps).await
-        })?,
-    };
-    let arguments = args_path(&args.out);
+    let rows = trace(backend.as_mut(), &args)?;
+    backend.close()?;
     if let Some(sumo_args) = &sumo_args {
-        write_atomically(&arguments, |w| {
+        write_atomically(&args_path(&args.out), |w| {
             for a in sumo_args.to_args() {
                 writeln!(w, "{a}")?;
             }
@@ -87,40 +89,41 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-async fn trace_traci(mut client: Client, steps: u64) -> anyhow::Result<Vec<String>> {
+fn trace(backend: &mut dyn Backend, args: &Args) -> anyhow::Result<Vec<String>> {
+    let steps_per_second = (1.0 / DEFAULT_STEP_LENGTH_S).round() as u64;
     let mut rows = Vec::new();
-    for step in 1..=steps {
-        client.step(0.0).await?;
-        let mut batch = Batch::new();
-        let time = batch.get(simulation::time());
-        let ids = batch.get(vehicle::id_list());
-        let replies = client.execute(batch).await?;
-        let time = replies.take(&time)?;
-        let mut ids = replies.take(&ids)?;
-        ids.sort();
-
-        let mut batch = Batch::new();
-        let slots: Vec<_> = ids
-            .iter()
-            .map(|id| {
-                (
-                    batch.get(vehicle::position(id)),
-                    batch.get(vehicle::speed(id)),
-                    batch.get(vehicle::angle(id)),
-                    batch.get(vehicle::lane_id(id)),
-                )
-            })
-            .collect();
-        if batch.is_empty() {
-            continue;
+    let mut ego_driving = !args.ego_route.is_empty();
+    for step in 1..=args.steps {
+        if ego_driving {
+            backend.apply(&ego_controls(step, steps_per_second, args))?;
         }
-        let replies = client.execute(batch).await?;
-        for (id, (position, speed, angle, lane)) in ids.iter().zip(&slots) {
-            let (x, y) = replies.take(position)?;
-            let (speed, angle, lane) = (replies.take(speed)?, replies.take(angle)?, replies.take(lane)?);
-            rows.push(format!("{step},{time},{id},{x},{y},{speed},{angle},{lane}"));
+        let report = backend.step(step as f64 * DEFAULT_STEP_LENGTH_S)?;
+        ego_driving &= !report.arrived.iter().any(|id| id == EGO);
+        for v in backend.vehicles()? {
+            rows.push(format!("{step},{},{},{},{},{},{},{}", report.time, v.id, v.x, v.y, v.speed, v.angle, v.lane));
         }
     }
-    client.close().await?;
     Ok(rows)
+}
+
+/// The scripted ego of `--ego-route`: inserted before the first step, then a new target speed
+/// every second.
+fn ego_controls(step: u64, steps_per_second: u64, args: &Args) -> Vec<Control> {
+    const SPEEDS: [f64; 3] = [0.0, 4.5, 9.0];
+    let id = EGO.to_owned();
+    match step {
+        1 => vec![Control::AddVehicle {
+            id: id.clone(),
+            route: args.ego_route.clone(),
+            vtype: "DEFAULT_VEHTYPE".into(),
+            depart_lane: "best".into(),
+            depart_pos: args.ego_depart_pos,
+            depart_speed: 0.0,
+        }],
+        2 => vec![Control::SetSpeedMode { id, mode: 38 }, Control::SetSpeed { id: EGO.into(), speed: SPEEDS[2] }],
+        s if s % steps_per_second == 0 => {
+            vec![Control::SetSpeed { id, speed: SPEEDS[(s / steps_per_second) as usize % SPEEDS.len()] }]
+        }
+        _ => Vec::new(),
+    }
 }

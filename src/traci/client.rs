@@ -373,18 +373,32 @@ impl Replies {
         Ok(Replies { message, commands, replies, subscriptions, peer })
     }
 
+    /// SUMO's refusal of command `index`, if it refused.
+    fn refusal(&self, index: usize) -> Option<CommandError> {
+        let (command, reply) = (&self.commands[index], &self.replies[index]);
+        (!reply.status.is_ok()).then(|| CommandError {
+            command: command.id,
+            variable: command.variable,
+            object: command.object.clone(),
+            status: reply.status.result,
+            message: reply.status.description.clone(),
+        })
+    }
+
+    /// The first refusal among all the replies, if any (SUMO ran every command regardless).
+    pub fn all_ok(&self) -> Result<(), Error> {
+        match (0..self.replies.len()).find_map(|i| self.refusal(i)) {
+            Some(e) => Err(Error::Command(e)),
+            None => Ok(()),
+        }
+    }
+
     /// The result of the command behind `slot`: its value, or SUMO's refusal.
     pub fn take<T>(&self, slot: &Slot<T>) -> Result<T, Error> {
-        let (command, reply) = (&self.commands[slot.index], &self.replies[slot.index]);
-        if !reply.status.is_ok() {
-            return Err(Error::Command(CommandError {
-                command: command.id,
-                variable: command.variable,
-                object: command.object.clone(),
-                status: reply.status.result,
-                message: reply.status.description.clone(),
-            }));
+        if let Some(e) = self.refusal(slot.index) {
+            return Err(Error::Command(e));
         }
+        let (command, reply) = (&self.commands[slot.index], &self.replies[slot.index]);
         let Some(body) = reply.body.clone() else {
             return (slot.decode)(&mut Reader::new(&[])).map_err(|e| FatalError::decode(self.peer, e).into());
         };

@@ -1,0 +1,260 @@
+//! The libsumo backend: the whole of SUMO inside this process, through SUMO's `libsumo`
+//! Python module hosted by the embedded interpreter ([`super::python`]). No socket and no
+//! second process; the GIL is taken once per backend call, and results come back as plain
+//! Rust values. libsumo holds one simulation per process: a second backend in the same
+//! process is refused (parallel simulations run libsumo in worker processes).
+//!
+//! Subscriptions are used as in the TraCI backend (an event subscription on the simulation,
+//! a context around the watched vehicle subscribed for each advance's target time alone), so
+//! both backends do the same work in SUMO and report the same values.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+
+use super::python::{PythonError, with_python};
+use super::traci::VEHICLE_VARS;
+use super::{Backend, BackendError, Collision, Control, StepReport, VehicleState};
+use crate::sumo::SumoArgs;
+use crate::traci::constants::*;
+
+/// Whether this process holds a libsumo simulation (libsumo allows one).
+static IN_USE: AtomicBool = AtomicBool::new(false);
+
+const EVENT_VARS: [u8; 5] = [
+    VAR_TIME,
+    VAR_DEPARTED_VEHICLES_IDS,
+    VAR_ARRIVED_VEHICLES_IDS,
+    VAR_COLLIDING_VEHICLES_IDS,
+    VAR_TELEPORT_STARTING_VEHICLES_IDS,
+];
+
+pub struct LibsumoBackend {
+    started: bool,
+    watched: Option<(String, f64)>,
+    pending: Vec<Control>,
+}
+
+fn failed(e: PythonError) -> BackendError {
+    match e {
+        // libsumo raises TraCIException for a refused command; anything else means the
+        // simulation (or the interpreter) cannot be trusted any more.
+        PythonError::Call(message) if message.starts_with("TraCIException") || !message.contains("FatalTraCIError") => {
+            BackendError::Refused(format!("libsumo: {message}"))
+        }
+        PythonError::Call(message) => BackendError::Lost(format!("libsumo: {message}")),
+        other => BackendError::Unavailable(other.to_string()),
+    }
+}
+
+impl LibsumoBackend {
+    /// Claims this process's one libsumo simulation.
+    pub fn new() -> Result<LibsumoBackend, BackendError> {
+        if IN_USE.swap(true, Ordering::SeqCst) {
+            return Err(BackendError::Unavailable(
+                "libsumo runs one simulation per process and this process already has one; use \
+                 --backend traci, or worker processes, for more simulations at once"
+                    .into(),
+            ));
+        }
+        // Fail now, with the set-up's advice, if libsumo cannot be imported at all.
+        if let Err(e) = super::python::probe_libsumo() {
+            IN_USE.store(false, Ordering::SeqCst);
+            return Err(BackendError::Unavailable(e.to_string()));
+        }
+        Ok(LibsumoBackend { started: false, watched: None, pending: Vec::new() })
+    }
+}
+
+impl Drop for LibsumoBackend {
+    fn drop(&mut self) {
+        let _ = self.close();
+        IN_USE.store(false, Ordering::SeqCst);
+    }
+}
+
+fn libsumo(py: Python<'_>) -> PyResult<Bound<'_, PyModule>> {
+    py.import("libsumo")
+}
+
+impl Backend for LibsumoBackend {
+    fn load(&mut self, args: &SumoArgs) -> Result<(), BackendError> {
+        self.watched = None;
+        self.pending.clear();
+        let started = self.started;
+        with_python(|py| {
+            let sumo = libsumo(py)?;
+            if started {
+                sumo.call_method1("load", (args.to_args(),))?;
+            } else {
+                let mut argv = vec!["sumo".to_owned()];
+                argv.extend(args.to_args());
+                sumo.call_method1("start", (argv,))?;
+            }
+            sumo.getattr("simulation")?.call_method1("subscribe", (EVENT_VARS.to_vec(),))?;
+            Ok(())
+        })
+        .map_err(failed)?;
+        self.started = true;
+        Ok(())
+    }
+
+    fn watch(&mut self, vehicle: &str, radius_m: f64) -> Result<(), BackendError> {
+        self.watched = Some((vehicle.to_owned(), radius_m));
+        Ok(())
+    }
+
+    fn apply(&mut self, controls: &[Control]) -> Result<(), BackendError> {
+        self.pending.extend_from_slice(controls);
+        Ok(())
+    }
+
+    fn step(&mut self, target_time: f64) -> Result<StepReport, BackendError> {
+        let pending = std::mem::take(&mut self.pending);
+        let watched = self.watched.clone();
+        with_python(|py| {
+            let sumo = libsumo(py)?;
+            let vehicle = sumo.getattr("vehicle")?;
+            let mut refusal = None;
+            for control in &pending {
+                // Like TraCI: every command runs; the first refusal is reported afterwards.
+                if let Err(e) = apply(py, &sumo, &vehicle, control) {
+                    refusal.get_or_insert(e);
+                }
+            }
+            if let Some((id, radius)) = &watched {
+                vehicle.call_method1(
+                    "subscribeContext",
+                    (id, CMD_GET_VEHICLE_VARIABLE, *radius, VEHICLE_VARS.to_vec(), target_time, target_time),
+                )?;
+            }
+            if let Some(e) = refusal {
+                return Err(e);
+            }
+            sumo.call_method1("simulationStep", (target_time,))?;
+            let simulation = sumo.getattr("simulation")?;
+            let mut report = StepReport::default();
+            let events = simulation.call_method0("getSubscriptionResults")?;
+            let events = events.cast::<PyDict>()?;
+            for (var, value) in events.iter() {
+                let var: u8 = var.extract()?;
+                match var {
+                    VAR_TIME => report.time = value.extract()?,
+                    VAR_DEPARTED_VEHICLES_IDS => report.departed = value.extract()?,
+                    VAR_ARRIVED_VEHICLES_IDS => report.arrived = value.extract()?,
+                    VAR_COLLIDING_VEHICLES_IDS => report.colliding = value.extract()?,
+                    VAR_TELEPORT_STARTING_VEHICLES_IDS => report.teleporting = value.extract()?,
+                    _ => {}
+                }
+            }
+            if let Some((id, _)) = &watched {
+                let context = vehicle.call_method1("getContextSubscriptionResults", (id,))?;
+                let context = context.cast::<PyDict>()?;
+                let mut states = Vec::with_capacity(context.len());
+                for (vid, values) in context.iter() {
+                    states.push(state_from_results(vid.extract()?, values.cast::<PyDict>()?)?);
+                }
+                states.sort_by(|a, b| a.id.cmp(&b.id));
+                if let Some(i) = states.iter().position(|v| v.id == *id) {
+                    let own = states.remove(i);
+                    states.insert(0, own);
+                }
+                report.watched = states;
+            }
+            if !report.colliding.is_empty() {
+                let collisions = simulation.call_method0("getCollisions")?;
+                for c in collisions.cast::<PyTuple>()?.iter() {
+                    report.collisions.push(Collision {
+                        collider: c.getattr("collider")?.extract()?,
+                        victim: c.getattr("victim")?.extract()?,
+                        kind: c.getattr("type")?.extract()?,
+                        lane: c.getattr("lane")?.extract()?,
+                    });
+                }
+            }
+            Ok(report)
+        })
+        .map_err(failed)
+    }
+
+    fn vehicles(&mut self) -> Result<Vec<VehicleState>, BackendError> {
+        with_python(|py| {
+            let vehicle = libsumo(py)?.getattr("vehicle")?;
+            let mut ids: Vec<String> = vehicle.call_method0("getIDList")?.extract()?;
+            ids.sort();
+            ids.into_iter()
+                .map(|id| {
+                    let get = |name: &str| vehicle.call_method1(name, (&id,));
+                    let (x, y): (f64, f64) = get("getPosition")?.extract()?;
+                    Ok(VehicleState {
+                        x,
+                        y,
+                        speed: get("getSpeed")?.extract()?,
+                        angle: get("getAngle")?.extract()?,
+                        lane: get("getLaneID")?.extract()?,
+                        lane_index: get("getLaneIndex")?.extract()?,
+                        lane_position: get("getLanePosition")?.extract()?,
+                        length: get("getLength")?.extract()?,
+                        id,
+                    })
+                })
+                .collect()
+        })
+        .map_err(failed)
+    }
+
+    fn close(&mut self) -> Result<(), BackendError> {
+        if !std::mem::take(&mut self.started) {
+            return Ok(());
+        }
+        self.watched = None;
+        with_python(|py| libsumo(py)?.call_method0("close").map(|_| ())).map_err(failed)
+    }
+}
+
+fn apply(py: Python<'_>, sumo: &Bound<'_, PyModule>, vehicle: &Bound<'_, PyAny>, control: &Control) -> PyResult<()> {
+    match control {
+        Control::AddVehicle { id, route, vtype, depart_lane, depart_pos, depart_speed } => {
+            sumo.getattr("route")?.call_method1("add", (id, PyList::new(py, route)?))?;
+            let kwargs = PyDict::new(py);
+            kwargs.set_item("typeID", vtype)?;
+            kwargs.set_item("departLane", depart_lane)?;
+            kwargs.set_item("departPos", depart_pos.to_string())?;
+            kwargs.set_item("departSpeed", depart_speed.to_string())?;
+            vehicle.call_method("add", (id, id), Some(&kwargs))?;
+        }
+        Control::SetSpeed { id, speed } => {
+            vehicle.call_method1("setSpeed", (id, *speed))?;
+        }
+        Control::SetSpeedMode { id, mode } => {
+            vehicle.call_method1("setSpeedMode", (id, *mode))?;
+        }
+        Control::SetLaneChangeMode { id, mode } => {
+            vehicle.call_method1("setLaneChangeMode", (id, *mode))?;
+        }
+        Control::ChangeLane { id, lane, duration } => {
+            vehicle.call_method1("changeLane", (id, *lane, *duration))?;
+        }
+    }
+    Ok(())
+}
+
+/// A vehicle's state from one entry of a context subscription's results ({variable: value}).
+fn state_from_results(id: String, values: &Bound<'_, PyDict>) -> PyResult<VehicleState> {
+    let get = |var: u8| -> PyResult<Bound<'_, PyAny>> {
+        values.get_item(var)?.ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(format!("{id}: variable 0x{var:02x} missing")))
+    };
+    let (x, y): (f64, f64) = get(VAR_POSITION)?.extract()?;
+    Ok(VehicleState {
+        x,
+        y,
+        speed: get(VAR_SPEED)?.extract()?,
+        angle: get(VAR_ANGLE)?.extract()?,
+        lane: get(VAR_LANE_ID)?.extract()?,
+        lane_index: get(VAR_LANE_INDEX)?.extract()?,
+        lane_position: get(VAR_LANEPOSITION)?.extract()?,
+        length: get(VAR_LENGTH)?.extract()?,
+        id,
+    })
+}

@@ -1,0 +1,261 @@
+//! The TraCI backend: a SUMO process driven by cosim's async TraCI client behind a
+//! current-thread runtime. Controls are batched into one message; each advance is one
+//! simulationStep whose reply carries the step's events (a simulation subscription) and the
+//! watched vehicle's surroundings (a context subscription).
+//!
+//! SUMO evaluates every subscription after every internal step (measured on 1.28: a context
+//! of ~15 vehicles costs ~29 µs an evaluation), so the context is subscribed anew before each
+//! advance for that advance's target time alone: two evaluations per advance, not ten.
+
+use std::path::PathBuf;
+
+use super::{Backend, BackendError, Collision, Control, StepReport, VehicleState};
+use crate::sumo::{SumoArgs, binary};
+use crate::traci::codec::{SubscriptionResult, Value, VarResult};
+use crate::traci::constants::*;
+use crate::traci::domain::{Domain, Subscription, route, simulation, vehicle};
+use crate::traci::{Batch, Client, ConnectOptions, Error};
+
+/// The variables reported of every vehicle, in this order.
+pub(crate) const VEHICLE_VARS: [u8; 7] =
+    [VAR_POSITION, VAR_SPEED, VAR_ANGLE, VAR_LANE_ID, VAR_LANE_INDEX, VAR_LANEPOSITION, VAR_LENGTH];
+/// The step's events, in this order.
+const EVENT_VARS: [u8; 5] = [
+    VAR_TIME,
+    VAR_DEPARTED_VEHICLES_IDS,
+    VAR_ARRIVED_VEHICLES_IDS,
+    VAR_COLLIDING_VEHICLES_IDS,
+    VAR_TELEPORT_STARTING_VEHICLES_IDS,
+];
+
+pub struct TraciBackend {
+    runtime: tokio::runtime::Runtime,
+    options: ConnectOptions,
+    program: PathBuf,
+    client: Option<Client>,
+    watched: Option<(String, f64)>,
+    pending: Batch,
+}
+
+fn lost(e: impl std::fmt::Display) -> BackendError {
+    BackendError::Lost(format!("TraCI: {e}"))
+}
+
+fn classify(e: Error) -> BackendError {
+    match e {
+        Error::Command(e) => BackendError::Refused(e.to_string()),
+        Error::Fatal(e) => lost(e),
+    }
+}
+
+impl TraciBackend {
+    pub fn new(options: ConnectOptions) -> Result<TraciBackend, BackendError> {
+        let runtime = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .map_err(|e| BackendError::Unavailable(format!("cannot start a tokio runtime: {e}")))?;
+        let program = binary::find("sumo").map_err(|e| BackendError::Unavailable(e.to_string()))?;
+        Ok(TraciBackend { runtime, options, program, client: None, watched: None, pending: Batch::new() })
+    }
+
+    /// A backend over a SUMO that is already running and serving TraCI at `addr`; its
+    /// simulation counts as loaded (a later `load` replaces it).
+    pub fn connect(addr: std::net::SocketAddr) -> Result<TraciBackend, BackendError> {
+        let mut backend = TraciBackend::new(ConnectOptions::default())?;
+        let client = backend.runtime.block_on(Client::connect(addr, &backend.options)).map_err(lost)?;
+        let client = backend.client.insert(client);
+        let events = Subscription::variables(Domain::SIMULATION, "", &EVENT_VARS);
+        backend.runtime.block_on(client.subscribe(&events)).map_err(classify)?;
+        Ok(backend)
+    }
+}
+
+const NOT_LOADED: &str = "the simulation is not loaded";
+
+impl Backend for TraciBackend {
+    fn load(&mut self, args: &SumoArgs) -> Result<(), BackendError> {
+        self.watched = None;
+        self.pending = Batch::new();
+        let (runtime, options, program) = (&self.runtime, &self.options, &self.program);
+        let client = match self.client.as_mut() {
+            Some(client) => {
+                runtime.block_on(client.load(&args.to_args())).map_err(classify)?;
+                client
+            }
+            None => self.client.insert(runtime.block_on(Client::launch(program, args, options)).map_err(lost)?),
+        };
+        let events = Subscription::variables(Domain::SIMULATION, "", &EVENT_VARS);
+        runtime.block_on(client.subscribe(&events)).map_err(classify)?;
+        Ok(())
+    }
+
+    fn watch(&mut self, vehicle: &str, radius_m: f64) -> Result<(), BackendError> {
+        self.watched = Some((vehicle.to_owned(), radius_m));
+        Ok(())
+    }
+
+    fn apply(&mut self, controls: &[Control]) -> Result<(), BackendError> {
+        for control in controls {
+            match control {
+                Control::AddVehicle { id, route: edges, vtype, depart_lane, depart_pos, depart_speed } => {
+                    self.pending.set(route::add(id, edges));
+                    let add = vehicle::AddVehicle {
+                        route: id.clone(),
+                        vtype: vtype.clone(),
+                        depart_lane: depart_lane.clone(),
+                        depart_pos: depart_pos.to_string(),
+                        depart_speed: depart_speed.to_string(),
+                        ..Default::default()
+                    };
+                    self.pending.set(vehicle::add(id, &add));
+                }
+                Control::SetSpeed { id, speed } => {
+                    self.pending.set(vehicle::set_speed(id, *speed));
+                }
+                Control::SetSpeedMode { id, mode } => {
+                    self.pending.set(vehicle::set_speed_mode(id, *mode));
+                }
+                Control::SetLaneChangeMode { id, mode } => {
+                    self.pending.set(vehicle::set_lane_change_mode(id, *mode));
+                }
+                Control::ChangeLane { id, lane, duration } => {
+                    self.pending.set(vehicle::change_lane(id, *lane, *duration));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn step(&mut self, target_time: f64) -> Result<StepReport, BackendError> {
+        let mut batch = std::mem::take(&mut self.pending);
+        if let Some((id, radius)) = &self.watched {
+            let context = Subscription::context(Domain::VEHICLE, id, Domain::VEHICLE, *radius, &VEHICLE_VARS)
+                .between(target_time, target_time);
+            batch.subscribe(&context);
+        }
+        let watched = self.watched.as_ref().map(|(id, _)| id.clone());
+        let runtime = &self.runtime;
+        let client = self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        if !batch.is_empty() {
+            let replies = runtime.block_on(client.execute(batch)).map_err(lost)?;
+            // Every command's status: the first refusal is reported (the rest still ran).
+            replies.all_ok().map_err(classify)?;
+        }
+        let results = runtime.block_on(client.step(target_time)).map_err(classify)?;
+        let mut report = StepReport::default();
+        for result in results {
+            match result {
+                SubscriptionResult::Variable(v) if v.response == Domain::SIMULATION.subscribe_response() => {
+                    read_events(&v.values, &mut report);
+                }
+                SubscriptionResult::Context(c) if Some(&c.object) == watched.as_ref() => {
+                    report.watched = c
+                        .objects
+                        .into_iter()
+                        .map(|(id, values)| vehicle_state(id, &values))
+                        .collect::<Result<_, _>>()?;
+                    // The watched vehicle first, the others in SUMO's order.
+                    if let Some(i) = report.watched.iter().position(|v| Some(&v.id) == watched.as_ref()) {
+                        let own = report.watched.remove(i);
+                        report.watched.insert(0, own);
+                    }
+                }
+                _ => {}
+            }
+        }
+        if !report.colliding.is_empty() {
+            let collisions = runtime.block_on(client.get(simulation::collisions())).map_err(classify)?;
+            report.collisions = collisions
+                .into_iter()
+                .map(|c| Collision { collider: c.collider, victim: c.victim, kind: c.kind, lane: c.lane })
+                .collect();
+        }
+        Ok(report)
+    }
+
+    fn vehicles(&mut self) -> Result<Vec<VehicleState>, BackendError> {
+        let runtime = &self.runtime;
+        let client = self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        let mut ids = runtime.block_on(client.get(vehicle::id_list())).map_err(classify)?;
+        ids.sort();
+        if ids.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mut batch = Batch::new();
+        let slots: Vec<_> = ids
+            .iter()
+            .map(|id| VEHICLE_VARS.map(|var| batch.get(crate::traci::domain::Get::<Value>::new(Domain::VEHICLE, var, id, None))))
+            .collect();
+        let replies = runtime.block_on(client.execute(batch)).map_err(lost)?;
+        ids.into_iter()
+            .zip(slots)
+            .map(|(id, slots)| {
+                let values: Vec<VarResult> = VEHICLE_VARS
+                    .iter()
+                    .zip(&slots)
+                    .map(|(var, slot)| Ok((*var, Ok(replies.take(slot).map_err(classify)?))))
+                    .collect::<Result<_, BackendError>>()?;
+                vehicle_state(id, &values)
+            })
+            .collect()
+    }
+
+    fn close(&mut self) -> Result<(), BackendError> {
+        self.watched = None;
+        match self.client.take() {
+            Some(client) => self.runtime.block_on(client.close()).map_err(classify),
+            None => Ok(()),
+        }
+    }
+}
+
+fn ids(value: &Value) -> Vec<String> {
+    match value {
+        Value::StringList(ids) => ids.clone(),
+        _ => Vec::new(),
+    }
+}
+
+fn read_events(values: &[VarResult], report: &mut StepReport) {
+    for (var, value) in values {
+        let Ok(value) = value else { continue };
+        match *var {
+            VAR_TIME => report.time = if let Value::Double(t) = value { *t } else { report.time },
+            VAR_DEPARTED_VEHICLES_IDS => report.departed = ids(value),
+            VAR_ARRIVED_VEHICLES_IDS => report.arrived = ids(value),
+            VAR_COLLIDING_VEHICLES_IDS => report.colliding = ids(value),
+            VAR_TELEPORT_STARTING_VEHICLES_IDS => report.teleporting = ids(value),
+            _ => {}
+        }
+    }
+}
+
+/// A vehicle's state from its [`VEHICLE_VARS`] results.
+fn vehicle_state(id: String, values: &[VarResult]) -> Result<VehicleState, BackendError> {
+    let bad = |what: &str| BackendError::Lost(format!("TraCI: vehicle {id:?}: {what}"));
+    let mut v = VehicleState {
+        id: id.clone(),
+        x: 0.0,
+        y: 0.0,
+        speed: 0.0,
+        angle: 0.0,
+        lane: String::new(),
+        lane_index: 0,
+        lane_position: 0.0,
+        length: 0.0,
+    };
+    for (var, value) in values {
+        let value = value.as_ref().map_err(|e| bad(e))?;
+        match (*var, value) {
+            (VAR_POSITION, Value::Position2D(x, y)) => (v.x, v.y) = (*x, *y),
+            (VAR_SPEED, Value::Double(s)) => v.speed = *s,
+            (VAR_ANGLE, Value::Double(a)) => v.angle = *a,
+            (VAR_LANE_ID, Value::String(l)) => v.lane = l.clone(),
+            (VAR_LANE_INDEX, Value::Int(i)) => v.lane_index = *i,
+            (VAR_LANEPOSITION, Value::Double(p)) => v.lane_position = *p,
+            (VAR_LENGTH, Value::Double(l)) => v.length = *l,
+            (var, value) => return Err(bad(&format!("variable 0x{var:02x} came as {value:?}"))),
+        }
+    }
+    Ok(v)
+}

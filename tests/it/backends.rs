@@ -1,0 +1,100 @@
+//! The two backends: the same SUMO arguments and seed give the same trajectories, value for
+//! value, with and without an ego under TraCI control; libsumo holds one simulation per process.
+
+use std::path::Path;
+use std::process::Command as Process;
+
+use cosim::backend::libsumo::LibsumoBackend;
+use cosim::backend::{Backend, BackendError, BackendKind, Control};
+use cosim::sumo::SumoArgs;
+
+use crate::support::{load, root};
+
+fn trace(net: &str, backend: &str, ego: Option<&[&str]>, out: &Path) -> String {
+    let mut cmd = Process::new(assert_cmd::cargo::cargo_bin("cosim"));
+    cmd.args(["-q", "trace", "--seed", "11", "--steps", "1000", "--backend", backend, "--sumocfg"])
+        .arg(root().join(format!("sumo_nets/{net}.sumocfg")))
+        .arg("--out")
+        .arg(out);
+    if let Some(route) = ego {
+        cmd.arg("--ego-route").arg(route.join(",")).args(["--ego-depart-pos", "100"]);
+    }
+    let output = cmd.output().unwrap();
+    assert!(output.status.success(), "{net}/{backend}: {}", String::from_utf8_lossy(&output.stderr));
+    std::fs::read_to_string(out).unwrap()
+}
+
+#[test]
+fn both_backends_write_the_same_trace() {
+    let dir = tempfile::tempdir().unwrap();
+    let intersection: &[&str] = &["south_in", "west_out"];
+    let roundabout: &[&str] = &["south_in", "ring_south_east", "ring_east_north", "north_out"];
+    for (net, route) in [("intersection", intersection), ("roundabout", roundabout)] {
+        for ego in [None, Some(route)] {
+            let case = format!("{net}{}", if ego.is_some() { " with an ego" } else { "" });
+            let traci = trace(net, "traci", ego, &dir.path().join("traci.csv"));
+            let libsumo = trace(net, "libsumo", ego, &dir.path().join("libsumo.csv"));
+            let rows = traci.lines().count();
+            assert!(rows > 5000, "{case}: only {rows} rows");
+            let ego_rows = traci.lines().filter(|l| l.contains(",ego,")).count();
+            assert_eq!(ego_rows > 100, ego.is_some(), "{case}: {ego_rows} ego rows");
+            if let Some(i) = traci.lines().zip(libsumo.lines()).position(|(a, b)| a != b) {
+                panic!("{case}: first difference at line {}:\n traci   {}\n libsumo {}", i + 1,
+                    traci.lines().nth(i).unwrap(), libsumo.lines().nth(i).unwrap());
+            }
+            assert_eq!(rows, libsumo.lines().count(), "{case}");
+        }
+    }
+}
+
+#[test]
+fn a_second_libsumo_in_one_process_is_refused() {
+    let mut first = LibsumoBackend::new().expect("the first libsumo simulation");
+    let err = LibsumoBackend::new().err().expect("a second one is refused");
+    assert!(matches!(&err, BackendError::Unavailable(m) if m.contains("one simulation per process")), "{err}");
+    // The first is untouched by the refusal and runs.
+    first.load(&SumoArgs::for_scenario(&load("intersection"), 1).unwrap()).unwrap();
+    assert!((first.step(5.0).unwrap().time - 5.0).abs() < 1e-9);
+    drop(first);
+    // Once the first is gone, a new one may start.
+    assert!(LibsumoBackend::new().is_ok());
+}
+
+/// The same scripted episode on each backend: the watched ego's surroundings and the events.
+#[test]
+fn both_backends_report_the_same_steps() {
+    let args = SumoArgs::for_scenario(&load("intersection"), 3).unwrap();
+    let reports: Vec<_> = [BackendKind::Traci, BackendKind::Libsumo]
+        .into_iter()
+        .map(|kind| {
+            let mut backend = kind.open().unwrap();
+            backend.load(&args).unwrap();
+            backend.step(30.0).unwrap();
+            backend
+                .apply(&[Control::AddVehicle {
+                    id: "ego".into(),
+                    route: vec!["south_in".into(), "west_out".into()],
+                    vtype: "ego".into(),
+                    depart_lane: "best".into(),
+                    depart_pos: 140.0,
+                    depart_speed: 9.0,
+                }])
+                .unwrap();
+            backend.step(30.1).unwrap();
+            backend.watch("ego", 180.0).unwrap();
+            backend.apply(&[Control::SetSpeedMode { id: "ego".into(), mode: 32 }]).unwrap();
+            let mut steps = Vec::new();
+            for k in 1..=12 {
+                backend.apply(&[Control::SetSpeed { id: "ego".into(), speed: [0.0, 9.0][k % 2] }]).unwrap();
+                steps.push(backend.step(30.1 + k as f64).unwrap());
+            }
+            backend.close().unwrap();
+            steps
+        })
+        .collect();
+    assert_eq!(reports[0], reports[1]);
+    let first = &reports[0][0];
+    assert_eq!(first.watched.first().map(|v| v.id.as_str()), Some("ego"), "the watched vehicle comes first");
+    assert!(first.watched.len() > 2, "traffic around the ego: {:?}", first.watched);
+    assert!(reports[0].iter().any(|r| !r.departed.is_empty()), "vehicles depart during the episode");
+}
