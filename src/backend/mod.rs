@@ -3,14 +3,18 @@
 //! TraCI client) and [`libsumo::LibsumoBackend`] (SUMO in this process, through SUMO's
 //! libsumo Python module hosted by [`python`]).
 
+use serde::{Deserialize, Serialize};
+
 use crate::sumo::SumoArgs;
 
 pub mod libsumo;
 pub mod python;
 pub mod traci;
+pub mod vector;
+pub mod worker;
 
 /// A vehicle as the backends report it. Positions are SUMO's: the front bumper's centre.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VehicleState {
     pub id: String,
     pub x: f64,
@@ -26,7 +30,7 @@ pub struct VehicleState {
 }
 
 /// A collision between two vehicles, from SUMO's collision report.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Collision {
     pub collider: String,
     pub victim: String,
@@ -36,7 +40,7 @@ pub struct Collision {
 }
 
 /// What one advance of the simulation did.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct StepReport {
     /// Simulated seconds after the advance.
     pub time: f64,
@@ -54,7 +58,7 @@ pub struct StepReport {
 }
 
 /// A command to the simulation, applied before the next advance.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Control {
     /// Inserts a vehicle on a new route made of `route`'s edges (route id = vehicle id).
     AddVehicle { id: String, route: Vec<String>, vtype: String, depart_lane: String, depart_pos: f64, depart_speed: f64 },
@@ -65,7 +69,7 @@ pub enum Control {
     ChangeLane { id: String, lane: i8, duration: f64 },
 }
 
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error, Serialize, Deserialize)]
 pub enum BackendError {
     /// SUMO refused a command; the simulation goes on.
     #[error("{0}")]
@@ -101,7 +105,7 @@ pub trait Backend {
 }
 
 /// Which backend to use (`--backend`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BackendKind {
     /// SUMO in this process through libsumo: no socket, no second process.

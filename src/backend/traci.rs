@@ -76,14 +76,23 @@ impl Backend for TraciBackend {
     fn load(&mut self, args: &SumoArgs) -> Result<(), BackendError> {
         self.watched = None;
         self.pending = Batch::new();
-        let (runtime, options, program) = (&self.runtime, &self.options, &self.program);
-        let client = match self.client.as_mut() {
-            Some(client) => {
-                runtime.block_on(client.load(&args.to_args())).map_err(classify)?;
-                client
+        let runtime = &self.runtime;
+        // A SUMO that died (or a connection given up) is replaced by a new one.
+        if let Some(client) = self.client.as_mut() {
+            match runtime.block_on(client.load(&args.to_args())) {
+                Ok(()) => {}
+                Err(Error::Command(e)) => return Err(BackendError::Refused(e.to_string())),
+                Err(Error::Fatal(e)) => {
+                    tracing::warn!("SUMO is gone ({e}); starting a new one");
+                    self.client = None;
+                }
             }
-            None => self.client.insert(runtime.block_on(Client::launch(program, args, options)).map_err(lost)?),
-        };
+        }
+        if self.client.is_none() {
+            let launched = runtime.block_on(Client::launch(&self.program, args, &self.options)).map_err(lost)?;
+            self.client = Some(launched);
+        }
+        let client = self.client.as_mut().expect("loaded above");
         let events = Subscription::variables(Domain::SIMULATION, "", &EVENT_VARS);
         runtime.block_on(client.subscribe(&events)).map_err(classify)?;
         Ok(())

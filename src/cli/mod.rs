@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 pub mod check;
 pub mod trace;
+pub mod worker;
 
 #[derive(Debug, Parser)]
 #[command(name = "cosim", version, about = "SUMO co-simulation for the safety of deep RL at road junctions")]
@@ -24,6 +25,9 @@ pub enum Command {
     Check(check::Args),
     /// Record every vehicle's state at every step of a simulation (CSV), to compare clients.
     Trace(trace::Args),
+    /// A backend serving its parent over stdin/stdout (started by cosim itself).
+    #[command(hide = true)]
+    Worker(worker::Args),
 }
 
 impl Cli {
@@ -43,5 +47,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check(args) => check::run(args),
         Command::Trace(args) => trace::run(args),
+        Command::Worker(args) => worker::run(args),
     }
 }

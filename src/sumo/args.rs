@@ -28,7 +28,7 @@ pub const MANAGED_OPTIONS: &[&str] = &[
 ];
 
 /// Where SUMO takes its network and demand from.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Inputs {
     Files { net: PathBuf, routes: Vec<PathBuf>, additional: Vec<PathBuf> },
     /// A `.sumocfg` file (its own settings are overridden by cosim's).
@@ -36,7 +36,7 @@ pub enum Inputs {
 }
 
 /// A SUMO command line (without the program name).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SumoArgs {
     pub inputs: Inputs,
     pub step_length_s: f64,

@@ -98,3 +98,80 @@ fn both_backends_report_the_same_steps() {
     assert!(first.watched.len() > 2, "traffic around the ego: {:?}", first.watched);
     assert!(reports[0].iter().any(|r| !r.departed.is_empty()), "vehicles depart during the episode");
 }
+
+/// The direct children of this process whose command name is `name`.
+fn children_named(name: &str) -> Vec<u32> {
+    let mut pids = Vec::new();
+    for task in std::fs::read_dir("/proc/self/task").unwrap().flatten() {
+        let children = std::fs::read_to_string(task.path().join("children")).unwrap_or_default();
+        for pid in children.split_whitespace().filter_map(|p| p.parse::<u32>().ok()) {
+            let comm = std::fs::read_to_string(format!("/proc/{pid}/comm")).unwrap_or_default();
+            if comm.trim() == name {
+                pids.push(pid);
+            }
+        }
+    }
+    pids
+}
+
+fn kill(pid: u32) {
+    assert!(Process::new("kill").args(["-9", &pid.to_string()]).status().unwrap().success());
+    std::thread::sleep(std::time::Duration::from_millis(100));
+}
+
+fn alive(pid: u32) -> bool {
+    // A zombie is dead for our purpose: it runs nothing.
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| !s.contains(") Z "))
+}
+
+#[test]
+fn a_killed_member_is_lost_then_restarted_while_the_others_go_on() {
+    let program = assert_cmd::cargo::cargo_bin("cosim");
+    for (kind, process) in [(BackendKind::Libsumo, "cosim"), (BackendKind::Traci, "sumo")] {
+        let mut vec = cosim::backend::vector::VecBackend::new(kind, 2, &program);
+        let args: Vec<_> = (1..=2).map(|seed| SumoArgs::for_scenario(&load("roundabout"), seed).unwrap()).collect();
+        assert!(vec.load_all(&args).iter().all(Result::is_ok));
+        let step = |vec: &mut cosim::backend::vector::VecBackend, t: f64| vec.step_all(vec![(Vec::new(), t), (Vec::new(), t)]);
+        assert!(step(&mut vec, 5.0).iter().all(Result::is_ok));
+        let pids = children_named(process);
+        assert_eq!(pids.len(), 2, "{kind:?}: two {process} processes: {pids:?}");
+        kill(pids[0]);
+        let after = step(&mut vec, 6.0);
+        assert_eq!(after.iter().filter(|r| matches!(r, Err(e) if e.is_lost())).count(), 1, "{kind:?}: {after:?}");
+        assert_eq!(after.iter().filter(|r| r.is_ok()).count(), 1, "{kind:?}: the other member goes on");
+        // The next episode starts a new process in place of the dead one.
+        assert!(vec.load_all(&args).iter().all(Result::is_ok), "{kind:?}: restart");
+        assert!(step(&mut vec, 3.0).iter().all(|r| r.as_ref().is_ok_and(|r| (r.time - 3.0).abs() < 1e-9)));
+        let restarted = children_named(process);
+        assert_eq!(restarted.len(), 2, "{kind:?}: {restarted:?}");
+        drop(vec);
+        for pid in restarted {
+            assert!(!alive(pid), "{kind:?}: {process} {pid} outlived the vector");
+        }
+    }
+}
+
+#[test]
+fn a_killed_or_interrupted_cosim_leaves_no_sumo_behind() {
+    for signal in ["-9", "-INT"] {
+        let mut child = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+            .args(["-q", "trace", "--backend", "traci", "--steps", "100000000", "--out", "/dev/null", "--sumocfg"])
+            .arg(root().join("sumo_nets/intersection.sumocfg"))
+            .spawn()
+            .unwrap();
+        let sumo = (0..200)
+            .find_map(|_| {
+                std::thread::sleep(std::time::Duration::from_millis(25));
+                let children = std::fs::read_to_string(format!("/proc/{0}/task/{0}/children", child.id())).unwrap_or_default();
+                children.split_whitespace().next().and_then(|p| p.parse::<u32>().ok())
+            })
+            .expect("cosim trace starts SUMO");
+        assert!(Process::new("kill").args([signal, &child.id().to_string()]).status().unwrap().success());
+        child.wait().unwrap();
+        let gone = (0..100).any(|_| {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+            !alive(sumo)
+        });
+        assert!(gone, "SUMO {sumo} outlived cosim after kill {signal}");
+    }
+}
