@@ -43,7 +43,7 @@ impl VecBackend {
     where
         F: Fn(usize, Option<usize>) -> Result<Box<dyn Backend>, BackendError> + Send + Sync + 'static,
     {
-        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        let cores = crate::sumo::process::cpu_count();
         let make = std::sync::Arc::new(make);
         let members = (0..n)
             .map(|i| {

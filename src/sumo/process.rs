@@ -34,6 +34,13 @@ pub fn current_cpu() -> Option<usize> {
     usize::try_from(cpu).ok()
 }
 
+/// The machine's online CPUs (not limited by the calling thread's affinity).
+pub fn cpu_count() -> usize {
+    // SAFETY: sysconf has no preconditions.
+    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) };
+    usize::try_from(n).ok().filter(|n| *n > 0).unwrap_or(1)
+}
+
 /// Keeps the calling thread on `cpu` from now on (processes it spawns inherit this).
 pub fn pin_current_thread(cpu: usize) -> std::io::Result<()> {
     set_affinity(cpu)

@@ -175,3 +175,24 @@ fn a_killed_or_interrupted_cosim_leaves_no_sumo_behind() {
         assert!(gone, "SUMO {sumo} outlived cosim after kill {signal}");
     }
 }
+
+#[test]
+fn a_panic_in_the_driver_leaves_no_worker_or_sumo_behind() {
+    let program = assert_cmd::cargo::cargo_bin("cosim");
+    for (kind, process) in [(BackendKind::Libsumo, "cosim"), (BackendKind::Traci, "sumo")] {
+        let pids = std::sync::Mutex::new(Vec::new());
+        let outcome = std::panic::catch_unwind(|| {
+            let mut vec = cosim::backend::vector::VecBackend::new(kind, 2, &program);
+            let args: Vec<_> = (1..=2).map(|s| SumoArgs::for_scenario(&load("intersection"), s).unwrap()).collect();
+            assert!(vec.load_all(&args).iter().all(Result::is_ok));
+            *pids.lock().unwrap() = children_named(process);
+            panic!("the driver fails mid-episode");
+        });
+        assert!(outcome.is_err());
+        let pids = pids.into_inner().unwrap();
+        assert_eq!(pids.len(), 2, "{kind:?}: {pids:?}");
+        for pid in pids {
+            assert!(!alive(pid), "{kind:?}: {process} {pid} outlived the panic");
+        }
+    }
+}
