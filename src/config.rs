@@ -128,13 +128,11 @@ pub fn line_of_key(source: &str, dotted: &str) -> Option<usize> {
         let line = line.trim();
         if let Some(header) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
             current = header.trim().trim_matches(|c| c == '[' || c == ']').to_owned();
-        } else if current == table {
-            if let Some((k, _)) = line.split_once('=') {
-                if k.trim() == key {
+        } else if current == table
+            && let Some((k, _)) = line.split_once('=')
+                && k.trim() == key {
                     return Some(n + 1);
                 }
-            }
-        }
     }
     // A table that is wholly wrong (e.g. a missing file named in it) is reported at its header.
     source.lines().position(|l| l.trim() == format!("[{dotted}]")).map(|n| n + 1)

@@ -367,11 +367,10 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
         }
         _ => {}
     }
-    if let Some([lo, hi]) = r.normalize_from {
-        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+    if let Some([lo, hi]) = r.normalize_from
+        && !(lo.is_finite() && hi.is_finite() && lo < hi) {
             bad("reward.normalize_from", format!("[{lo}, {hi}] must be [low, high] with low < high"))?;
         }
-    }
 
     // [observation]
     let o = &s.observation;
@@ -399,11 +398,10 @@ fn vtype_ids<'a>(files: impl Iterator<Item = &'a PathBuf>) -> Result<BTreeSet<St
         xml::read_elements(
             file,
             |el| {
-                if el.name == "vType" || el.name == "vTypeDistribution" {
-                    if let Some(id) = el.attr("id") {
+                if (el.name == "vType" || el.name == "vTypeDistribution")
+                    && let Some(id) = el.attr("id") {
                         ids.insert(id.to_owned());
                     }
-                }
             }
         )?;
     }

@@ -77,11 +77,10 @@ impl Net {
                     (None, Ok(_)) => {}
                 },
                 "connection" => {
-                    if let (Some(from), Some(to)) = (el.attr("from"), el.attr("to")) {
-                        if !from.starts_with(':') {
+                    if let (Some(from), Some(to)) = (el.attr("from"), el.attr("to"))
+                        && !from.starts_with(':') {
                             connections.insert((from.to_owned(), to.to_owned()));
                         }
-                    }
                 }
                 _ => {}
             },

@@ -239,9 +239,7 @@ macro_rules! getters {
         $(
             $(#[$doc])*
             pub fn $name($($id: &str,)? $($p: $pt),*) -> $crate::traci::domain::Get<$ret> {
-                #[allow(unused_mut)]
-                let mut params: Vec<$crate::traci::codec::Value> = Vec::new();
-                $( params.push($crate::traci::domain::ToValue::to_value(&$p)); )*
+                let params: Vec<$crate::traci::codec::Value> = vec![$( $crate::traci::domain::ToValue::to_value(&$p) ),*];
                 let param = if params.is_empty() { None } else { Some($crate::traci::domain::args_value(params)) };
                 $crate::traci::domain::Get::new($domain, $var, $crate::getters!(@id $($id)?), param)
             }
@@ -258,6 +256,7 @@ macro_rules! setters {
     ($domain:expr; $( $(#[$doc:meta])* $name:ident ( $($id:ident)? $(, $p:ident : $pt:ty)+ ) = $var:ident; )*) => {
         $(
             $(#[$doc])*
+            #[allow(clippy::too_many_arguments)] // as many as SUMO's command has
             pub fn $name($($id: &str,)? $($p: $pt),+) -> $crate::traci::domain::Set {
                 let params = vec![$( $crate::traci::domain::ToValue::to_value(&$p) ),+];
                 $crate::traci::domain::Set::new($domain, $var, $crate::getters!(@id $($id)?), $crate::traci::domain::args_value(params))
