@@ -14,21 +14,13 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
 use super::python::{PythonError, with_python};
-use super::traci::VEHICLE_VARS;
-use super::{Backend, BackendError, Collision, Control, StepReport, VehicleState};
+use super::{Backend, BackendError, Collision, Control, EVENT_VARS, StepReport, VEHICLE_VARS, VehicleState};
 use crate::sumo::SumoArgs;
 use crate::traci::constants::*;
 
 /// Whether this process holds a libsumo simulation (libsumo allows one).
 static IN_USE: AtomicBool = AtomicBool::new(false);
 
-const EVENT_VARS: [u8; 5] = [
-    VAR_TIME,
-    VAR_DEPARTED_VEHICLES_IDS,
-    VAR_ARRIVED_VEHICLES_IDS,
-    VAR_COLLIDING_VEHICLES_IDS,
-    VAR_TELEPORT_STARTING_VEHICLES_IDS,
-];
 
 pub struct LibsumoBackend {
     started: bool,
@@ -38,9 +30,9 @@ pub struct LibsumoBackend {
 
 fn failed(e: PythonError) -> BackendError {
     match e {
-        // libsumo raises TraCIException for a refused command; anything else means the
-        // simulation (or the interpreter) cannot be trusted any more.
-        PythonError::Call(message) if message.starts_with("TraCIException") || !message.contains("FatalTraCIError") => {
+        // libsumo raises TraCIException for a refused command; anything else (FatalTraCIError,
+        // or an error of the hosting code) means the simulation cannot be trusted any more.
+        PythonError::Call(message) if message.starts_with("TraCIException") => {
             BackendError::Refused(format!("libsumo: {message}"))
         }
         PythonError::Call(message) => BackendError::Lost(format!("libsumo: {message}")),

@@ -6,12 +6,25 @@
 use serde::{Deserialize, Serialize};
 
 use crate::sumo::SumoArgs;
+use crate::traci::constants::*;
 
 pub mod libsumo;
 pub mod python;
 pub mod traci;
 pub mod vector;
 pub mod worker;
+
+/// What both backends subscribe to, so that they do the same work in SUMO: the variables of
+/// every reported vehicle, and the step's events.
+pub(crate) const VEHICLE_VARS: [u8; 7] =
+    [VAR_POSITION, VAR_SPEED, VAR_ANGLE, VAR_LANE_ID, VAR_LANE_INDEX, VAR_LANEPOSITION, VAR_LENGTH];
+pub(crate) const EVENT_VARS: [u8; 5] = [
+    VAR_TIME,
+    VAR_DEPARTED_VEHICLES_IDS,
+    VAR_ARRIVED_VEHICLES_IDS,
+    VAR_COLLIDING_VEHICLES_IDS,
+    VAR_TELEPORT_STARTING_VEHICLES_IDS,
+];
 
 /// A vehicle as the backends report it. Positions are SUMO's: the front bumper's centre.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -56,8 +56,10 @@ pub fn with_python<R>(f: impl FnOnce(Python<'_>) -> PyResult<R>) -> Result<R, Py
     Python::attach(|py| f(py).map_err(|e| PythonError::Call(describe(py, e))))
 }
 
+/// `TypeName: message` of a Python exception.
 fn describe(py: Python<'_>, e: PyErr) -> String {
-    e.value(py).to_string()
+    let name = e.get_type(py).name().map(|n| n.to_string()).unwrap_or_else(|_| "Exception".into());
+    format!("{name}: {}", e.value(py))
 }
 
 fn initialize() -> Result<(), PythonError> {

@@ -9,24 +9,13 @@
 
 use std::path::PathBuf;
 
-use super::{Backend, BackendError, Collision, Control, StepReport, VehicleState};
+use super::{Backend, BackendError, Collision, Control, EVENT_VARS, StepReport, VEHICLE_VARS, VehicleState};
 use crate::sumo::{SumoArgs, binary};
 use crate::traci::codec::{SubscriptionResult, Value, VarResult};
 use crate::traci::constants::*;
 use crate::traci::domain::{Domain, Subscription, route, simulation, vehicle};
 use crate::traci::{Batch, Client, ConnectOptions, Error};
 
-/// The variables reported of every vehicle, in this order.
-pub(crate) const VEHICLE_VARS: [u8; 7] =
-    [VAR_POSITION, VAR_SPEED, VAR_ANGLE, VAR_LANE_ID, VAR_LANE_INDEX, VAR_LANEPOSITION, VAR_LENGTH];
-/// The step's events, in this order.
-const EVENT_VARS: [u8; 5] = [
-    VAR_TIME,
-    VAR_DEPARTED_VEHICLES_IDS,
-    VAR_ARRIVED_VEHICLES_IDS,
-    VAR_COLLIDING_VEHICLES_IDS,
-    VAR_TELEPORT_STARTING_VEHICLES_IDS,
-];
 
 pub struct TraciBackend {
     runtime: tokio::runtime::Runtime,

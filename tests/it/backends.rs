@@ -196,3 +196,15 @@ fn a_panic_in_the_driver_leaves_no_worker_or_sumo_behind() {
         }
     }
 }
+
+#[test]
+fn a_refused_control_is_reported_and_the_simulation_goes_on() {
+    for kind in [BackendKind::Traci, BackendKind::Libsumo] {
+        let mut backend = kind.open().unwrap();
+        backend.load(&SumoArgs::for_scenario(&load("roundabout"), 1).unwrap()).unwrap();
+        backend.apply(&[Control::SetSpeed { id: "nobody".into(), speed: 3.0 }]).unwrap();
+        let err = backend.step(1.0).unwrap_err();
+        assert!(matches!(&err, BackendError::Refused(m) if m.contains("nobody")), "{kind:?}: {err}");
+        assert!((backend.step(2.0).unwrap().time - 2.0).abs() < 1e-9, "{kind:?}: the simulation goes on");
+    }
+}
