@@ -10,13 +10,15 @@
 //! - [`sumo`]: SUMO's programs, the one builder of SUMO command lines ([`sumo::SumoArgs`]),
 //!   network and demand files, headless runs.
 //! - [`traci`]: the native async TraCI client (codec, connection, client, domain tables).
-//! - [`backend`]: the simulation backends (today the embedded Python that hosts libsumo).
+//! - [`backend`]: trait `Backend` over TraCI and libsumo, worker processes, vectors of
+//!   simulations.
 //! - [`atomic_file`]: output files written whole or not at all.
 //!
 //! # Data flow
 //!
 //! `scenarios/X.toml` + `--set` → [`config`] → [`scenario::Scenario`] → [`sumo::SumoArgs`] →
-//! SUMO (headless today; through a backend to the environment and the agents as they land).
+//! [`backend::Backend`] (TraCI | libsumo, in-process or in a worker) → the environment and the
+//! agents as they land.
 
 pub mod atomic_file;
 pub mod backend;
