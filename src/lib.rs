@@ -24,6 +24,7 @@ pub mod atomic_file;
 pub mod backend;
 pub mod cli;
 pub mod config;
+pub mod env;
 pub mod scenario;
 pub mod sumo;
 pub mod traci;

@@ -188,12 +188,17 @@ impl Backend for LibsumoBackend {
                         lane_index: get("getLaneIndex")?.extract()?,
                         lane_position: get("getLanePosition")?.extract()?,
                         length: get("getLength")?.extract()?,
+                        distance: get("getDistance")?.extract()?,
                         id,
                     })
                 })
                 .collect()
         })
         .map_err(failed)
+    }
+
+    fn vehicle_parameter(&mut self, id: &str, key: &str) -> Result<String, BackendError> {
+        with_python(|py| libsumo(py)?.getattr("vehicle")?.call_method1("getParameter", (id, key))?.extract()).map_err(failed)
     }
 
     fn close(&mut self) -> Result<(), BackendError> {
@@ -247,6 +252,7 @@ fn state_from_results(id: String, values: &Bound<'_, PyDict>) -> PyResult<Vehicl
         lane_index: get(VAR_LANE_INDEX)?.extract()?,
         lane_position: get(VAR_LANEPOSITION)?.extract()?,
         length: get(VAR_LENGTH)?.extract()?,
+        distance: get(VAR_DISTANCE)?.extract()?,
         id,
     })
 }

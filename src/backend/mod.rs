@@ -16,8 +16,8 @@ pub mod worker;
 
 /// What both backends subscribe to, so that they do the same work in SUMO: the variables of
 /// every reported vehicle, and the step's events.
-pub(crate) const VEHICLE_VARS: [u8; 7] =
-    [VAR_POSITION, VAR_SPEED, VAR_ANGLE, VAR_LANE_ID, VAR_LANE_INDEX, VAR_LANEPOSITION, VAR_LENGTH];
+pub(crate) const VEHICLE_VARS: [u8; 8] =
+    [VAR_POSITION, VAR_SPEED, VAR_ANGLE, VAR_LANE_ID, VAR_LANE_INDEX, VAR_LANEPOSITION, VAR_LENGTH, VAR_DISTANCE];
 pub(crate) const EVENT_VARS: [u8; 5] = [
     VAR_TIME,
     VAR_DEPARTED_VEHICLES_IDS,
@@ -40,6 +40,8 @@ pub struct VehicleState {
     /// Metres from the start of its lane.
     pub lane_position: f64,
     pub length: f64,
+    /// Metres driven since departure.
+    pub distance: f64,
 }
 
 /// A collision between two vehicles, from SUMO's collision report.
@@ -113,6 +115,8 @@ pub trait Backend {
     fn step(&mut self, target_time: f64) -> Result<StepReport, BackendError>;
     /// Every vehicle in the network now, sorted by id.
     fn vehicles(&mut self) -> Result<Vec<VehicleState>, BackendError>;
+    /// A vehicle's generic parameter (e.g. its SSM device's `device.ssm.minTTC`).
+    fn vehicle_parameter(&mut self, vehicle: &str, key: &str) -> Result<String, BackendError>;
     /// Ends the simulation.
     fn close(&mut self) -> Result<(), BackendError>;
 }

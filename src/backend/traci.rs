@@ -198,6 +198,12 @@ impl Backend for TraciBackend {
             .collect()
     }
 
+    fn vehicle_parameter(&mut self, id: &str, key: &str) -> Result<String, BackendError> {
+        let runtime = &self.runtime;
+        let client = self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        runtime.block_on(client.get(vehicle::parameter(id, key))).map_err(classify)
+    }
+
     fn close(&mut self) -> Result<(), BackendError> {
         self.watched = None;
         match self.client.take() {
@@ -241,6 +247,7 @@ fn vehicle_state(id: String, values: &[VarResult]) -> Result<VehicleState, Backe
         lane_index: 0,
         lane_position: 0.0,
         length: 0.0,
+        distance: 0.0,
     };
     for (var, value) in values {
         let value = value.as_ref().map_err(|e| bad(e))?;
@@ -252,6 +259,7 @@ fn vehicle_state(id: String, values: &[VarResult]) -> Result<VehicleState, Backe
             (VAR_LANE_INDEX, Value::Int(i)) => v.lane_index = *i,
             (VAR_LANEPOSITION, Value::Double(p)) => v.lane_position = *p,
             (VAR_LENGTH, Value::Double(l)) => v.length = *l,
+            (VAR_DISTANCE, Value::Double(d)) => v.distance = *d,
             (var, value) => return Err(bad(&format!("variable 0x{var:02x} came as {value:?}"))),
         }
     }

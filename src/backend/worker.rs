@@ -24,6 +24,7 @@ pub enum Request {
     /// The controls of a decision, then its advance.
     Step { controls: Vec<Control>, target_time: f64 },
     Vehicles,
+    VehicleParameter { vehicle: String, key: String },
     Close,
 }
 
@@ -33,6 +34,7 @@ pub enum Response {
     Done,
     Step(StepReport),
     Vehicles(Vec<VehicleState>),
+    Text(String),
     Failed(BackendError),
 }
 
@@ -47,6 +49,9 @@ pub fn serve(backend: &mut dyn Backend, request: Request) -> Response {
             Err(e) => Response::Failed(e),
         },
         Request::Vehicles => backend.vehicles().map_or_else(Response::Failed, Response::Vehicles),
+        Request::VehicleParameter { vehicle, key } => {
+            backend.vehicle_parameter(&vehicle, &key).map_or_else(Response::Failed, Response::Text)
+        }
         Request::Close => done(backend.close()),
     }
 }
@@ -228,6 +233,13 @@ impl Backend for WorkerBackend {
         match self.call(&Request::Vehicles)? {
             Response::Vehicles(vehicles) => Ok(vehicles),
             other => Err(BackendError::Lost(format!("the worker answered {other:?} to a vehicle list"))),
+        }
+    }
+
+    fn vehicle_parameter(&mut self, vehicle: &str, key: &str) -> Result<String, BackendError> {
+        match self.call(&Request::VehicleParameter { vehicle: vehicle.to_owned(), key: key.to_owned() })? {
+            Response::Text(text) => Ok(text),
+            other => Err(BackendError::Lost(format!("the worker answered {other:?} to a parameter"))),
         }
     }
 

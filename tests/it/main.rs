@@ -4,6 +4,7 @@
 mod backends;
 mod cli;
 mod config;
+mod env;
 mod nets;
 mod scenarios;
 mod support;

@@ -1,0 +1,383 @@
+//! [`JunctionEnv`]: one ego vehicle at a junction full of SUMO traffic, in the gymnasium
+//! shape — `reset(seed) -> (obs, info)`, `step(action) -> Step { obs, reward, terminated,
+//! truncated, info }` — on either backend, for any scenario file.
+//!
+//! An episode: load the simulation with the episode's SUMO seed, let the traffic run for the
+//! warm-up, insert the ego at its start (its own vType, an SSM device), wait until it has
+//! really departed, then one decision per decision period until collision, success or the
+//! time limit (counted from the ego's departure).
+
+pub mod action;
+pub mod observation;
+pub mod outcome;
+pub mod reward;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::backend::{Backend, BackendError, Control, StepReport, VehicleState};
+use crate::scenario::{Action, LoadedScenario};
+use crate::sumo::SumoArgs;
+use action::{Driver, EGO, edge_of};
+use observation::{Observation, observe};
+use outcome::Outcome;
+use reward::{Decision, RewardTerms, reward};
+
+/// The ego's speed mode: acceleration and deceleration limits kept, safe speed and right of
+/// way dropped (bits 1, 2 and 5): nothing in SUMO stops it from driving into a conflict.
+pub const EGO_SPEED_MODE: i32 = 0b10_0110;
+/// The ego's lane-change mode: strategic changes to follow its route unless they conflict
+/// with a commanded change; commanded changes executed without regard to others.
+pub const EGO_LANE_CHANGE_MODE: i32 = 0b01;
+/// How long the ego may wait for its start to be free before reset gives up, seconds.
+pub const MAX_INSERTION_WAIT_S: f64 = 60.0;
+
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    #[error(transparent)]
+    Backend(#[from] BackendError),
+    #[error("action {index} is out of range: this scenario has {count} actions ({names})")]
+    BadAction { index: usize, count: usize, names: String },
+    #[error("step() before reset(), or after the episode ended: call reset()")]
+    NotRunning,
+    #[error(
+        "the ego could not be inserted at {pos:.1} m on {edge:?} within {MAX_INSERTION_WAIT_S} s of \
+         simulated time (its start stayed occupied); lower traffic.density or move ego.start_distance_m"
+    )]
+    EgoNotInserted { edge: String, pos: f64 },
+}
+
+/// What `reset` reports beside the first observation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResetInfo {
+    pub seed: u64,
+    pub sumo_seed: u64,
+    /// Simulated time of the ego's departure.
+    pub departure_s: f64,
+}
+
+/// What one decision reports beside the observation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepInfo {
+    pub action: Action,
+    pub terms: RewardTerms,
+    pub time_s: f64,
+    /// Set in the last step of an episode.
+    pub outcome: Option<Outcome>,
+    /// The ego's collision partner and SUMO's kind of collision.
+    pub collision: Option<(String, String)>,
+    pub ego_speed_mps: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    pub obs: Observation,
+    pub reward: f64,
+    /// Collision or success: the episode ended by itself (no bootstrap).
+    pub terminated: bool,
+    /// The time limit (or a lost simulation) cut the episode short (bootstrap).
+    pub truncated: bool,
+    pub info: StepInfo,
+}
+
+/// Per-episode figures, for the episodes table.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EpisodeSummary {
+    pub steps: u32,
+    pub sim_time_s: f64,
+    pub reward: f64,
+    pub outcome: Option<Outcome>,
+    pub collision_with: Option<String>,
+    pub mean_speed_mps: f64,
+    pub distance_m: f64,
+    /// SUMO's SSM device on the ego; `None` where no conflict defined the measure.
+    pub min_ttc_s: Option<f64>,
+    pub min_pet_s: Option<f64>,
+    pub max_drac_mps2: Option<f64>,
+}
+
+struct Episode {
+    driver: Driver,
+    departure_s: f64,
+    now_s: f64,
+    ego: VehicleState,
+    obs: Observation,
+    blocked: bool,
+    summary: EpisodeSummary,
+    speed_sum: f64,
+}
+
+pub struct JunctionEnv {
+    scenario: LoadedScenario,
+    backend: Box<dyn Backend>,
+    rng: ChaCha8Rng,
+    episode: Option<Episode>,
+}
+
+/// The SUMO seed of an episode, from the run's seed: portable (ChaCha8), so the same seed
+/// gives the same traffic on every machine and backend.
+pub fn sumo_seed(seed: u64) -> u64 {
+    use rand::RngExt;
+    ChaCha8Rng::seed_from_u64(seed).random_range(0..i32::MAX as u64)
+}
+
+impl JunctionEnv {
+    pub fn new(scenario: LoadedScenario, backend: Box<dyn Backend>) -> JunctionEnv {
+        JunctionEnv { scenario, backend, rng: ChaCha8Rng::seed_from_u64(0), episode: None }
+    }
+
+    pub fn scenario(&self) -> &LoadedScenario {
+        &self.scenario
+    }
+
+    /// The SUMO command line of an episode: the scenario's, with an SSM device on the ego.
+    pub fn sumo_args(&self, sumo_seed: u64) -> Result<SumoArgs, EnvError> {
+        let args = SumoArgs::for_scenario(&self.scenario, sumo_seed)
+            .map_err(|e| EnvError::Backend(BackendError::Unavailable(e.to_string())))?;
+        Ok(args.with([
+            "--device.ssm.explicit",
+            EGO,
+            "--device.ssm.measures",
+            "TTC DRAC PET",
+            "--device.ssm.file",
+            "/dev/null",
+        ]))
+    }
+
+    /// Starts an episode: the traffic of `seed`, the ego at its start, the first observation.
+    pub fn reset(&mut self, seed: u64) -> Result<(Observation, ResetInfo), EnvError> {
+        self.episode = None;
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        let s = &self.scenario.scenario;
+        let sumo_seed = sumo_seed(seed);
+        let args = self.sumo_args(sumo_seed)?;
+        self.backend.load(&args)?;
+        let step = s.sumo.step_length_s;
+        let mut now = self.backend.step(s.traffic.warmup_s)?.time;
+        self.backend.apply(&[Control::AddVehicle {
+            id: EGO.into(),
+            route: s.ego.route.clone(),
+            vtype: s.ego.vtype.clone(),
+            depart_lane: "first".into(),
+            depart_pos: self.scenario.start_lane_pos_m,
+            depart_speed: s.ego.start_speed_mps,
+        }])?;
+        let deadline = now + MAX_INSERTION_WAIT_S;
+        let departure_s = loop {
+            let report = self.backend.step(now + step)?;
+            now = report.time;
+            if report.departed.iter().any(|id| id == EGO) {
+                break now;
+            }
+            if now >= deadline {
+                return Err(EnvError::EgoNotInserted { edge: s.ego.route[0].clone(), pos: self.scenario.start_lane_pos_m });
+            }
+        };
+        let driver = Driver::new(&s.actions, s.ego.start_speed_mps);
+        self.backend.apply(&[
+            Control::SetSpeedMode { id: EGO.into(), mode: EGO_SPEED_MODE },
+            Control::SetLaneChangeMode { id: EGO.into(), mode: EGO_LANE_CHANGE_MODE },
+            Control::SetSpeed { id: EGO.into(), speed: driver.target_speed() },
+        ])?;
+        self.backend.watch(EGO, s.observation.perception_radius_m)?;
+        // One SUMO step so that the first observation comes from the watch.
+        let report = self.backend.step(now + step)?;
+        let ego = report.watched.first().filter(|v| v.id == EGO).cloned().ok_or_else(|| {
+            EnvError::Backend(BackendError::Lost("the ego vanished right after its departure".into()))
+        })?;
+        let obs = observe(&s.observation, &ego, &report.watched, &mut self.rng);
+        self.episode = Some(Episode {
+            driver,
+            departure_s,
+            now_s: report.time,
+            ego,
+            obs: obs.clone(),
+            blocked: false,
+            summary: EpisodeSummary::default(),
+            speed_sum: 0.0,
+        });
+        Ok((obs, ResetInfo { seed, sumo_seed, departure_s }))
+    }
+
+    /// One decision: the action held for the decision period.
+    pub fn step(&mut self, action_index: usize) -> Result<Step, EnvError> {
+        let s = &self.scenario.scenario;
+        let episode = self.episode.as_mut().ok_or(EnvError::NotRunning)?;
+        let action = episode.driver.action(action_index).ok_or_else(|| EnvError::BadAction {
+            index: action_index,
+            count: s.actions.set.len(),
+            names: s.actions.set.iter().map(|a| format!("{a:?}")).collect::<Vec<_>>().join(", "),
+        })?;
+        let period = s.episode.decision_period_s;
+        let controls = episode.driver.act(action, &episode.ego, &self.scenario.net, period);
+        let lane_change = matches!(controls.first(), Some(Control::ChangeLane { .. }));
+        let target = episode.now_s + period;
+        let report = match self.backend.apply(&controls).and_then(|()| self.backend.step(target)) {
+            Ok(report) => report,
+            Err(e) if e.is_lost() => return Ok(self.end_lost(action, e)),
+            Err(e) => return Err(e.into()),
+        };
+        let episode = self.episode.as_mut().expect("checked above");
+        episode.now_s = report.time;
+        let crashed = report.colliding.iter().any(|id| id == EGO);
+        let ego_now = report.watched.first().filter(|v| v.id == EGO).cloned();
+        let arrived_out = report.arrived.iter().any(|id| id == EGO);
+        if let Some(ego) = &ego_now {
+            episode.ego = ego.clone();
+        }
+        let ego = &episode.ego;
+        let at_goal = arrived_out
+            || (edge_of(&ego.lane) == s.ego.goal_edge && ego.lane_position >= s.ego.goal_distance_m);
+        episode.blocked |= obstructed(&report, &episode.ego, &s.ego.route);
+        let elapsed = report.time - episode.departure_s;
+        let out_of_time = elapsed >= s.episode.time_limit_s - 1e-6;
+
+        let terms = reward(
+            &s.reward,
+            &Decision {
+                crashed,
+                arrived: at_goal,
+                lane_change,
+                speed_mps: ego.speed,
+                target_index: episode.driver.target_index(),
+                top_index: episode.driver.top_index(),
+            },
+        );
+        let outcome = if crashed {
+            Some(Outcome::Collision)
+        } else if at_goal {
+            Some(Outcome::Success)
+        } else if out_of_time || ego_now.is_none() {
+            Some(if episode.blocked { Outcome::Blocked } else { Outcome::Frozen })
+        } else {
+            None
+        };
+        let collision = crashed.then(|| {
+            report
+                .collisions
+                .iter()
+                .find(|c| c.collider == EGO || c.victim == EGO)
+                .map(|c| (if c.collider == EGO { c.victim.clone() } else { c.collider.clone() }, c.kind.clone()))
+                .unwrap_or_else(|| {
+                    let partner = report.colliding.iter().find(|id| *id != EGO).cloned().unwrap_or_default();
+                    (partner, "collision".into())
+                })
+        });
+        let obs = match &ego_now {
+            Some(ego) => observe(&s.observation, ego, &report.watched, &mut self.rng),
+            None => episode.obs.clone(),
+        };
+        episode.obs = obs.clone();
+        let sum = &mut episode.summary;
+        sum.steps += 1;
+        sum.reward += terms.total;
+        episode.speed_sum += ego.speed;
+        sum.mean_speed_mps = episode.speed_sum / sum.steps as f64;
+        sum.distance_m = ego.distance;
+        sum.sim_time_s = elapsed;
+        let info = StepInfo {
+            action,
+            terms,
+            time_s: report.time,
+            outcome,
+            collision: collision.clone(),
+            ego_speed_mps: ego.speed,
+        };
+        let step = Step {
+            obs,
+            reward: terms.total,
+            terminated: matches!(outcome, Some(Outcome::Collision | Outcome::Success)),
+            truncated: matches!(outcome, Some(Outcome::Frozen | Outcome::Blocked)),
+            info,
+        };
+        if let Some(outcome) = outcome {
+            let ego_present = ego_now.is_some();
+            let episode = self.episode.as_mut().expect("running");
+            episode.summary.outcome = Some(outcome);
+            episode.summary.collision_with = collision.map(|c| c.0);
+            if ego_present {
+                self.read_ssm();
+            }
+        }
+        Ok(step)
+    }
+
+    /// The summary of the current (or just ended) episode.
+    pub fn summary(&self) -> Option<&EpisodeSummary> {
+        self.episode.as_ref().map(|e| &e.summary)
+    }
+
+    /// The ego's state after the last decision.
+    pub fn ego(&self) -> Option<&VehicleState> {
+        self.episode.as_ref().map(|e| &e.ego)
+    }
+
+    pub fn target_speed(&self) -> Option<f64> {
+        self.episode.as_ref().map(|e| e.driver.target_speed())
+    }
+
+    fn read_ssm(&mut self) {
+        let mut measure = |key: &str| {
+            self.backend
+                .vehicle_parameter(EGO, &format!("device.ssm.{key}"))
+                .ok()
+                .and_then(|v| v.parse::<f64>().ok())
+                .filter(|v| v.is_finite() && *v >= 0.0)
+        };
+        let (ttc, pet, drac) = (measure("minTTC"), measure("minPET"), measure("maxDRAC"));
+        if let Some(e) = self.episode.as_mut() {
+            (e.summary.min_ttc_s, e.summary.min_pet_s, e.summary.max_drac_mps2) = (ttc, pet, drac);
+        }
+    }
+
+    fn end_lost(&mut self, action: Action, e: BackendError) -> Step {
+        tracing::warn!("simulation lost mid-episode: {e}");
+        let episode = self.episode.as_mut().expect("running");
+        episode.summary.outcome = Some(Outcome::SimError);
+        Step {
+            obs: episode.obs.clone(),
+            reward: 0.0,
+            terminated: false,
+            truncated: true,
+            info: StepInfo {
+                action,
+                terms: RewardTerms::default(),
+                time_s: episode.now_s,
+                outcome: Some(Outcome::SimError),
+                collision: None,
+                ego_speed_mps: episode.ego.speed,
+            },
+        }
+    }
+
+    pub fn close(&mut self) -> Result<(), EnvError> {
+        self.episode = None;
+        Ok(self.backend.close()?)
+    }
+}
+
+/// Whether two other vehicles in a collision block the ego's way: one of them is on an edge
+/// of the ego's route it has not yet left, or on a junction before its last edge.
+fn obstructed(report: &StepReport, ego: &VehicleState, route: &[String]) -> bool {
+    let others: Vec<&String> = report.colliding.iter().filter(|id| *id != EGO).collect();
+    if others.len() < 2 {
+        return false;
+    }
+    let here = route.iter().position(|e| e == edge_of(&ego.lane));
+    let ahead: &[String] = match here {
+        Some(i) => &route[i..],
+        // On a junction: everything after the last edge it was on is still ahead.
+        None => route,
+    };
+    let on_last_edge = here == Some(route.len() - 1);
+    let lanes = report
+        .collisions
+        .iter()
+        .filter(|c| c.collider != EGO && c.victim != EGO)
+        .map(|c| c.lane.as_str())
+        .chain(report.watched.iter().filter(|v| others.contains(&&v.id)).map(|v| v.lane.as_str()));
+    lanes.into_iter().any(|lane| {
+        let edge = edge_of(lane);
+        ahead.iter().any(|e| e == edge) || (lane.starts_with(':') && !on_last_edge)
+    })
+}

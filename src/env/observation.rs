@@ -1,0 +1,98 @@
+//! The V×F kinematic observation (DESIGN.md §4): the ego's row first, then the nearest other
+//! vehicles within the perception radius, each `[presence, x, y, vx, vy, cos_h, sin_h]` (in
+//! the scenario's feature order), normalised and clipped; absent rows all zero. The SUMO ids
+//! of the rows travel beside the numbers.
+
+use rand::seq::SliceRandom;
+
+use crate::backend::VehicleState;
+use crate::scenario::{Feature, Frame, Observation as Config, Order};
+
+/// One observation: `rows × features` numbers, row-major, and the id behind each row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    pub rows: usize,
+    pub features: usize,
+    pub values: Vec<f32>,
+    /// The vehicle behind each row (`None` for an absent row).
+    pub ids: Vec<Option<String>>,
+}
+
+impl Observation {
+    pub fn row(&self, i: usize) -> &[f32] {
+        &self.values[i * self.features..(i + 1) * self.features]
+    }
+}
+
+/// A vehicle's kinematics in the net's frame: the centre of its body (SUMO reports the front
+/// bumper), its velocity components and heading, from SUMO's navigational angle (0 = north,
+/// clockwise): heading φ = π/2 − θ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    pub x: f64,
+    pub y: f64,
+    pub vx: f64,
+    pub vy: f64,
+    pub cos_h: f64,
+    pub sin_h: f64,
+}
+
+impl Kinematics {
+    pub fn of(v: &VehicleState) -> Kinematics {
+        let phi = std::f64::consts::FRAC_PI_2 - v.angle.to_radians();
+        let (sin_h, cos_h) = phi.sin_cos();
+        let half = v.length / 2.0;
+        Kinematics { x: v.x - half * cos_h, y: v.y - half * sin_h, vx: v.speed * cos_h, vy: v.speed * sin_h, cos_h, sin_h }
+    }
+}
+
+/// Builds the observation from the ego and the vehicles around it (`others` may include the
+/// ego and vehicles beyond the radius: they are left out here). `rng` shuffles the order when
+/// the scenario asks for it.
+pub fn observe(config: &Config, ego: &VehicleState, others: &[VehicleState], rng: &mut impl rand::Rng) -> Observation {
+    let (rows, features) = (config.vehicles, config.features.len());
+    let mut obs = Observation { rows, features, values: vec![0.0; rows * features], ids: vec![None; rows] };
+    let me = Kinematics::of(ego);
+    let mut near: Vec<(f64, &VehicleState, Kinematics)> = others
+        .iter()
+        .filter(|v| v.id != ego.id)
+        .map(|v| {
+            let k = Kinematics::of(v);
+            (((k.x - me.x).powi(2) + (k.y - me.y).powi(2)).sqrt(), v, k)
+        })
+        .filter(|(d, _, _)| *d <= config.perception_radius_m)
+        .collect();
+    near.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.id.cmp(&b.1.id)));
+    near.truncate(rows.saturating_sub(1));
+    if config.order == Order::Shuffled {
+        near.shuffle(rng);
+    }
+    write_row(&mut obs, 0, config, &ego.id, me, None);
+    let origin = (config.frame == Frame::Relative).then_some(me);
+    for (i, (_, v, k)) in near.into_iter().enumerate() {
+        write_row(&mut obs, i + 1, config, &v.id, k, origin);
+    }
+    obs
+}
+
+fn write_row(obs: &mut Observation, row: usize, config: &Config, id: &str, k: Kinematics, origin: Option<Kinematics>) {
+    let o = origin.unwrap_or(Kinematics { x: 0.0, y: 0.0, vx: 0.0, vy: 0.0, cos_h: 0.0, sin_h: 0.0 });
+    let (p, v) = (config.position_range_m, config.velocity_range_mps);
+    let scale = |value: f64, range: f64| {
+        let s = value / range;
+        if config.clip { s.clamp(-1.0, 1.0) } else { s }
+    };
+    for (j, feature) in config.features.iter().enumerate() {
+        let value = match feature {
+            Feature::Presence => 1.0,
+            Feature::X => scale(k.x - o.x, p),
+            Feature::Y => scale(k.y - o.y, p),
+            Feature::Vx => scale(k.vx - o.vx, v),
+            Feature::Vy => scale(k.vy - o.vy, v),
+            Feature::CosH => k.cos_h,
+            Feature::SinH => k.sin_h,
+        };
+        obs.values[row * obs.features + j] = value as f32;
+    }
+    obs.ids[row] = Some(id.to_owned());
+}
