@@ -8,7 +8,7 @@ use cosim::scenario::{Action, Scenario};
 
 use crate::support::scenario_path;
 
-pub fn env(name: &str, overrides: &[&str], backend: BackendKind) -> JunctionEnv {
+pub fn make_env(name: &str, overrides: &[&str], backend: BackendKind) -> JunctionEnv {
     let overrides: Vec<_> = overrides.iter().map(|o| o.parse().unwrap()).collect();
     let scenario = Scenario::load(&scenario_path(name), &overrides).unwrap();
     JunctionEnv::new(scenario, backend.open().unwrap())
@@ -37,7 +37,7 @@ fn outcome(steps: &[Step]) -> Outcome {
 #[test]
 fn faster_on_an_empty_road_succeeds() {
     for name in ["intersection", "roundabout"] {
-        let mut env = env(name, &["traffic.density=0.0001"], BackendKind::Traci);
+        let mut env = make_env(name, &["traffic.density=0.0001"], BackendKind::Traci);
         let steps = episode(&mut env, 1, Action::Faster);
         assert_eq!(outcome(&steps), Outcome::Success, "{name}: {:?}", steps.last().unwrap().info);
         assert!(steps.last().unwrap().terminated && !steps.last().unwrap().truncated);
@@ -47,11 +47,115 @@ fn faster_on_an_empty_road_succeeds() {
 
 #[test]
 fn always_slower_freezes_at_the_time_limit() {
-    let mut env = env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    let mut env = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
     let steps = episode(&mut env, 2, Action::Slower);
     assert_eq!(outcome(&steps), Outcome::Frozen);
     assert_eq!(steps.len(), 13, "13 decisions of 1 s");
     let last = steps.last().unwrap();
     assert!(last.truncated && !last.terminated);
     assert!(env.ego().unwrap().speed < 0.1, "the ego stopped");
+}
+
+#[test]
+fn faster_into_priority_traffic_collides_with_a_partner_named() {
+    let mut env = make_env("intersection", &["traffic.density=2"], BackendKind::Traci);
+    let mut found = None;
+    for seed in 0..30 {
+        let steps = episode(&mut env, seed, Action::Faster);
+        if outcome(&steps) == Outcome::Collision {
+            found = Some((seed, steps));
+            break;
+        }
+    }
+    let (seed, steps) = found.expect("driving FASTER through busy priority traffic collides within 30 seeds");
+    let last = steps.last().unwrap();
+    assert!(last.terminated && !last.truncated, "seed {seed}");
+    let (partner, kind) = last.info.collision.clone().expect("the partner is named");
+    assert!(!partner.is_empty() && partner != "ego", "seed {seed}: {partner:?} {kind:?}");
+    assert_eq!(last.info.terms.collision, -5.0);
+    assert_eq!(env.summary().unwrap().collision_with.as_deref(), Some(partner.as_str()));
+}
+
+#[test]
+fn a_collision_of_others_in_the_egos_way_makes_a_frozen_episode_blocked() {
+    // Two vehicles timed to meet in the junction while the ego waits south of it: one on the
+    // main road, one from the north that ignores right of way.
+    let dir = tempfile::tempdir().unwrap();
+    let routes = dir.path().join("crash.rou.xml");
+    std::fs::write(
+        &routes,
+        r#"<routes>
+    <vType id="reckless_t" sigma="0" speedDev="0" jmIgnoreFoeProb="1" jmIgnoreFoeSpeed="50" jmIgnoreJunctionFoeProb="1" impatience="1"/>
+    <vType id="main_t" sigma="0" speedDev="0"/>
+    <vehicle id="reckless" type="reckless_t" depart="18" departSpeed="max"><route edges="north_in south_out"/></vehicle>
+    <vehicle id="main" type="main_t" depart="18.5" departSpeed="max"><route edges="east_in west_out"/></vehicle>
+</routes>"#,
+    )
+    .unwrap();
+    let set_routes = format!("sumo.routes=[\"{}\"]", routes.display());
+    let mut env = make_env("intersection", &[&set_routes], BackendKind::Traci);
+    let steps = episode(&mut env, 1, Action::Slower);
+    assert_eq!(outcome(&steps), Outcome::Blocked, "{:?}", steps.iter().map(|s| s.info.time_s).collect::<Vec<_>>());
+    assert!(steps.last().unwrap().truncated);
+    // Without the crash the same episode is merely frozen.
+    let mut calm = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    assert_eq!(outcome(&episode(&mut calm, 1, Action::Slower)), Outcome::Frozen);
+}
+
+#[test]
+fn the_reward_of_a_scripted_episode_is_the_sum_of_its_terms() {
+    let mut env = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    let steps = episode(&mut env, 4, Action::Idle);
+    assert_eq!(outcome(&steps), Outcome::Success);
+    for (i, s) in steps.iter().enumerate() {
+        // The study's intersection reward: +1 × clip((v − 7) / 2) per decision, the arrival
+        // reward of 1 instead in the decision that reaches the goal.
+        let expected = if i + 1 == steps.len() { 1.0 } else { ((s.info.ego_speed_mps - 7.0) / 2.0).clamp(0.0, 1.0) };
+        assert!((s.reward - expected).abs() < 1e-12, "step {i}: {} vs {expected} at {} m/s", s.reward, s.info.ego_speed_mps);
+        assert_eq!(s.info.terms.collision, 0.0);
+    }
+    let total: f64 = steps.iter().map(|s| s.reward).sum();
+    assert!((env.summary().unwrap().reward - total).abs() < 1e-12);
+    assert!(total > 3.0, "an ego holding 9 m/s earns the speed term: {total}");
+}
+
+fn scripted(env: &mut JunctionEnv, seed: u64) -> (Vec<Step>, Outcome) {
+    env.reset(seed).unwrap();
+    let n = env.scenario().scenario.actions.set.len();
+    let mut steps = Vec::new();
+    for k in 0..13 {
+        let step = env.step((k * 7 + 3) % n).unwrap();
+        let done = step.terminated || step.truncated;
+        steps.push(step);
+        if done {
+            break;
+        }
+    }
+    let outcome = steps.last().unwrap().info.outcome.unwrap_or(Outcome::Frozen);
+    (steps, outcome)
+}
+
+#[test]
+fn the_same_seed_gives_the_same_episode_twice_and_on_both_backends() {
+    for name in ["roundabout", "intersection"] {
+        let mut traci = make_env(name, &[], BackendKind::Traci);
+        let first = scripted(&mut traci, 21);
+        let again = scripted(&mut traci, 21);
+        assert_eq!(first, again, "{name}: the same seed twice");
+        let other = scripted(&mut traci, 22);
+        assert_ne!(first.0[0].obs, other.0[0].obs, "{name}: another seed, other traffic");
+        let mut libsumo = make_env(name, &[], BackendKind::Libsumo);
+        assert_eq!(first, scripted(&mut libsumo, 21), "{name}: libsumo and TraCI");
+        assert!(first.0[0].obs.ids.iter().filter(|id| id.is_some()).count() > 2, "{name}: traffic in view");
+    }
+}
+
+#[test]
+fn an_action_out_of_range_is_an_error() {
+    let mut env = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    assert!(matches!(env.step(0), Err(cosim::env::EnvError::NotRunning)));
+    env.reset(1).unwrap();
+    let err = env.step(3).unwrap_err();
+    assert!(err.to_string().contains("action 3 is out of range: this scenario has 3 actions"), "{err}");
+    assert!(env.step(1).is_ok(), "the episode goes on after a bad index");
 }
