@@ -6,6 +6,7 @@ mod cli;
 mod config;
 mod env;
 mod nets;
+mod observation;
 mod scenarios;
 mod support;
 mod traci_codec;

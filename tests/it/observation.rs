@@ -1,0 +1,125 @@
+//! The observation's geometry and the reward function on hand-made inputs.
+
+use cosim::backend::VehicleState;
+use cosim::env::observation::{Kinematics, observe};
+use cosim::env::reward::{Decision, reward};
+use cosim::scenario::{Frame, Order};
+use rand::SeedableRng;
+
+use crate::support::load;
+
+fn vehicle(id: &str, x: f64, y: f64, speed: f64, angle: f64) -> VehicleState {
+    VehicleState {
+        id: id.into(),
+        x,
+        y,
+        speed,
+        angle,
+        lane: "l_0".into(),
+        lane_index: 0,
+        lane_position: 0.0,
+        length: 5.0,
+        distance: 0.0,
+    }
+}
+
+fn rng() -> rand_chacha::ChaCha8Rng {
+    rand_chacha::ChaCha8Rng::seed_from_u64(7)
+}
+
+const EPS: f64 = 1e-12;
+
+#[test]
+fn front_bumper_becomes_the_centre_and_headings_point_the_right_way() {
+    // (angle, expected heading unit vector): SUMO's 0 is north, clockwise.
+    for (angle, (c, s)) in [(0.0, (0.0, 1.0)), (90.0, (1.0, 0.0)), (180.0, (0.0, -1.0)), (270.0, (-1.0, 0.0))] {
+        let k = Kinematics::of(&vehicle("v", 10.0, 20.0, 4.0, angle));
+        assert!((k.cos_h - c).abs() < EPS && (k.sin_h - s).abs() < EPS, "{angle}: {k:?}");
+        // The centre is half a length (2.5 m) behind the front bumper.
+        assert!((k.x - (10.0 - 2.5 * c)).abs() < EPS && (k.y - (20.0 - 2.5 * s)).abs() < EPS, "{angle}: {k:?}");
+        assert!((k.vx - 4.0 * c).abs() < EPS && (k.vy - 4.0 * s).abs() < EPS, "{angle}: {k:?}");
+    }
+}
+
+#[test]
+fn rows_are_normalised_clipped_ordered_and_padded() {
+    let config = load("intersection").scenario.observation;
+    let ego = vehicle("ego", 0.0, -60.0, 9.0, 0.0);
+    let others = [
+        vehicle("far", 150.0, -60.0, 20.0, 90.0),   // 150 m east: beyond ±100 m, clipped
+        vehicle("near", 10.0, -60.0, 40.0, 270.0),  // 10 m east, heading west at 40 m/s
+        vehicle("gone", 0.0, 200.0, 0.0, 0.0),      // 260 m away: out of the 180 m radius
+        ego.clone(),                                // the ego itself is not repeated
+    ];
+    let obs = observe(&config, &ego, &others, &mut rng());
+    assert_eq!((obs.rows, obs.features), (15, 7));
+    assert_eq!(obs.ids[..3], [Some("ego".into()), Some("near".into()), Some("far".into())]);
+    assert!(obs.ids[3..].iter().all(Option::is_none));
+    let ego_row = obs.row(0);
+    assert_eq!(ego_row[0], 1.0);
+    assert!((ego_row[2] as f64 - (-62.5 / 100.0)).abs() < 1e-6, "{ego_row:?}");
+    assert!((ego_row[4] as f64 - 9.0 / 20.0).abs() < 1e-6);
+    let near = obs.row(1);
+    assert!((near[1] as f64 - 0.125).abs() < 1e-6, "x = (10 + 2.5) / 100: {near:?}");
+    assert_eq!(near[3], -1.0, "vx = -40 m/s clipped to -1");
+    assert_eq!(obs.row(2)[1], 1.0, "x = 152.5 m clipped to 1");
+    assert!(obs.values[3 * 7..].iter().all(|v| *v == 0.0), "absent rows are all zero");
+}
+
+#[test]
+fn relative_frame_and_shuffled_order() {
+    let mut config = load("roundabout").scenario.observation;
+    config.frame = Frame::Relative;
+    let ego = vehicle("ego", 0.0, -60.0, 8.0, 0.0);
+    let others: Vec<_> = (1..=6).map(|i| vehicle(&format!("v{i}"), 0.0, -60.0 + 10.0 * i as f64, 8.0, 0.0)).collect();
+    let obs = observe(&config, &ego, &others, &mut rng());
+    // The ego row stays absolute; the others are relative to it.
+    assert!((obs.row(0)[2] as f64 + 0.625).abs() < 1e-6);
+    assert!((obs.row(1)[2] as f64 - 0.1).abs() < 1e-6, "{:?}", obs.row(1));
+    assert_eq!(obs.row(1)[4], 0.0, "same velocity: relative vy 0");
+    config.order = Order::Shuffled;
+    let shuffled = observe(&config, &ego, &others, &mut rng());
+    assert_eq!(shuffled.ids[0].as_deref(), Some("ego"), "the ego stays first");
+    let mut sorted_ids = shuffled.ids[1..7].to_vec();
+    assert_ne!(shuffled.ids[1..7], obs.ids[1..7], "shuffled");
+    sorted_ids.sort();
+    let mut expected = obs.ids[1..7].to_vec();
+    expected.sort();
+    assert_eq!(sorted_ids, expected, "the same vehicles");
+}
+
+#[test]
+fn only_the_nearest_fill_the_rows() {
+    let config = load("intersection").scenario.observation;
+    let ego = vehicle("ego", 0.0, 0.0, 0.0, 0.0);
+    let others: Vec<_> = (1..=30).map(|i| vehicle(&format!("v{i:02}"), i as f64 * 3.0, 0.0, 0.0, 90.0)).collect();
+    let obs = observe(&config, &ego, &others, &mut rng());
+    let ids: Vec<_> = obs.ids.iter().flatten().cloned().collect();
+    assert_eq!(ids.len(), 15);
+    assert_eq!(ids[1..], (1..=14).map(|i| format!("v{i:02}")).collect::<Vec<_>>()[..]);
+}
+
+#[test]
+fn the_studys_reward_terms() {
+    let i = load("intersection").scenario.reward;
+    let r = load("roundabout").scenario.reward;
+    let d = |crashed, arrived, lane_change, speed_mps, target_index| Decision {
+        crashed,
+        arrived,
+        lane_change,
+        speed_mps,
+        target_index,
+        top_index: 2,
+    };
+    // Intersection: −5 collision, +1 × clip((v − 7)/2), 1 on arrival.
+    assert!((reward(&i, &d(false, false, false, 8.0, 1)).total - 0.5).abs() < EPS);
+    assert!((reward(&i, &d(true, false, false, 9.0, 2)).total - (-4.0)).abs() < EPS);
+    assert!((reward(&i, &d(false, true, false, 3.0, 0)).total - 1.0).abs() < EPS);
+    // Roundabout: −1 collision, +0.5 × index/2, −0.05 per lane change, mapped from [−1.05, 1].
+    let map = |x: f64| (x + 1.05) / 2.05;
+    assert!((reward(&r, &d(false, false, true, 8.0, 1)).total - map(0.25 - 0.05)).abs() < EPS);
+    assert!((reward(&r, &d(true, false, true, 0.0, 0)).total - map(-1.05)).abs() < EPS);
+    assert!((reward(&r, &d(false, false, false, 16.0, 2)).total - map(0.5)).abs() < EPS);
+    let terms = reward(&r, &d(false, false, true, 8.0, 2));
+    assert_eq!((terms.collision, terms.high_speed, terms.lane_change), (0.0, 0.5, -0.05));
+}
