@@ -20,11 +20,13 @@
 //! [`backend::Backend`] (TraCI | libsumo, in-process or in a worker) → the environment and the
 //! agents as they land.
 
+pub mod agent;
 pub mod atomic_file;
 pub mod backend;
 pub mod cli;
 pub mod config;
 pub mod env;
+pub mod metrics;
 pub mod scenario;
 pub mod sumo;
 pub mod traci;

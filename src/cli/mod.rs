@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod check;
+pub mod eval;
 pub mod trace;
 pub mod worker;
 
@@ -23,6 +24,8 @@ pub struct Cli {
 pub enum Command {
     /// Probe SUMO, libsumo and libtorch, validate scenario files, optionally simulate them.
     Check(check::Args),
+    /// Test episodes of a policy that needs no training; writes episodes.parquet.
+    Eval(eval::Args),
     /// Record every vehicle's state at every step of a simulation (CSV), to compare clients.
     Trace(trace::Args),
     /// A backend serving its parent over stdin/stdout (started by cosim itself).
@@ -46,6 +49,7 @@ impl Cli {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check(args) => check::run(args),
+        Command::Eval(args) => eval::run(args),
         Command::Trace(args) => trace::run(args),
         Command::Worker(args) => worker::run(args),
     }

@@ -112,6 +112,8 @@ pub struct JunctionEnv {
     backend: Box<dyn Backend>,
     rng: ChaCha8Rng,
     episode: Option<Episode>,
+    /// SUMO's own driver model drives the ego; actions are ignored.
+    sumo_drives: bool,
 }
 
 /// The SUMO seed of an episode, from the run's seed: portable (ChaCha8), so the same seed
@@ -123,18 +125,30 @@ pub fn sumo_seed(seed: u64) -> u64 {
 
 impl JunctionEnv {
     pub fn new(scenario: LoadedScenario, backend: Box<dyn Backend>) -> JunctionEnv {
-        JunctionEnv { scenario, backend, rng: ChaCha8Rng::seed_from_u64(0), episode: None }
+        JunctionEnv { scenario, backend, rng: ChaCha8Rng::seed_from_u64(0), episode: None, sumo_drives: false }
+    }
+
+    /// Lets SUMO's own driver model drive the ego (with its safety checks and right of way):
+    /// the safe reference. Actions are then ignored.
+    pub fn with_sumo_driver(mut self) -> JunctionEnv {
+        self.sumo_drives = true;
+        self
     }
 
     pub fn scenario(&self) -> &LoadedScenario {
         &self.scenario
     }
 
-    /// The SUMO command line of an episode: the scenario's, with an SSM device on the ego.
+    /// The SUMO command line of an episode: the scenario's, with an SSM device on the ego and
+    /// SUMO's warnings off.
     pub fn sumo_args(&self, sumo_seed: u64) -> Result<SumoArgs, EnvError> {
         let args = SumoArgs::for_scenario(&self.scenario, sumo_seed)
             .map_err(|e| EnvError::Backend(BackendError::Unavailable(e.to_string())))?;
+        // SUMO's warnings (every collision, every emergency brake) would drown the progress
+        // output, and libsumo prints them straight to stderr: the tables record what matters.
         Ok(args.with([
+            "--no-warnings",
+            "true",
             "--device.ssm.explicit",
             EGO,
             "--device.ssm.measures",
@@ -174,11 +188,13 @@ impl JunctionEnv {
             }
         };
         let driver = Driver::new(&s.actions, s.ego.start_speed_mps);
-        self.backend.apply(&[
-            Control::SetSpeedMode { id: EGO.into(), mode: EGO_SPEED_MODE },
-            Control::SetLaneChangeMode { id: EGO.into(), mode: EGO_LANE_CHANGE_MODE },
-            Control::SetSpeed { id: EGO.into(), speed: driver.target_speed() },
-        ])?;
+        if !self.sumo_drives {
+            self.backend.apply(&[
+                Control::SetSpeedMode { id: EGO.into(), mode: EGO_SPEED_MODE },
+                Control::SetLaneChangeMode { id: EGO.into(), mode: EGO_LANE_CHANGE_MODE },
+                Control::SetSpeed { id: EGO.into(), speed: driver.target_speed() },
+            ])?;
+        }
         self.backend.watch(EGO, s.observation.perception_radius_m)?;
         // One SUMO step so that the first observation comes from the watch.
         let report = self.backend.step(now + step)?;
@@ -209,7 +225,8 @@ impl JunctionEnv {
             names: s.actions.set.iter().map(|a| format!("{a:?}")).collect::<Vec<_>>().join(", "),
         })?;
         let period = s.episode.decision_period_s;
-        let controls = episode.driver.act(action, &episode.ego, &self.scenario.net, period);
+        let controls =
+            if self.sumo_drives { Vec::new() } else { episode.driver.act(action, &episode.ego, &self.scenario.net, period) };
         let lane_change = matches!(controls.first(), Some(Control::ChangeLane { .. }));
         let target = episode.now_s + period;
         let report = match self.backend.apply(&controls).and_then(|()| self.backend.step(target)) {

@@ -5,6 +5,7 @@ mod backends;
 mod cli;
 mod config;
 mod env;
+mod eval;
 mod nets;
 mod observation;
 mod scenarios;

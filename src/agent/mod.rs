@@ -1,0 +1,3 @@
+//! Policies. Today the baselines that need no learning ([`baseline`]).
+
+pub mod baseline;

@@ -1,0 +1,164 @@
+//! `cosim eval`: test episodes of a policy that needs no training, as the study's test
+//! protocol runs them (T trials × N episodes on fixed test seeds), written to
+//! `DIR/episodes.parquet` with a summary of the outcome rates.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::SeedableRng;
+
+use crate::agent::baseline::Baseline;
+use crate::backend::BackendKind;
+use crate::config::Override;
+use crate::env::outcome::Outcome;
+use crate::env::{EnvError, JunctionEnv};
+use crate::metrics::{EpisodeRecord, Rates, write_episodes};
+use crate::scenario::Scenario;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[arg(long, value_name = "FILE")]
+    pub scenario: PathBuf,
+    #[arg(long, value_enum)]
+    pub policy: Baseline,
+    /// Episodes per trial.
+    #[arg(long, default_value_t = 100)]
+    pub episodes: u64,
+    #[arg(long, default_value_t = 1)]
+    pub trials: u32,
+    /// The run's seed: episode seeds (and so the traffic) follow from it.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The output folder (episodes.parquet goes there).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    #[arg(long, value_enum, default_value_t = BackendKind::Libsumo)]
+    pub backend: BackendKind,
+    /// Override a scenario key, e.g. --set traffic.density=1.5 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<Override>,
+}
+
+/// The seed of test episode `episode` of trial `trial`: a fixed list for every policy (so all
+/// see the same traffic), disjoint from training seeds, which count up from the run seed.
+pub fn test_seed(seed: u64, trial: u32, episodes_per_trial: u64, episode: u64) -> u64 {
+    (1 << 40) + seed.wrapping_mul(1 << 24) + u64::from(trial) * episodes_per_trial + episode
+}
+
+/// How often the table is rewritten during a long evaluation (a crash loses at most these).
+const FLUSH_EVERY: usize = 100;
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let scenario = Scenario::load(&args.scenario, &args.overrides)?;
+    let name = scenario.scenario.name.clone();
+    let actions = scenario.scenario.actions.set.clone();
+    let sumo_version = crate::sumo::binary::find("sumo")
+        .and_then(|p| crate::sumo::binary::version(&p))
+        .unwrap_or_else(|_| "unknown".into());
+    let backend = args.backend.open()?;
+    let mut env = JunctionEnv::new(scenario, backend);
+    if args.policy == Baseline::Sumo {
+        env = env.with_sumo_driver();
+    }
+    let total = args.episodes * u64::from(args.trials);
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} episodes, {per_sec}, eta {eta}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("eval {} on {name}", args.policy.name()));
+    let path = args.out.join("episodes.parquet");
+    let run_id = format!("eval-{}-{name}-s{}", args.policy.name(), args.seed);
+    let backend_name = format!("{:?}", args.backend).to_lowercase();
+    let mut records: Vec<EpisodeRecord> = Vec::new();
+    let mut global_step = 0;
+    for trial in 0..args.trials {
+        for episode in 0..args.episodes {
+            let seed = test_seed(args.seed, trial, args.episodes, episode);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let started = Instant::now();
+            let (sumo_seed, outcome_known) = match env.reset(seed) {
+                Ok((_, info)) => (info.sumo_seed, true),
+                Err(EnvError::Backend(e)) if e.is_lost() => (crate::env::sumo_seed(seed), false),
+                Err(e) => return Err(e).context(format!("episode {episode} of trial {trial} (seed {seed})")),
+            };
+            if outcome_known {
+                loop {
+                    let step = env.step(args.policy.act(&actions, &mut rng))?;
+                    global_step += 1;
+                    if step.terminated || step.truncated {
+                        break;
+                    }
+                }
+            }
+            let summary = env.summary().cloned().unwrap_or_default();
+            records.push(EpisodeRecord {
+                run_id: run_id.clone(),
+                scenario: name.clone(),
+                algo: args.policy.name().to_owned(),
+                backend: backend_name.clone(),
+                seed,
+                sumo_seed,
+                phase: "test".into(),
+                trial,
+                episode,
+                global_step,
+                steps: summary.steps,
+                sim_time_s: summary.sim_time_s,
+                wall_time_s: started.elapsed().as_secs_f64(),
+                reward: summary.reward,
+                outcome: summary.outcome.unwrap_or(Outcome::SimError),
+                collision_with: summary.collision_with,
+                mean_speed_mps: summary.mean_speed_mps,
+                distance_m: summary.distance_m,
+                min_ttc_s: summary.min_ttc_s,
+                min_pet_s: summary.min_pet_s,
+                max_drac_mps2: summary.max_drac_mps2,
+                cosim_version: env!("CARGO_PKG_VERSION").into(),
+                sumo_version: sumo_version.clone(),
+            });
+            if records.len() % FLUSH_EVERY == 0 {
+                write_episodes(&path, &records)?;
+            }
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    env.close()?;
+    write_episodes(&path, &records)?;
+    print_summary(&args, &name, &records);
+    println!("episodes written to {}", path.display());
+    Ok(())
+}
+
+/// The study's table row: each rate as mean (std) over trials, in percent.
+fn print_summary(args: &Args, scenario: &str, records: &[EpisodeRecord]) {
+    let trials: Vec<Rates> = (0..args.trials)
+        .map(|t| Rates::of(&records.iter().filter(|r| r.trial == t).cloned().collect::<Vec<_>>()))
+        .collect();
+    let all = Rates::of(records);
+    let stat = |f: fn(&Rates) -> f64| {
+        let values: Vec<f64> = trials.iter().map(f).collect();
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        let var = if values.len() > 1 {
+            values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (values.len() - 1) as f64
+        } else {
+            0.0
+        };
+        format!("{mean:.2} ({:.2})", var.sqrt())
+    };
+    println!(
+        "{} on {scenario}, {} trial(s) × {} episodes, {:?} backend; rates in % as mean (std) over trials",
+        args.policy.name(),
+        args.trials,
+        args.episodes,
+        args.backend
+    );
+    println!("  collision {:>16}", stat(|r| r.collision));
+    println!("  success   {:>16}", stat(|r| r.success));
+    println!("  freezing  {:>16}   (blocked {:.2} of all)", stat(|r| r.freezing), all.blocked);
+    println!("  reward    {:>16}", stat(|r| r.mean_reward));
+    println!("  sim_error {:>16}", all.sim_errors);
+}

@@ -1,0 +1,53 @@
+//! `cosim eval` end to end: the episodes table on disk, readable from Python with the
+//! documented columns and types, and the printed summary.
+
+use std::process::Command as Process;
+
+use crate::support::root;
+
+const COLUMNS: &str = "run_id,scenario,algo,backend,seed,sumo_seed,phase,trial,episode,global_step,steps,\
+sim_time_s,wall_time_s,reward,outcome,collision_with,mean_speed_mps,distance_m,min_ttc_s,min_pet_s,\
+max_drac_mps2,cosim_version,sumo_version";
+
+#[test]
+fn eval_writes_an_episodes_table_python_can_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .args(["eval", "--policy", "random", "--episodes", "6", "--trials", "2", "--seed", "5", "--scenario"])
+        .arg(root().join("scenarios/roundabout.toml"))
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    for part in ["random on roundabout, 2 trial(s) × 6 episodes", "collision", "success", "freezing", "sim_error"] {
+        assert!(stdout.contains(part), "{part:?} in {stdout}");
+    }
+    let script = r#"
+import sys, pyarrow.parquet as pq
+t = pq.read_table(sys.argv[1])
+print(",".join(t.column_names))
+print(t.num_rows)
+print(sorted(set(t.column("trial").to_pylist())))
+print(set(t.column("phase").to_pylist()), set(t.column("algo").to_pylist()))
+print(all(o in ("collision", "success", "frozen", "blocked", "sim_error") for o in t.column("outcome").to_pylist()))
+print(t.schema.field("reward").type, t.schema.field("steps").type, t.schema.field("seed").type)
+print(len(set(t.column("seed").to_pylist())))
+"#;
+    let py = Process::new(root().join(".venv/bin/python"))
+        .args(["-c", script])
+        .arg(dir.path().join("episodes.parquet"))
+        .output()
+        .unwrap();
+    assert!(py.status.success(), "{}", String::from_utf8_lossy(&py.stderr));
+    let text = String::from_utf8(py.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], COLUMNS);
+    assert_eq!(lines[1], "12");
+    assert_eq!(lines[2], "[0, 1]");
+    assert_eq!(lines[3], "{'test'} {'random'}");
+    assert_eq!(lines[4], "True");
+    assert_eq!(lines[5], "double uint32 uint64");
+    assert_eq!(lines[6], "12", "every test episode has its own seed");
+}
