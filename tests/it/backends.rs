@@ -8,7 +8,7 @@ use cosim::backend::libsumo::LibsumoBackend;
 use cosim::backend::{Backend, BackendError, BackendKind, Control};
 use cosim::sumo::SumoArgs;
 
-use crate::support::{load, root};
+use crate::support::{children_named, load, root};
 
 fn trace(net: &str, backend: &str, ego: Option<&[&str]>, out: &Path) -> String {
     let mut cmd = Process::new(assert_cmd::cargo::cargo_bin("cosim"));
@@ -97,21 +97,6 @@ fn both_backends_report_the_same_steps() {
     assert_eq!(first.watched.first().map(|v| v.id.as_str()), Some("ego"), "the watched vehicle comes first");
     assert!(first.watched.len() > 2, "traffic around the ego: {:?}", first.watched);
     assert!(reports[0].iter().any(|r| !r.departed.is_empty()), "vehicles depart during the episode");
-}
-
-/// The direct children of this process whose command name is `name`.
-fn children_named(name: &str) -> Vec<u32> {
-    let mut pids = Vec::new();
-    for task in std::fs::read_dir("/proc/self/task").unwrap().flatten() {
-        let children = std::fs::read_to_string(task.path().join("children")).unwrap_or_default();
-        for pid in children.split_whitespace().filter_map(|p| p.parse::<u32>().ok()) {
-            let comm = std::fs::read_to_string(format!("/proc/{pid}/comm")).unwrap_or_default();
-            if comm.trim() == name {
-                pids.push(pid);
-            }
-        }
-    }
-    pids
 }
 
 fn kill(pid: u32) {

@@ -159,3 +159,21 @@ fn an_action_out_of_range_is_an_error() {
     assert!(err.to_string().contains("action 3 is out of range: this scenario has 3 actions"), "{err}");
     assert!(env.step(1).is_ok(), "the episode goes on after a bad index");
 }
+
+#[test]
+fn a_sumo_that_dies_mid_episode_ends_it_as_sim_error_and_the_next_reset_recovers() {
+    let mut env = make_env("intersection", &[], BackendKind::Traci);
+    env.reset(3).unwrap();
+    env.step(1).unwrap();
+    let sumo = crate::support::children_named("sumo");
+    assert!(!sumo.is_empty(), "the env's SUMO runs as a child");
+    std::process::Command::new("kill").args(["-9", &sumo[0].to_string()]).status().unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    let step = env.step(1).unwrap();
+    assert_eq!(step.info.outcome, Some(Outcome::SimError));
+    assert!(step.truncated && !step.terminated);
+    assert_eq!(env.summary().unwrap().outcome, Some(Outcome::SimError));
+    // A new SUMO for the next episode.
+    env.reset(4).unwrap();
+    assert!(env.step(1).is_ok());
+}
