@@ -12,13 +12,17 @@
 //! - [`traci`]: the native async TraCI client (codec, connection, client, domain tables).
 //! - [`backend`]: trait `Backend` over TraCI and libsumo, worker processes, vectors of
 //!   simulations.
+//! - [`env`]: `JunctionEnv`, the gymnasium-shaped environment (actions, observation, reward,
+//!   outcomes).
+//! - [`agent`]: policies (the baselines that need no learning).
+//! - [`metrics`]: episode records and `episodes.parquet`.
 //! - [`atomic_file`]: output files written whole or not at all.
 //!
 //! # Data flow
 //!
 //! `scenarios/X.toml` + `--set` → [`config`] → [`scenario::Scenario`] → [`sumo::SumoArgs`] →
-//! [`backend::Backend`] (TraCI | libsumo, in-process or in a worker) → the environment and the
-//! agents as they land.
+//! [`backend::Backend`] (TraCI | libsumo, in-process or in a worker) → [`env::JunctionEnv`] →
+//! a policy ([`agent`]) → [`metrics`] (`episodes.parquet`).
 
 pub mod agent;
 pub mod atomic_file;
