@@ -1,3 +1,5 @@
-//! Policies. Today the baselines that need no learning ([`baseline`]).
+//! Policies: the baselines that need no learning ([`baseline`]) and the networks of the
+//! learning agents ([`nets`]).
 
 pub mod baseline;
+pub mod nets;

@@ -1,6 +1,7 @@
 //! The one integration-test binary (tch and polars link slowly: one binary, one link).
 //! Tests that need SUMO run the real `sumo` from the set-up and fail when it is missing.
 
+mod agent_nets;
 mod backends;
 mod cli;
 mod config;
