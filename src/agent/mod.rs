@@ -2,4 +2,7 @@
 //! learning agents ([`nets`]).
 
 pub mod baseline;
+pub mod dqn;
 pub mod nets;
+pub mod replay;
+pub mod schedule;

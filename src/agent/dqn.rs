@@ -1,0 +1,213 @@
+//! Double DQN (DESIGN.md §6), used by the MLP, attention and multi-query Q-networks alike:
+//! MSE on the double-DQN target, Adam, gradients clamped elementwise, a hard copy of the
+//! target network every `target_update` gradient steps, one gradient step per environment
+//! step once the buffer holds a batch, and ε-greedy exploration on an exponential schedule.
+//! Time-limit truncation bootstraps; termination does not.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use tch::nn::{self, OptimizerConfig};
+use tch::{Device, Kind, Tensor};
+
+use super::nets::{AttentionConfig, QNet};
+use super::replay::Replay;
+use super::schedule::Exponential;
+
+/// Which Q-network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum QNetKind {
+    Mlp,
+    Attention,
+    MultiQuery,
+}
+
+/// DQN's hyperparameters; the defaults are the study's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DqnConfig {
+    pub learning_rate: f64,
+    pub gamma: f64,
+    pub batch_size: i64,
+    pub buffer_size: i64,
+    /// Gradient steps between hard copies to the target network.
+    pub target_update: u64,
+    /// Elementwise gradient clamp.
+    pub gradient_clamp: f64,
+    pub exploration: Exponential,
+    pub mlp_hidden: Vec<i64>,
+    pub attention_embedding: i64,
+    pub attention_heads: i64,
+    pub attention_output_hidden: i64,
+}
+
+impl Default for DqnConfig {
+    fn default() -> Self {
+        DqnConfig {
+            learning_rate: 5e-4,
+            gamma: 0.95,
+            batch_size: 64,
+            buffer_size: 15_000,
+            target_update: 512,
+            gradient_clamp: 1.0,
+            exploration: Exponential { start: 1.0, end: 0.05, decay_steps: 15_000.0 },
+            mlp_hidden: vec![128, 128],
+            attention_embedding: 64,
+            attention_heads: 2,
+            attention_output_hidden: 64,
+        }
+    }
+}
+
+/// The double-DQN target: r + γ · (1 − terminated) · Q_target(s', argmax_a Q_online(s', a)).
+pub fn double_dqn_target(rewards: &Tensor, terminated: &Tensor, next_online: &Tensor, next_target: &Tensor, gamma: f64) -> Tensor {
+    let best = next_online.argmax(-1, true);
+    let next = next_target.gather(1, &best, false).squeeze_dim(1);
+    rewards + (1.0 - terminated) * gamma * next
+}
+
+pub struct Dqn {
+    pub config: DqnConfig,
+    kind: QNetKind,
+    shape: [i64; 2],
+    actions: i64,
+    vs: nn::VarStore,
+    q: QNet,
+    target_vs: nn::VarStore,
+    target: QNet,
+    optimizer: nn::Optimizer,
+    replay: Replay,
+    rng: ChaCha8Rng,
+    /// Environment steps seen, gradient steps taken.
+    pub env_steps: u64,
+    pub gradient_steps: u64,
+}
+
+fn build(kind: QNetKind, config: &DqnConfig, p: &nn::Path<'_>, [rows, features]: [i64; 2], actions: i64) -> QNet {
+    match kind {
+        QNetKind::Mlp => QNet::mlp(p, rows, features, &config.mlp_hidden, actions),
+        QNetKind::Attention | QNetKind::MultiQuery => QNet::attention(
+            p,
+            AttentionConfig {
+                features,
+                embedding: config.attention_embedding,
+                heads: config.attention_heads,
+                output_hidden: config.attention_output_hidden,
+                actions,
+                multi_query: kind == QNetKind::MultiQuery,
+                presence_index: 0,
+            },
+        ),
+    }
+}
+
+impl Dqn {
+    /// A fresh learner for observations of `shape` ([rows, features]) and `actions` actions.
+    pub fn new(kind: QNetKind, config: DqnConfig, shape: [i64; 2], actions: i64, seed: u64) -> Result<Dqn, tch::TchError> {
+        tch::manual_seed(seed as i64);
+        let vs = nn::VarStore::new(Device::Cpu);
+        let q = build(kind, &config, &vs.root(), shape, actions);
+        let mut target_vs = nn::VarStore::new(Device::Cpu);
+        let target = build(kind, &config, &target_vs.root(), shape, actions);
+        target_vs.copy(&vs)?;
+        let optimizer = nn::Adam::default().build(&vs, config.learning_rate)?;
+        let replay = Replay::new(config.buffer_size, &shape);
+        Ok(Dqn {
+            kind,
+            shape,
+            actions,
+            vs,
+            q,
+            target_vs,
+            target,
+            optimizer,
+            replay,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            env_steps: 0,
+            gradient_steps: 0,
+            config,
+        })
+    }
+
+    pub fn kind(&self) -> QNetKind {
+        self.kind
+    }
+
+    pub fn var_store(&self) -> &nn::VarStore {
+        &self.vs
+    }
+
+    pub fn var_store_mut(&mut self) -> &mut nn::VarStore {
+        &mut self.vs
+    }
+
+    pub fn network(&self) -> &QNet {
+        &self.q
+    }
+
+    pub fn epsilon(&self) -> f64 {
+        self.config.exploration.at(self.env_steps)
+    }
+
+    /// Q-values of one observation (`[rows, features]`).
+    pub fn q_values(&self, obs: &Tensor) -> Tensor {
+        tch::no_grad(|| self.q.forward(&obs.unsqueeze(0)).squeeze_dim(0))
+    }
+
+    /// The greedy action, or with probability ε (when exploring) a uniform one.
+    pub fn act(&mut self, obs: &Tensor, explore: bool) -> i64 {
+        if explore && self.rng.random::<f64>() < self.epsilon() {
+            return self.rng.random_range(0..self.actions);
+        }
+        self.q_values(obs).argmax(0, false).int64_value(&[])
+    }
+
+    /// Stores a transition and, once the buffer holds a batch, takes one gradient step;
+    /// returns its loss.
+    pub fn observe(&mut self, obs: &Tensor, action: i64, reward: f64, next_obs: &Tensor, terminated: bool) -> Option<f64> {
+        self.env_steps += 1;
+        self.replay.push(obs, action, reward, next_obs, terminated);
+        if self.replay.len() < self.config.batch_size {
+            return None;
+        }
+        let batch = self.replay.sample(self.config.batch_size, &mut self.rng);
+        let target = tch::no_grad(|| {
+            double_dqn_target(
+                &batch.rewards,
+                &batch.terminated,
+                &self.q.forward(&batch.next_obs),
+                &self.target.forward(&batch.next_obs),
+                self.config.gamma,
+            )
+        });
+        let q = self.q.forward(&batch.obs).gather(1, &batch.actions.unsqueeze(1), false).squeeze_dim(1);
+        let loss = q.mse_loss(&target, tch::Reduction::Mean);
+        self.optimizer.backward_step_clip(&loss, self.config.gradient_clamp);
+        self.gradient_steps += 1;
+        if self.gradient_steps % self.config.target_update == 0 {
+            // The networks have the same layout by construction.
+            self.target_vs.copy(&self.vs).expect("same layout");
+        }
+        Some(loss.double_value(&[]))
+    }
+
+    pub fn observation_shape(&self) -> [i64; 2] {
+        self.shape
+    }
+
+    pub fn action_count(&self) -> i64 {
+        self.actions
+    }
+
+    /// Loads network weights (and copies them to the target network).
+    pub fn load_weights(&mut self, path: &std::path::Path) -> Result<(), tch::TchError> {
+        self.vs.load(path)?;
+        self.target_vs.copy(&self.vs)
+    }
+}
+
+/// An observation as a `[rows, features]` tensor.
+pub fn obs_tensor(values: &[f32], rows: i64, features: i64) -> Tensor {
+    Tensor::from_slice(values).view([rows, features]).to_kind(Kind::Float)
+}
