@@ -1,5 +1,6 @@
 //! The learners on hand-computed values and on a small deterministic task whose optimum is
-//! known: a corridor of states 0..N where only walking right reaches the goal.
+//! known: a corridor where the goal lies left or right of the start, as the observation says,
+//! so that the optimal policy has to read it.
 
 use cosim::agent::dqn::{Dqn, DqnConfig, QNetKind, double_dqn_target};
 use cosim::agent::schedule::{Exponential, linear};
@@ -8,46 +9,52 @@ use tch::Tensor;
 const ROWS: i64 = 3;
 const FEATURES: i64 = 7;
 
-/// The corridor: start at 0; action 1 walks right, action 0 left (not below 0); reaching
-/// `LENGTH` ends the episode with reward 1 (terminated); after `LIMIT` steps it is truncated.
-/// The observation's ego row holds presence and the position; a "goal" vehicle row holds
-/// presence and the goal's position; the last row is absent.
+/// The corridor: start in the middle of 0..=2·LENGTH; the goal is at one end (the "goal"
+/// row's x says which: +1 right, −1 left). Action 1 walks right, action 0 left (the ends are
+/// walls). Reaching the goal ends the episode with reward 1 (terminated); after `LIMIT`
+/// steps it is truncated. The optimum: return 1 in exactly LENGTH steps, either side.
 struct Corridor {
     at: i64,
     steps: i64,
+    right: bool,
 }
 
-const LENGTH: i64 = 5;
-const LIMIT: i64 = 3 * LENGTH;
+const LENGTH: i64 = 4;
+const LIMIT: i64 = 4 * LENGTH;
 
 impl Corridor {
+    fn new(right: bool) -> Corridor {
+        Corridor { at: LENGTH, steps: 0, right }
+    }
+
     fn obs(&self) -> Tensor {
         let mut v = vec![0f32; (ROWS * FEATURES) as usize];
         v[0] = 1.0;
-        v[1] = self.at as f32 / LENGTH as f32;
+        v[1] = (self.at - LENGTH) as f32 / LENGTH as f32;
         v[FEATURES as usize] = 1.0;
-        v[FEATURES as usize + 1] = 1.0;
+        v[FEATURES as usize + 1] = if self.right { 1.0 } else { -1.0 };
         Tensor::from_slice(&v).view([ROWS, FEATURES])
     }
 
     fn step(&mut self, action: i64) -> (f64, bool, bool) {
-        self.at = if action == 1 { self.at + 1 } else { (self.at - 1).max(0) };
+        self.at = (self.at + if action == 1 { 1 } else { -1 }).clamp(0, 2 * LENGTH);
         self.steps += 1;
-        let terminated = self.at == LENGTH;
+        let terminated = self.at == if self.right { 2 * LENGTH } else { 0 };
         (if terminated { 1.0 } else { 0.0 }, terminated, !terminated && self.steps >= LIMIT)
     }
 }
 
-fn greedy_episode(dqn: &mut Dqn) -> (f64, i64) {
-    let mut env = Corridor { at: 0, steps: 0 };
-    let mut total = 0.0;
-    loop {
-        let (r, terminated, truncated) = env.step(dqn.act(&env.obs(), false));
-        total += r;
-        if terminated || truncated {
-            return (total, env.steps);
+/// Whether `policy` walks straight to the goal on both sides.
+fn optimal(mut policy: impl FnMut(&Tensor) -> i64) -> bool {
+    [false, true].into_iter().all(|right| {
+        let mut c = Corridor::new(right);
+        loop {
+            let (r, term, trunc) = c.step(policy(&c.obs()));
+            if term || trunc {
+                return r == 1.0 && c.steps == LENGTH;
+            }
         }
-    }
+    })
 }
 
 #[test]
@@ -61,9 +68,10 @@ fn each_q_network_learns_the_corridor_with_double_dqn() {
             ..DqnConfig::default()
         };
         let mut dqn = Dqn::new(kind, config, [ROWS, FEATURES], 2, 1).unwrap();
+        assert!(!optimal(|o| dqn.act(o, false)), "{kind:?}: the untrained network must not already be optimal");
         let mut solved_at = None;
-        for episode in 0..400 {
-            let mut env = Corridor { at: 0, steps: 0 };
+        for episode in 0..600 {
+            let mut env = Corridor::new(episode % 2 == 0);
             loop {
                 let obs = env.obs();
                 let action = dqn.act(&obs, true);
@@ -73,15 +81,14 @@ fn each_q_network_learns_the_corridor_with_double_dqn() {
                     break;
                 }
             }
-            if episode % 10 == 9 && greedy_episode(&mut dqn) == (1.0, LENGTH) {
+            if episode % 10 == 9 && optimal(|o| dqn.act(o, false)) {
                 solved_at = Some(dqn.env_steps);
                 break;
             }
         }
         let steps = solved_at.unwrap_or_else(|| panic!("{kind:?}: the greedy policy never walked straight to the goal"));
         assert!(steps <= 5_000, "{kind:?}: solved after {steps} environment steps");
-        // The optimum: return 1 in exactly LENGTH steps.
-        assert_eq!(greedy_episode(&mut dqn), (1.0, LENGTH), "{kind:?}");
+        assert!(optimal(|o| dqn.act(o, false)), "{kind:?}");
         assert!(dqn.gradient_steps > 0 && dqn.gradient_steps <= dqn.env_steps);
     }
 }
@@ -105,4 +112,83 @@ fn schedules() {
     assert!((eps.at(15_000) - (0.05 + 0.95 * (-1f64).exp())).abs() < 1e-12);
     assert!((eps.at(1_000_000) - 0.05).abs() < 1e-9);
     assert_eq!((linear(5e-4, 0.0), linear(5e-4, 0.5), linear(5e-4, 1.0), linear(0.1, 2.0)), (5e-4, 2.5e-4, 0.0, 0.0));
+}
+
+use cosim::agent::actor_critic::{OnPolicy, OnPolicyConfig, clipped_policy_loss};
+use cosim::agent::rollout::gae;
+
+fn close(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9)
+}
+
+#[test]
+fn n_step_returns_and_gae_on_hand_computed_sequences() {
+    let (r, v) = ([1.0, 1.0, 1.0], [0.5, 0.5, 0.5]);
+    let next = [0.5, 0.5, 2.0];
+    let no = [false; 3];
+    // λ = 1: n-step returns bootstrapped from the value after the last step.
+    let (_, ret) = gae(&r, &v, &next, &no, &no, 0.9, 1.0);
+    assert!(close(&ret, &[4.168, 3.52, 2.8]), "{ret:?}");
+    // Termination at step 1: no bootstrap there, and the chain is cut.
+    let (_, ret) = gae(&r, &v, &next, &[false, true, false], &no, 0.9, 1.0);
+    assert!(close(&ret, &[1.9, 1.0, 2.8]), "{ret:?}");
+    // Truncation at step 1: cut, but bootstrapped from the episode's final observation (3).
+    let (_, ret) = gae(&r, &v, &[0.5, 3.0, 2.0], &no, &[false, true, false], 0.9, 1.0);
+    assert!(close(&ret, &[4.33, 3.7, 2.8]), "{ret:?}");
+    // λ = 0.5: A_t = δ_t + γλ A_{t+1}.
+    let (adv, _) = gae(&r, &v, &next, &no, &no, 0.9, 0.5);
+    assert!(close(&adv, &[1.84325, 1.985, 2.3]), "{adv:?}");
+}
+
+#[test]
+fn ppo_clipping_on_a_hand_example() {
+    let old = Tensor::from_slice(&[0.0f32, 0.0, 0.0]);
+    let new = Tensor::from_slice(&[1.5f32.ln(), 0.5f32.ln(), 0.5f32.ln()]);
+    let adv = Tensor::from_slice(&[2.0f32, 2.0, -2.0]);
+    // min(1.5·2, 1.2·2) = 2.4; min(0.5·2, 0.8·2) = 1; min(0.5·−2, 0.8·−2) = −1.6; loss = −mean.
+    let loss = clipped_policy_loss(&new, &old, &adv, 0.2).double_value(&[]);
+    assert!((loss + 0.6).abs() < 1e-6, "{loss}");
+}
+
+/// Trains an on-policy learner on `envs` corridors until its greedy policy is optimal.
+fn solve_with(config: OnPolicyConfig, budget: u64) -> Option<u64> {
+    let envs = config.envs;
+    let mut learner = OnPolicy::new(config, [ROWS, FEATURES], 2, budget, 3).unwrap();
+    assert!(!greedy_on_policy(&mut learner), "the untrained policy must not already be optimal");
+    let mut corridors: Vec<Corridor> = (0..envs).map(|e| Corridor::new(e % 2 == 0)).collect();
+    let mut episodes = 0;
+    while learner.env_steps < budget {
+        let obs = Tensor::stack(&corridors.iter().map(Corridor::obs).collect::<Vec<_>>(), 0);
+        let actions = learner.act(&obs, true);
+        let (mut rewards, mut terminated, mut truncated, mut finals) = (vec![], vec![], vec![], vec![]);
+        for (c, a) in corridors.iter_mut().zip(actions) {
+            let (r, term, trunc) = c.step(a);
+            rewards.push(r);
+            terminated.push(term);
+            truncated.push(trunc);
+            finals.push((term || trunc).then(|| c.obs()));
+            if term || trunc {
+                episodes += 1;
+                *c = Corridor::new(episodes % 2 == 0);
+            }
+        }
+        let next = Tensor::stack(&corridors.iter().map(Corridor::obs).collect::<Vec<_>>(), 0);
+        if learner.observe(&rewards, &terminated, &truncated, &next, &finals).is_some() && greedy_on_policy(&mut learner) {
+            return Some(learner.env_steps);
+        }
+    }
+    None
+}
+
+fn greedy_on_policy(learner: &mut OnPolicy) -> bool {
+    optimal(|o| learner.act(&o.unsqueeze(0), false)[0])
+}
+
+#[test]
+fn a2c_and_ppo_learn_the_corridor() {
+    let a2c = solve_with(OnPolicyConfig::a2c(), 40_000);
+    assert!(a2c.is_some(), "A2C never found the straight walk in 40 000 steps");
+    let ppo = solve_with(OnPolicyConfig::ppo(), 40_000);
+    assert!(ppo.is_some(), "PPO never found the straight walk in 40 000 steps");
+    eprintln!("corridor solved: A2C after {a2c:?} steps, PPO after {ppo:?}");
 }
