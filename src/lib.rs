@@ -34,3 +34,4 @@ pub mod metrics;
 pub mod scenario;
 pub mod sumo;
 pub mod traci;
+pub mod train;

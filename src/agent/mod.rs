@@ -1,10 +1,149 @@
-//! Policies: the baselines that need no learning ([`baseline`]) and the networks of the
-//! learning agents ([`nets`]).
+//! Policies: the baselines that need no learning ([`baseline`]) and the learners of the study
+//! — double DQN over three Q-networks ([`dqn`], [`nets`]), A2C and PPO ([`actor_critic`]) —
+//! behind [`Learner`], with their checkpoints ([`checkpoint`]).
 
 pub mod actor_critic;
 pub mod baseline;
+pub mod checkpoint;
 pub mod dqn;
 pub mod nets;
 pub mod replay;
 pub mod rollout;
 pub mod schedule;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use actor_critic::{OnPolicy, OnPolicyConfig};
+use checkpoint::{CheckpointError, CheckpointMeta};
+use dqn::{Dqn, DqnConfig, QNetKind};
+
+/// The learning algorithms (`--algo`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Algo {
+    /// Double DQN on the MLP Q-network.
+    Dqn,
+    /// Double DQN on the ego-attention Q-network (single query).
+    AttnDqn,
+    /// Double DQN on the multi-query attention Q-network.
+    MultiqDqn,
+    A2c,
+    Ppo,
+}
+
+impl Algo {
+    pub fn name(self) -> &'static str {
+        match self {
+            Algo::Dqn => "dqn",
+            Algo::AttnDqn => "attn-dqn",
+            Algo::MultiqDqn => "multiq-dqn",
+            Algo::A2c => "a2c",
+            Algo::Ppo => "ppo",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Algo> {
+        [Algo::Dqn, Algo::AttnDqn, Algo::MultiqDqn, Algo::A2c, Algo::Ppo].into_iter().find(|a| a.name() == name)
+    }
+
+    fn q_net(self) -> Option<QNetKind> {
+        match self {
+            Algo::Dqn => Some(QNetKind::Mlp),
+            Algo::AttnDqn => Some(QNetKind::Attention),
+            Algo::MultiqDqn => Some(QNetKind::MultiQuery),
+            Algo::A2c | Algo::Ppo => None,
+        }
+    }
+}
+
+/// Every learner's hyperparameters, the study's by default; overridable with `--set
+/// agent.dqn.learning_rate=…` and the like.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AgentConfig {
+    pub dqn: DqnConfig,
+    pub a2c: OnPolicyConfig,
+    pub ppo: OnPolicyConfig,
+}
+
+impl Default for AgentConfig {
+    fn default() -> Self {
+        AgentConfig { dqn: DqnConfig::default(), a2c: OnPolicyConfig::a2c(), ppo: OnPolicyConfig::ppo() }
+    }
+}
+
+impl AgentConfig {
+    /// How many environments the algorithm steps at once.
+    pub fn envs(&self, algo: Algo) -> usize {
+        match algo {
+            Algo::A2c => self.a2c.envs,
+            Algo::Ppo => self.ppo.envs,
+            _ => 1,
+        }
+    }
+}
+
+/// A learner of any algorithm.
+pub enum Learner {
+    Dqn(Dqn),
+    OnPolicy(OnPolicy),
+}
+
+impl Learner {
+    /// A fresh learner for observations `[rows, features]` and `actions` actions;
+    /// `total_steps` sizes PPO's linear decay.
+    pub fn new(algo: Algo, config: &AgentConfig, shape: [i64; 2], actions: i64, total_steps: u64, seed: u64) -> Result<Learner, tch::TchError> {
+        Ok(match (algo.q_net(), algo) {
+            (Some(kind), _) => Learner::Dqn(Dqn::new(kind, config.dqn.clone(), shape, actions, seed)?),
+            (None, Algo::A2c) => Learner::OnPolicy(OnPolicy::new(config.a2c.clone(), shape, actions, total_steps, seed)?),
+            (None, _) => Learner::OnPolicy(OnPolicy::new(config.ppo.clone(), shape, actions, total_steps, seed)?),
+        })
+    }
+
+    /// The greedy action for one observation `[rows, features]`.
+    pub fn greedy(&mut self, obs: &tch::Tensor) -> i64 {
+        match self {
+            Learner::Dqn(d) => d.act(obs, false),
+            Learner::OnPolicy(p) => p.act(&obs.unsqueeze(0), false)[0],
+        }
+    }
+
+    pub fn env_steps(&self) -> u64 {
+        match self {
+            Learner::Dqn(d) => d.env_steps,
+            Learner::OnPolicy(p) => p.env_steps,
+        }
+    }
+
+    fn var_store(&self) -> &tch::nn::VarStore {
+        match self {
+            Learner::Dqn(d) => d.var_store(),
+            Learner::OnPolicy(p) => p.var_store(),
+        }
+    }
+
+    pub fn save(&self, weights: &Path, meta: &CheckpointMeta) -> Result<(), CheckpointError> {
+        checkpoint::save(self.var_store(), weights, meta)
+    }
+
+    /// Loads weights saved by [`Learner::save`] (its sidecar checked first), and the step
+    /// counters they were saved at.
+    pub fn load(&mut self, weights: &Path, algo: Algo, shape: [i64; 2], actions: i64) -> Result<CheckpointMeta, CheckpointError> {
+        let meta = checkpoint::read_meta(weights)?;
+        checkpoint::check(weights, &meta, algo.name(), shape[0], shape[1], actions)?;
+        let fail = |source| CheckpointError::Weights { path: weights.to_owned(), source };
+        match self {
+            Learner::Dqn(d) => {
+                d.load_weights(weights).map_err(fail)?;
+                d.env_steps = meta.env_steps;
+            }
+            Learner::OnPolicy(p) => {
+                p.var_store_mut().load(weights).map_err(fail)?;
+                p.env_steps = meta.env_steps;
+            }
+        }
+        Ok(meta)
+    }
+}

@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 pub mod check;
 pub mod eval;
 pub mod trace;
+pub mod train;
 pub mod worker;
 
 #[derive(Debug, Parser)]
@@ -26,6 +27,8 @@ pub enum Command {
     Check(check::Args),
     /// Test episodes of a policy that needs no training; writes episodes.parquet.
     Eval(eval::Args),
+    /// Train a learner (dqn, attn-dqn, multiq-dqn, a2c, ppo) on a scenario.
+    Train(train::Args),
     /// Record every vehicle's state at every step of a simulation (CSV), to compare clients.
     Trace(trace::Args),
     /// A backend serving its parent over stdin/stdout (started by cosim itself).
@@ -51,6 +54,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Check(args) => check::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Trace(args) => trace::run(args),
+        Command::Train(args) => train::run(args),
         Command::Worker(args) => worker::run(args),
     }
 }

@@ -118,3 +118,60 @@ impl Rates {
         }
     }
 }
+
+/// Reads an `episodes.parquet` written by [`write_episodes`] back into records.
+pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRecord>, MetricsError> {
+    let file = std::fs::File::open(path)
+        .map_err(|source| MetricsError::Write(WriteError { path: path.to_owned(), source }))?;
+    let df = ParquetReader::new(file).finish()?;
+    let strings = |name: &str| -> PolarsResult<Vec<Option<String>>> {
+        Ok(df.column(name)?.str()?.iter().map(|s| s.map(str::to_owned)).collect())
+    };
+    let floats = |name: &str| -> PolarsResult<Vec<Option<f64>>> { Ok(df.column(name)?.f64()?.iter().collect()) };
+    let u64s = |name: &str| -> PolarsResult<Vec<u64>> { Ok(df.column(name)?.u64()?.iter().map(Option::unwrap_or_default).collect()) };
+    let u32s = |name: &str| -> PolarsResult<Vec<u32>> { Ok(df.column(name)?.u32()?.iter().map(Option::unwrap_or_default).collect()) };
+    let (run_id, scenario, algo, backend, phase, outcome, collision_with, cosim_version, sumo_version) = (
+        strings("run_id")?,
+        strings("scenario")?,
+        strings("algo")?,
+        strings("backend")?,
+        strings("phase")?,
+        strings("outcome")?,
+        strings("collision_with")?,
+        strings("cosim_version")?,
+        strings("sumo_version")?,
+    );
+    let (seed, sumo_seed, episode, global_step) = (u64s("seed")?, u64s("sumo_seed")?, u64s("episode")?, u64s("global_step")?);
+    let (trial, steps) = (u32s("trial")?, u32s("steps")?);
+    let (sim_time, wall_time, reward, speed, distance) =
+        (floats("sim_time_s")?, floats("wall_time_s")?, floats("reward")?, floats("mean_speed_mps")?, floats("distance_m")?);
+    let (ttc, pet, drac) = (floats("min_ttc_s")?, floats("min_pet_s")?, floats("max_drac_mps2")?);
+    let text = |v: &Option<String>| v.clone().unwrap_or_default();
+    Ok((0..df.height())
+        .map(|i| EpisodeRecord {
+            run_id: text(&run_id[i]),
+            scenario: text(&scenario[i]),
+            algo: text(&algo[i]),
+            backend: text(&backend[i]),
+            seed: seed[i],
+            sumo_seed: sumo_seed[i],
+            phase: text(&phase[i]),
+            trial: trial[i],
+            episode: episode[i],
+            global_step: global_step[i],
+            steps: steps[i],
+            sim_time_s: sim_time[i].unwrap_or_default(),
+            wall_time_s: wall_time[i].unwrap_or_default(),
+            reward: reward[i].unwrap_or_default(),
+            outcome: Outcome::ALL.into_iter().find(|o| Some(o.as_str()) == outcome[i].as_deref()).unwrap_or(Outcome::SimError),
+            collision_with: collision_with[i].clone(),
+            mean_speed_mps: speed[i].unwrap_or_default(),
+            distance_m: distance[i].unwrap_or_default(),
+            min_ttc_s: ttc[i],
+            min_pet_s: pet[i],
+            max_drac_mps2: drac[i],
+            cosim_version: text(&cosim_version[i]),
+            sumo_version: text(&sumo_version[i]),
+        })
+        .collect())
+}

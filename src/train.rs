@@ -1,0 +1,369 @@
+//! The environment ↔ learner loop: episodes of `JunctionEnv` (one, or several for A2C and
+//! PPO) fed to a [`Learner`], every episode recorded, checkpoints written as the run goes
+//! (`last`, `best` by rolling success rate, and every K episodes), resumable from its folder.
+//!
+//! A run folder: `scenario.toml` (the resolved scenario, absolute paths), `config.toml`
+//! (the run and agent settings), `episodes.parquet` (phase `train`), `checkpoints/`.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+use tch::Tensor;
+
+use crate::agent::checkpoint::CheckpointMeta;
+use crate::agent::{AgentConfig, Algo, Learner};
+use crate::atomic_file::write_atomically;
+use crate::backend::worker::WorkerBackend;
+use crate::backend::{Backend, BackendKind};
+use crate::env::observation::Observation;
+use crate::env::outcome::Outcome;
+use crate::env::{EnvError, JunctionEnv, Step};
+use crate::metrics::{EpisodeRecord, read_episodes, write_episodes};
+use crate::scenario::{LoadedScenario, Scenario};
+
+/// How a run trains; written to `config.toml` with the agent's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    pub algo: Algo,
+    pub episodes: u64,
+    pub seed: u64,
+    pub backend: BackendKind,
+    /// Episodes between numbered checkpoints (`last` and `best` are kept up to date anyway).
+    pub checkpoint_every: u64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    pub run: RunConfig,
+    pub agent: AgentConfig,
+}
+
+/// The window of the rolling rates (and of `best`).
+pub const ROLLING: usize = 100;
+
+/// The seed of training episode `episode`: counts up from the run seed, disjoint from the
+/// test seeds (`cli::eval::test_seed`, from 2^40 up) for run seeds below 2^20.
+pub fn train_seed(seed: u64, episode: u64) -> u64 {
+    seed.wrapping_mul(1 << 20) + episode
+}
+
+fn tensor(obs: &Observation) -> Tensor {
+    Tensor::from_slice(&obs.values).view([obs.rows as i64, obs.features as i64])
+}
+
+/// The backends of a run: libsumo in this process for one environment, in worker processes
+/// (started from `program`) for several; TraCI always a SUMO process each.
+fn backends(kind: BackendKind, n: usize, program: &Path) -> Result<Vec<Box<dyn Backend>>, anyhow::Error> {
+    (0..n)
+        .map(|_| -> anyhow::Result<Box<dyn Backend>> {
+            Ok(match (kind, n) {
+                (BackendKind::Libsumo, 1) => kind.open()?,
+                (BackendKind::Libsumo, _) => Box::new(WorkerBackend::new(program, BackendKind::Libsumo)),
+                (BackendKind::Traci, _) => kind.open()?,
+            })
+        })
+        .collect()
+}
+
+/// A training run in `out`.
+pub struct Trainer {
+    out: PathBuf,
+    config: TrainConfig,
+    config_hash: String,
+    scenario: LoadedScenario,
+    learner: Learner,
+    envs: Vec<JunctionEnv>,
+    records: Vec<EpisodeRecord>,
+    rolling: VecDeque<Outcome>,
+    best_success: f64,
+    sumo_version: String,
+}
+
+impl Trainer {
+    /// A new run: writes the resolved scenario and configuration to `out`.
+    pub fn create(scenario: LoadedScenario, config: TrainConfig, out: &Path, program: &Path) -> anyhow::Result<Trainer> {
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        write_atomically(&out.join("scenario.toml"), |w| w.write_all(absolute_scenario(&scenario)?.as_bytes()))?;
+        let text = toml::to_string(&config).context("serialising the run configuration")?;
+        write_atomically(&out.join("config.toml"), |w| w.write_all(text.as_bytes()))?;
+        Trainer::open(scenario, config, out, program, Vec::new())
+    }
+
+    /// Continues the run in `out` from its last checkpoint and its episodes table. The
+    /// replay buffer is not part of a checkpoint: a resumed DQN refills it from new episodes
+    /// (its exploration rate continues from the saved step count).
+    pub fn resume(out: &Path, program: &Path) -> anyhow::Result<Trainer> {
+        let text = std::fs::read_to_string(out.join("config.toml"))
+            .with_context(|| format!("{} is not a training run folder (no config.toml)", out.display()))?;
+        let config: TrainConfig = toml::from_str(&text).with_context(|| format!("reading {}/config.toml", out.display()))?;
+        let scenario = Scenario::load(&out.join("scenario.toml"), &[])?;
+        let table = out.join("episodes.parquet");
+        let records = if table.is_file() { read_episodes(&table)? } else { Vec::new() };
+        let mut trainer = Trainer::open(scenario, config, out, program, records)?;
+        let last = trainer.checkpoint_path("last");
+        if last.is_file() {
+            let shape = trainer.shape();
+            let meta = trainer.learner.load(&last, trainer.config.run.algo, shape, trainer.actions())?;
+            // Episodes after the last checkpoint are not in the network: train them again.
+            trainer.records.retain(|r| r.episode < meta.episodes);
+        } else {
+            trainer.records.clear();
+        }
+        trainer.rolling = trainer.records.iter().rev().take(ROLLING).rev().map(|r| r.outcome).collect();
+        Ok(trainer)
+    }
+
+    fn open(scenario: LoadedScenario, config: TrainConfig, out: &Path, program: &Path, records: Vec<EpisodeRecord>) -> anyhow::Result<Trainer> {
+        let text = toml::to_string(&config)?;
+        let config_hash = format!("{:016x}", text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)));
+        let n = config.agent.envs(config.run.algo);
+        let envs = backends(config.run.backend, n, program)?
+            .into_iter()
+            .map(|b| JunctionEnv::new(scenario.clone(), b))
+            .collect();
+        let o = &scenario.scenario.observation;
+        let shape = [o.vehicles as i64, o.features.len() as i64];
+        let actions = scenario.scenario.actions.set.len() as i64;
+        // PPO's decay runs over the planned steps: at most one per decision of every episode.
+        let per_episode = (scenario.scenario.episode.time_limit_s / scenario.scenario.episode.decision_period_s).ceil() as u64;
+        let learner = Learner::new(config.run.algo, &config.agent, shape, actions, config.run.episodes * per_episode, config.run.seed)?;
+        let sumo_version = crate::sumo::binary::find("sumo").and_then(|p| crate::sumo::binary::version(&p)).unwrap_or_else(|_| "unknown".into());
+        Ok(Trainer {
+            out: out.to_owned(),
+            config,
+            config_hash,
+            scenario,
+            learner,
+            envs,
+            records,
+            rolling: VecDeque::new(),
+            best_success: -1.0,
+            sumo_version,
+        })
+    }
+
+    fn shape(&self) -> [i64; 2] {
+        let o = &self.scenario.scenario.observation;
+        [o.vehicles as i64, o.features.len() as i64]
+    }
+
+    fn actions(&self) -> i64 {
+        self.scenario.scenario.actions.set.len() as i64
+    }
+
+    pub fn checkpoint_path(&self, name: &str) -> PathBuf {
+        self.out.join("checkpoints").join(format!("{name}.safetensors"))
+    }
+
+    pub fn records(&self) -> &[EpisodeRecord] {
+        &self.records
+    }
+
+    /// Trains until the run has its configured number of episodes.
+    pub fn run(&mut self) -> anyhow::Result<()> {
+        let total = self.config.run.episodes;
+        let bar = ProgressBar::new(total).with_style(
+            ProgressStyle::with_template("{msg} [{bar:25}] {pos}/{len} episodes, eta {eta}")
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_position(self.records.len() as u64);
+        let started = Instant::now();
+        let steps_before = self.learner.env_steps();
+        match &self.learner {
+            Learner::Dqn(_) => self.run_dqn(&bar, started, steps_before)?,
+            Learner::OnPolicy(_) => self.run_on_policy(&bar, started, steps_before)?,
+        }
+        bar.finish_and_clear();
+        self.checkpoint()?;
+        for env in &mut self.envs {
+            env.close()?;
+        }
+        Ok(())
+    }
+
+    fn run_dqn(&mut self, bar: &ProgressBar, started: Instant, steps_before: u64) -> anyhow::Result<()> {
+        while (self.records.len() as u64) < self.config.run.episodes {
+            let episode = self.records.len() as u64;
+            let seed = train_seed(self.config.run.seed, episode);
+            let clock = Instant::now();
+            let sumo_seed = match self.envs[0].reset(seed) {
+                Ok((mut obs, info)) => {
+                    let Learner::Dqn(dqn) = &mut self.learner else { unreachable!("a DQN run") };
+                    loop {
+                        let s = tensor(&obs);
+                        let action = dqn.act(&s, true);
+                        let step = self.envs[0].step(action as usize)?;
+                        dqn.observe(&s, action, step.reward, &tensor(&step.obs), step.terminated);
+                        obs = step.obs;
+                        if step.terminated || step.truncated {
+                            break;
+                        }
+                    }
+                    info.sumo_seed
+                }
+                Err(EnvError::Backend(e)) if e.is_lost() => crate::env::sumo_seed(seed),
+                Err(e) => return Err(e).context(format!("training episode {episode} (seed {seed})")),
+            };
+            self.finish_episode(0, episode, seed, sumo_seed, clock)?;
+            self.report(bar, started, steps_before);
+        }
+        Ok(())
+    }
+
+    fn run_on_policy(&mut self, bar: &ProgressBar, started: Instant, steps_before: u64) -> anyhow::Result<()> {
+        let n = self.envs.len();
+        let mut next_episode = self.records.len() as u64;
+        let mut running: Vec<(u64, u64, u64, Instant, Observation)> = Vec::with_capacity(n);
+        for i in 0..n {
+            let (episode, seed) = (next_episode, train_seed(self.config.run.seed, next_episode));
+            next_episode += 1;
+            let (obs, info) = self.envs[i].reset(seed).with_context(|| format!("training episode {episode}"))?;
+            running.push((episode, seed, info.sumo_seed, Instant::now(), obs));
+        }
+        while (self.records.len() as u64) < self.config.run.episodes {
+            let batch = Tensor::stack(&running.iter().map(|r| tensor(&r.4)).collect::<Vec<_>>(), 0);
+            let Learner::OnPolicy(learner) = &mut self.learner else { unreachable!("an on-policy run") };
+            let actions = learner.act(&batch, true);
+            let mut steps: Vec<Step> = Vec::with_capacity(n);
+            for (env, action) in self.envs.iter_mut().zip(&actions) {
+                steps.push(env.step(*action as usize)?);
+            }
+            let (mut finals, mut next) = (Vec::with_capacity(n), Vec::with_capacity(n));
+            for i in 0..n {
+                let done = steps[i].terminated || steps[i].truncated;
+                finals.push(done.then(|| tensor(&steps[i].obs)));
+                if done {
+                    let (episode, seed, sumo_seed, clock, _) = running[i];
+                    self.finish_episode(i, episode, seed, sumo_seed, clock)?;
+                    self.report(bar, started, steps_before);
+                    let (episode, seed) = (next_episode, train_seed(self.config.run.seed, next_episode));
+                    next_episode += 1;
+                    let (obs, info) = self.envs[i].reset(seed).with_context(|| format!("training episode {episode}"))?;
+                    running[i] = (episode, seed, info.sumo_seed, Instant::now(), obs);
+                } else {
+                    running[i].4 = steps[i].obs.clone();
+                }
+                next.push(tensor(&running[i].4));
+            }
+            let rewards: Vec<f64> = steps.iter().map(|s| s.reward).collect();
+            let terminated: Vec<bool> = steps.iter().map(|s| s.terminated).collect();
+            let truncated: Vec<bool> = steps.iter().map(|s| s.truncated).collect();
+            let Learner::OnPolicy(learner) = &mut self.learner else { unreachable!("an on-policy run") };
+            learner.observe(&rewards, &terminated, &truncated, &Tensor::stack(&next, 0), &finals);
+        }
+        Ok(())
+    }
+
+    fn finish_episode(&mut self, env: usize, episode: u64, seed: u64, sumo_seed: u64, clock: Instant) -> anyhow::Result<()> {
+        let summary = self.envs[env].summary().cloned().unwrap_or_default();
+        let outcome = summary.outcome.unwrap_or(Outcome::SimError);
+        let run = &self.config.run;
+        self.records.push(EpisodeRecord {
+            run_id: run_id(&self.out),
+            scenario: self.scenario.scenario.name.clone(),
+            algo: run.algo.name().into(),
+            backend: format!("{:?}", run.backend).to_lowercase(),
+            seed,
+            sumo_seed,
+            phase: "train".into(),
+            trial: 0,
+            episode,
+            global_step: self.learner.env_steps(),
+            steps: summary.steps,
+            sim_time_s: summary.sim_time_s,
+            wall_time_s: clock.elapsed().as_secs_f64(),
+            reward: summary.reward,
+            outcome,
+            collision_with: summary.collision_with,
+            mean_speed_mps: summary.mean_speed_mps,
+            distance_m: summary.distance_m,
+            min_ttc_s: summary.min_ttc_s,
+            min_pet_s: summary.min_pet_s,
+            max_drac_mps2: summary.max_drac_mps2,
+            cosim_version: env!("CARGO_PKG_VERSION").into(),
+            sumo_version: self.sumo_version.clone(),
+        });
+        self.rolling.push_back(outcome);
+        if self.rolling.len() > ROLLING {
+            self.rolling.pop_front();
+        }
+        let done = self.records.len() as u64;
+        let success = self.rate(Outcome::Success);
+        if self.rolling.len() >= ROLLING.min((self.config.run.episodes as usize / 2).max(1)) && success > self.best_success {
+            self.best_success = success;
+            self.save("best")?;
+        }
+        if done % self.config.run.checkpoint_every.max(1) == 0 {
+            self.save(&format!("episode-{done}"))?;
+            self.checkpoint()?;
+        }
+        Ok(())
+    }
+
+    fn rate(&self, outcome: Outcome) -> f64 {
+        let valid: Vec<_> = self.rolling.iter().filter(|o| **o != Outcome::SimError).collect();
+        let hits = valid.iter().filter(|o| match outcome {
+            Outcome::Frozen => matches!(o, Outcome::Frozen | Outcome::Blocked),
+            other => ***o == other,
+        });
+        100.0 * hits.count() as f64 / valid.len().max(1) as f64
+    }
+
+    fn report(&self, bar: &ProgressBar, started: Instant, steps_before: u64) {
+        let rate = (self.learner.env_steps() - steps_before) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+        bar.set_message(format!(
+            "{} {:.0} steps/s, last {}: collision {:.0}% success {:.0}%",
+            self.config.run.algo.name(),
+            rate,
+            self.rolling.len(),
+            self.rate(Outcome::Collision),
+            self.rate(Outcome::Success)
+        ));
+        bar.set_position(self.records.len() as u64);
+    }
+
+    fn save(&self, name: &str) -> anyhow::Result<()> {
+        let o = &self.scenario.scenario.observation;
+        let meta = CheckpointMeta {
+            algo: self.config.run.algo.name().into(),
+            rows: o.vehicles as i64,
+            features: o.features.len() as i64,
+            actions: self.actions(),
+            scenario: self.scenario.scenario.name.clone(),
+            episodes: self.records.len() as u64,
+            env_steps: self.learner.env_steps(),
+            seed: self.config.run.seed,
+            config_hash: self.config_hash.clone(),
+            cosim_version: env!("CARGO_PKG_VERSION").into(),
+        };
+        Ok(self.learner.save(&self.checkpoint_path(name), &meta)?)
+    }
+
+    /// `last` and the episodes table, together.
+    fn checkpoint(&self) -> anyhow::Result<()> {
+        self.save("last")?;
+        write_episodes(&self.out.join("episodes.parquet"), &self.records)?;
+        Ok(())
+    }
+}
+
+fn run_id(out: &Path) -> String {
+    out.file_name().and_then(|n| n.to_str()).unwrap_or("run").to_owned()
+}
+
+/// The scenario as a file of its own, with absolute paths, so the run folder replays it.
+fn absolute_scenario(scenario: &LoadedScenario) -> std::io::Result<String> {
+    let mut s = scenario.scenario.clone();
+    let absolute = |p: &Path| std::fs::canonicalize(p);
+    s.sumo.net = absolute(&s.sumo.net)?;
+    s.sumo.routes = s.sumo.routes.iter().map(|p| absolute(p)).collect::<Result<_, _>>()?;
+    s.sumo.additional = s.sumo.additional.iter().map(|p| absolute(p)).collect::<Result<_, _>>()?;
+    toml::to_string(&s).map_err(std::io::Error::other)
+}
