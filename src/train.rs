@@ -211,7 +211,7 @@ impl Trainer {
                 Err(EnvError::Backend(e)) if e.is_lost() => crate::env::sumo_seed(seed),
                 Err(e) => return Err(e).context(format!("training episode {episode} (seed {seed})")),
             };
-            self.finish_episode(0, episode, seed, sumo_seed, clock)?;
+            self.finish_episode(0, seed, sumo_seed, clock)?;
             self.report(bar, started, steps_before);
         }
         Ok(())
@@ -240,9 +240,13 @@ impl Trainer {
                 let done = steps[i].terminated || steps[i].truncated;
                 finals.push(done.then(|| tensor(&steps[i].obs)));
                 if done {
-                    let (episode, seed, sumo_seed, clock, _) = running[i];
-                    self.finish_episode(i, episode, seed, sumo_seed, clock)?;
-                    self.report(bar, started, steps_before);
+                    let (_, seed, sumo_seed, clock, _) = running[i];
+                    // Several environments may end episodes in the same step: keep only as
+                    // many as the run asks for.
+                    if (self.records.len() as u64) < self.config.run.episodes {
+                        self.finish_episode(i, seed, sumo_seed, clock)?;
+                        self.report(bar, started, steps_before);
+                    }
                     let (episode, seed) = (next_episode, train_seed(self.config.run.seed, next_episode));
                     next_episode += 1;
                     let (obs, info) = self.envs[i].reset(seed).with_context(|| format!("training episode {episode}"))?;
@@ -261,7 +265,11 @@ impl Trainer {
         Ok(())
     }
 
-    fn finish_episode(&mut self, env: usize, episode: u64, seed: u64, sumo_seed: u64, clock: Instant) -> anyhow::Result<()> {
+    /// Records the episode that just ended in environment `env`. Episodes are numbered in the
+    /// order they end (with several environments that is not the order they started in;
+    /// each keeps the seed it started with).
+    fn finish_episode(&mut self, env: usize, seed: u64, sumo_seed: u64, clock: Instant) -> anyhow::Result<()> {
+        let episode = self.records.len() as u64;
         let summary = self.envs[env].summary().cloned().unwrap_or_default();
         let outcome = summary.outcome.unwrap_or(Outcome::SimError);
         let run = &self.config.run;

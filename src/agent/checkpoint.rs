@@ -52,7 +52,8 @@ pub fn sidecar(weights: &Path) -> PathBuf {
 pub fn save(vs: &tch::nn::VarStore, weights: &Path, meta: &CheckpointMeta) -> Result<(), CheckpointError> {
     let dir = weights.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|source| crate::atomic_file::WriteError { path: dir.to_owned(), source })?;
-    let tmp = weights.with_extension("safetensors.partial");
+    // tch picks the format by extension: the temporary name must end in .safetensors too.
+    let tmp = weights.with_extension("partial.safetensors");
     vs.save(&tmp).map_err(|source| CheckpointError::Weights { path: tmp.clone(), source })?;
     std::fs::rename(&tmp, weights).map_err(|source| crate::atomic_file::WriteError { path: weights.to_owned(), source })?;
     let text = toml::to_string(meta).expect("a checkpoint sidecar serialises");

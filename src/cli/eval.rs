@@ -1,8 +1,8 @@
-//! `cosim eval`: test episodes of a policy that needs no training, as the study's test
-//! protocol runs them (T trials × N episodes on fixed test seeds), written to
+//! `cosim eval`: test episodes of a policy that needs no training or of a trained agent
+//! (greedy, from a checkpoint), as the study's test protocol runs them (T trials × N episodes on fixed test seeds), written to
 //! `DIR/episodes.parquet` with a summary of the outcome rates.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
@@ -10,6 +10,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 
 use crate::agent::baseline::Baseline;
+use crate::agent::{AgentConfig, Algo, Learner, checkpoint};
+use crate::env::observation::Observation;
+use crate::scenario::{Action, LoadedScenario};
+use crate::train::TrainConfig;
 use crate::backend::BackendKind;
 use crate::config::Override;
 use crate::env::outcome::Outcome;
@@ -21,8 +25,12 @@ use crate::scenario::Scenario;
 pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub scenario: PathBuf,
-    #[arg(long, value_enum)]
-    pub policy: Baseline,
+    /// A policy that needs no training.
+    #[arg(long, value_enum, required_unless_present = "checkpoint", conflicts_with = "checkpoint")]
+    pub policy: Option<Baseline>,
+    /// A trained agent (greedy): a `.safetensors` checkpoint of `cosim train`.
+    #[arg(long, value_name = "FILE")]
+    pub checkpoint: Option<PathBuf>,
     /// Episodes per trial.
     #[arg(long, default_value_t = 100)]
     pub episodes: u64,
@@ -50,16 +58,67 @@ pub fn test_seed(seed: u64, trial: u32, episodes_per_trial: u64, episode: u64) -
 /// How often the table is rewritten during a long evaluation (a crash loses at most these).
 const FLUSH_EVERY: usize = 100;
 
+/// What chooses the actions.
+enum Policy {
+    Baseline(Baseline),
+    Trained { learner: Box<Learner>, algo: Algo },
+}
+
+impl Policy {
+    fn name(&self) -> &'static str {
+        match self {
+            Policy::Baseline(b) => b.name(),
+            Policy::Trained { algo, .. } => algo.name(),
+        }
+    }
+
+    fn act(&mut self, actions: &[Action], obs: &Observation, rng: &mut impl rand::Rng) -> usize {
+        match self {
+            Policy::Baseline(b) => b.act(actions, rng),
+            Policy::Trained { learner, .. } => {
+                learner.greedy(&tch::Tensor::from_slice(&obs.values).view([obs.rows as i64, obs.features as i64])) as usize
+            }
+        }
+    }
+}
+
+/// The trained agent of `weights`, refused unless it fits the scenario. Its architecture
+/// comes from the run's `config.toml` when the checkpoint sits in a run folder.
+fn trained(weights: &Path, scenario: &LoadedScenario) -> anyhow::Result<Policy> {
+    let meta = checkpoint::read_meta(weights)?;
+    let algo = Algo::from_name(&meta.algo)
+        .with_context(|| format!("{}: unknown algorithm {:?}", checkpoint::sidecar(weights).display(), meta.algo))?;
+    let run_config = weights.parent().and_then(Path::parent).map(|run| run.join("config.toml"));
+    let agent = match run_config.filter(|p| p.is_file()) {
+        Some(path) => {
+            let text = std::fs::read_to_string(&path)?;
+            toml::from_str::<TrainConfig>(&text).with_context(|| format!("reading {}", path.display()))?.agent
+        }
+        None => AgentConfig::default(),
+    };
+    let o = &scenario.scenario.observation;
+    let shape = [o.vehicles as i64, o.features.len() as i64];
+    let actions = scenario.scenario.actions.set.len() as i64;
+    let mut learner = Learner::new(algo, &agent, shape, actions, 0, 0)?;
+    learner.load(weights, algo, shape, actions)?;
+    Ok(Policy::Trained { learner: Box::new(learner), algo })
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let scenario = Scenario::load(&args.scenario, &args.overrides)?;
     let name = scenario.scenario.name.clone();
     let actions = scenario.scenario.actions.set.clone();
+    let mut policy = match (&args.checkpoint, args.policy) {
+        (Some(weights), _) => trained(weights, &scenario)?,
+        (None, Some(baseline)) => Policy::Baseline(baseline),
+        (None, None) => unreachable!("clap requires --policy or --checkpoint"),
+    };
     let sumo_version = crate::sumo::binary::find("sumo")
         .and_then(|p| crate::sumo::binary::version(&p))
         .unwrap_or_else(|_| "unknown".into());
     let backend = args.backend.open()?;
     let mut env = JunctionEnv::new(scenario, backend);
-    if args.policy == Baseline::Sumo {
+    if matches!(policy, Policy::Baseline(Baseline::Sumo)) {
         env = env.with_sumo_driver();
     }
     let total = args.episodes * u64::from(args.trials);
@@ -68,9 +127,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .expect("a valid template")
             .progress_chars("=> "),
     );
-    bar.set_message(format!("eval {} on {name}", args.policy.name()));
+    bar.set_message(format!("eval {} on {name}", policy.name()));
     let path = args.out.join("episodes.parquet");
-    let run_id = format!("eval-{}-{name}-s{}", args.policy.name(), args.seed);
+    let run_id = format!("eval-{}-{name}-s{}", policy.name(), args.seed);
     let backend_name = format!("{:?}", args.backend).to_lowercase();
     let mut records: Vec<EpisodeRecord> = Vec::new();
     let mut global_step = 0;
@@ -79,25 +138,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let seed = test_seed(args.seed, trial, args.episodes, episode);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let started = Instant::now();
-            let (sumo_seed, outcome_known) = match env.reset(seed) {
-                Ok((_, info)) => (info.sumo_seed, true),
-                Err(EnvError::Backend(e)) if e.is_lost() => (crate::env::sumo_seed(seed), false),
+            let sumo_seed = match env.reset(seed) {
+                Ok((mut obs, info)) => {
+                    loop {
+                        let step = env.step(policy.act(&actions, &obs, &mut rng))?;
+                        global_step += 1;
+                        obs = step.obs;
+                        if step.terminated || step.truncated {
+                            break;
+                        }
+                    }
+                    info.sumo_seed
+                }
+                Err(EnvError::Backend(e)) if e.is_lost() => crate::env::sumo_seed(seed),
                 Err(e) => return Err(e).context(format!("episode {episode} of trial {trial} (seed {seed})")),
             };
-            if outcome_known {
-                loop {
-                    let step = env.step(args.policy.act(&actions, &mut rng))?;
-                    global_step += 1;
-                    if step.terminated || step.truncated {
-                        break;
-                    }
-                }
-            }
             let summary = env.summary().cloned().unwrap_or_default();
             records.push(EpisodeRecord {
                 run_id: run_id.clone(),
                 scenario: name.clone(),
-                algo: args.policy.name().to_owned(),
+                algo: policy.name().to_owned(),
                 backend: backend_name.clone(),
                 seed,
                 sumo_seed,
@@ -128,13 +188,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     bar.finish_and_clear();
     env.close()?;
     write_episodes(&path, &records)?;
-    print_summary(&args, &name, &records);
+    print_summary(&args, policy.name(), &name, &records);
     println!("episodes written to {}", path.display());
     Ok(())
 }
 
 /// The study's table row: each rate as mean (std) over trials, in percent.
-fn print_summary(args: &Args, scenario: &str, records: &[EpisodeRecord]) {
+fn print_summary(args: &Args, policy: &str, scenario: &str, records: &[EpisodeRecord]) {
     let trials: Vec<Rates> = (0..args.trials)
         .map(|t| Rates::of(&records.iter().filter(|r| r.trial == t).cloned().collect::<Vec<_>>()))
         .collect();
@@ -150,8 +210,7 @@ fn print_summary(args: &Args, scenario: &str, records: &[EpisodeRecord]) {
         format!("{mean:.2} ({:.2})", var.sqrt())
     };
     println!(
-        "{} on {scenario}, {} trial(s) × {} episodes, {:?} backend; rates in % as mean (std) over trials",
-        args.policy.name(),
+        "{policy} on {scenario}, {} trial(s) × {} episodes, {:?} backend; rates in % as mean (std) over trials",
         args.trials,
         args.episodes,
         args.backend

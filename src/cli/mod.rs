@@ -25,7 +25,7 @@ pub struct Cli {
 pub enum Command {
     /// Probe SUMO, libsumo and libtorch, validate scenario files, optionally simulate them.
     Check(check::Args),
-    /// Test episodes of a policy that needs no training; writes episodes.parquet.
+    /// Test episodes of a scripted policy or a trained checkpoint; writes episodes.parquet.
     Eval(eval::Args),
     /// Train a learner (dqn, attn-dqn, multiq-dqn, a2c, ppo) on a scenario.
     Train(train::Args),

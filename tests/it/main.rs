@@ -15,3 +15,4 @@ mod support;
 mod traci_codec;
 mod traci_fake;
 mod traci_sumo;
+mod train;

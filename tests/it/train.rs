@@ -1,0 +1,87 @@
+//! `cosim train` end to end on both scenarios and every algorithm, resuming a run, and
+//! evaluating its checkpoint (refused when it does not fit the scenario).
+
+use std::path::Path;
+use std::process::Command as Process;
+
+use cosim::metrics::read_episodes;
+
+use crate::support::root;
+
+fn cosim(args: &[&str], paths: &[(&str, &Path)]) -> String {
+    let mut cmd = Process::new(assert_cmd::cargo::cargo_bin("cosim"));
+    cmd.arg("-q").args(args);
+    for (flag, path) in paths {
+        cmd.arg(flag).arg(path);
+    }
+    let out = cmd.output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "cosim {args:?}: {text}");
+    text
+}
+
+#[test]
+fn every_algorithm_trains_on_both_scenarios_and_writes_its_run_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    for scenario in ["intersection", "roundabout"] {
+        for algo in ["dqn", "attn-dqn", "multiq-dqn", "a2c", "ppo"] {
+            let out = dir.path().join(format!("{scenario}-{algo}"));
+            let file = root().join(format!("scenarios/{scenario}.toml"));
+            cosim(&["train", "--algo", algo, "--episodes", "6", "--seed", "1", "--checkpoint-every", "3"], &[("--scenario", &file), ("--out", &out)]);
+            for f in ["config.toml", "scenario.toml", "episodes.parquet", "checkpoints/last.safetensors", "checkpoints/last.toml", "checkpoints/episode-3.safetensors"] {
+                assert!(out.join(f).is_file(), "{scenario}/{algo}: {f} missing");
+            }
+            let records = read_episodes(&out.join("episodes.parquet")).unwrap();
+            assert_eq!(records.len(), 6, "{scenario}/{algo}");
+            assert!(records.iter().all(|r| r.phase == "train" && r.algo == algo && r.scenario == scenario));
+            let episodes: Vec<u64> = records.iter().map(|r| r.episode).collect();
+            assert_eq!(episodes, (0..6).collect::<Vec<_>>(), "{scenario}/{algo}: episodes in order");
+        }
+    }
+}
+
+#[test]
+fn a_resumed_run_continues_from_its_last_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let file = root().join("scenarios/intersection.toml");
+    cosim(&["train", "--algo", "dqn", "--episodes", "5", "--seed", "2"], &[("--scenario", &file), ("--out", &out)]);
+    let before = read_episodes(&out.join("episodes.parquet")).unwrap();
+    // Ask for more episodes, as a user who extends a run would, and resume.
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap().replace("episodes = 5", "episodes = 9");
+    std::fs::write(out.join("config.toml"), config).unwrap();
+    cosim(&["train"], &[("--resume", &out)]);
+    let after = read_episodes(&out.join("episodes.parquet")).unwrap();
+    assert_eq!(after.len(), 9);
+    assert_eq!(after[..5], before[..], "the first five episodes are kept as they were");
+    assert!(after[5].global_step > before[4].global_step, "environment steps continue");
+    assert_eq!(after.iter().map(|r| r.episode).collect::<Vec<_>>(), (0..9).collect::<Vec<_>>());
+    let meta = std::fs::read_to_string(out.join("checkpoints/last.toml")).unwrap();
+    assert!(meta.contains("episodes = 9"), "{meta}");
+}
+
+#[test]
+fn a_checkpoint_is_evaluated_greedily_and_refused_where_it_does_not_fit() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let intersection = root().join("scenarios/intersection.toml");
+    cosim(&["train", "--algo", "attn-dqn", "--episodes", "4", "--seed", "3"], &[("--scenario", &intersection), ("--out", &out)]);
+    let weights = out.join("checkpoints/last.safetensors");
+    let eval = dir.path().join("eval");
+    let text = cosim(&["eval", "--episodes", "3"], &[("--scenario", &intersection), ("--checkpoint", &weights), ("--out", &eval)]);
+    assert!(text.contains("attn-dqn on intersection"), "{text}");
+    assert_eq!(read_episodes(&eval.join("episodes.parquet")).unwrap().len(), 3);
+    // The roundabout has five actions: this network has three.
+    let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .args(["eval", "--episodes", "1", "--scenario"])
+        .arg(root().join("scenarios/roundabout.toml"))
+        .arg("--checkpoint")
+        .arg(&weights)
+        .arg("--out")
+        .arg(dir.path().join("wrong"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("is a checkpoint of attn-dqn on 15×7 observations with 3 actions, not of attn-dqn on 15×7 observations with 5 actions"), "{stderr}");
+}
