@@ -14,7 +14,8 @@
 //!   simulations.
 //! - [`env`]: `JunctionEnv`, the gymnasium-shaped environment (actions, observation, reward,
 //!   outcomes).
-//! - [`agent`]: policies (the baselines that need no learning).
+//! - [`agent`]: policies — baselines, the study's networks and learners, checkpoints.
+//! - [`train`]: the environment ↔ learner loop and run folders.
 //! - [`metrics`]: episode records and `episodes.parquet`.
 //! - [`atomic_file`]: output files written whole or not at all.
 //!
@@ -22,7 +23,7 @@
 //!
 //! `scenarios/X.toml` + `--set` → [`config`] → [`scenario::Scenario`] → [`sumo::SumoArgs`] →
 //! [`backend::Backend`] (TraCI | libsumo, in-process or in a worker) → [`env::JunctionEnv`] →
-//! a policy ([`agent`]) → [`metrics`] (`episodes.parquet`).
+//! [`agent`] (a learner, driven by [`train`]) → [`metrics`] (`episodes.parquet`).
 
 pub mod agent;
 pub mod atomic_file;
