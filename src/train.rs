@@ -21,8 +21,9 @@ use crate::backend::worker::WorkerBackend;
 use crate::backend::{Backend, BackendKind};
 use crate::env::observation::Observation;
 use crate::env::outcome::Outcome;
-use crate::env::{EnvError, JunctionEnv, Step};
-use crate::metrics::{EpisodeRecord, read_episodes, write_episodes};
+use crate::agent::dqn::Dqn;
+use crate::env::{JunctionEnv, Player, Step};
+use crate::metrics::{EpisodeRecord, RunLabels, read_episodes, write_episodes};
 use crate::scenario::{LoadedScenario, Scenario};
 
 /// How a run trains; written to `config.toml` with the agent's settings.
@@ -71,6 +72,19 @@ fn backends(kind: BackendKind, n: usize, program: &Path) -> Result<Vec<Box<dyn B
         .collect()
 }
 
+/// A DQN learner playing: ε-greedy actions, one transition (and gradient step) a decision.
+struct Exploring<'a>(&'a mut Dqn);
+
+impl Player for Exploring<'_> {
+    fn choose(&mut self, obs: &Observation) -> usize {
+        self.0.act(&tensor(obs), true) as usize
+    }
+
+    fn learn(&mut self, obs: &Observation, action: usize, step: &Step) {
+        self.0.observe(&tensor(obs), action as i64, step.reward, &tensor(&step.obs), step.terminated);
+    }
+}
+
 /// A training run in `out`.
 pub struct Trainer {
     out: PathBuf,
@@ -82,7 +96,7 @@ pub struct Trainer {
     records: Vec<EpisodeRecord>,
     rolling: VecDeque<Outcome>,
     best_success: f64,
-    sumo_version: String,
+    labels: RunLabels,
 }
 
 impl Trainer {
@@ -133,7 +147,16 @@ impl Trainer {
         // PPO's decay runs over the planned steps: at most one per decision of every episode.
         let per_episode = (scenario.scenario.episode.time_limit_s / scenario.scenario.episode.decision_period_s).ceil() as u64;
         let learner = Learner::new(config.run.algo, &config.agent, shape, actions, config.run.episodes * per_episode, config.run.seed)?;
-        let sumo_version = crate::sumo::binary::find("sumo").and_then(|p| crate::sumo::binary::version(&p)).unwrap_or_else(|_| "unknown".into());
+        let labels = RunLabels {
+            run_id: run_id(out),
+            scenario: scenario.scenario.name.clone(),
+            algo: config.run.algo.name().into(),
+            backend: format!("{:?}", config.run.backend).to_lowercase(),
+            phase: "train".into(),
+            sumo_version: crate::sumo::binary::find("sumo")
+                .and_then(|p| crate::sumo::binary::version(&p))
+                .unwrap_or_else(|_| "unknown".into()),
+        };
         Ok(Trainer {
             out: out.to_owned(),
             config,
@@ -144,7 +167,7 @@ impl Trainer {
             records,
             rolling: VecDeque::new(),
             best_success: -1.0,
-            sumo_version,
+            labels,
         })
     }
 
@@ -193,24 +216,10 @@ impl Trainer {
             let episode = self.records.len() as u64;
             let seed = train_seed(self.config.run.seed, episode);
             let clock = Instant::now();
-            let sumo_seed = match self.envs[0].reset(seed) {
-                Ok((mut obs, info)) => {
-                    let Learner::Dqn(dqn) = &mut self.learner else { unreachable!("a DQN run") };
-                    loop {
-                        let s = tensor(&obs);
-                        let action = dqn.act(&s, true);
-                        let step = self.envs[0].step(action as usize)?;
-                        dqn.observe(&s, action, step.reward, &tensor(&step.obs), step.terminated);
-                        obs = step.obs;
-                        if step.terminated || step.truncated {
-                            break;
-                        }
-                    }
-                    info.sumo_seed
-                }
-                Err(EnvError::Backend(e)) if e.is_lost() => crate::env::sumo_seed(seed),
-                Err(e) => return Err(e).context(format!("training episode {episode} (seed {seed})")),
-            };
+            let Learner::Dqn(dqn) = &mut self.learner else { unreachable!("a DQN run") };
+            let sumo_seed = self.envs[0]
+                .play(seed, &mut Exploring(dqn))
+                .with_context(|| format!("training episode {episode} (seed {seed})"))?;
             self.finish_episode(0, seed, sumo_seed, clock)?;
             self.report(bar, started, steps_before);
         }
@@ -271,33 +280,9 @@ impl Trainer {
     fn finish_episode(&mut self, env: usize, seed: u64, sumo_seed: u64, clock: Instant) -> anyhow::Result<()> {
         let episode = self.records.len() as u64;
         let summary = self.envs[env].summary().cloned().unwrap_or_default();
-        let outcome = summary.outcome.unwrap_or(Outcome::SimError);
-        let run = &self.config.run;
-        self.records.push(EpisodeRecord {
-            run_id: run_id(&self.out),
-            scenario: self.scenario.scenario.name.clone(),
-            algo: run.algo.name().into(),
-            backend: format!("{:?}", run.backend).to_lowercase(),
-            seed,
-            sumo_seed,
-            phase: "train".into(),
-            trial: 0,
-            episode,
-            global_step: self.learner.env_steps(),
-            steps: summary.steps,
-            sim_time_s: summary.sim_time_s,
-            wall_time_s: clock.elapsed().as_secs_f64(),
-            reward: summary.reward,
-            outcome,
-            collision_with: summary.collision_with,
-            mean_speed_mps: summary.mean_speed_mps,
-            distance_m: summary.distance_m,
-            min_ttc_s: summary.min_ttc_s,
-            min_pet_s: summary.min_pet_s,
-            max_drac_mps2: summary.max_drac_mps2,
-            cosim_version: env!("CARGO_PKG_VERSION").into(),
-            sumo_version: self.sumo_version.clone(),
-        });
+        let record = EpisodeRecord::new(&self.labels, seed, sumo_seed, 0, episode, self.learner.env_steps(), clock.elapsed().as_secs_f64(), &summary);
+        let outcome = record.outcome;
+        self.records.push(record);
         self.rolling.push_back(outcome);
         if self.rolling.len() > ROLLING {
             self.rolling.pop_front();

@@ -16,9 +16,8 @@ use crate::scenario::{Action, LoadedScenario};
 use crate::train::TrainConfig;
 use crate::backend::BackendKind;
 use crate::config::Override;
-use crate::env::outcome::Outcome;
-use crate::env::{EnvError, JunctionEnv};
-use crate::metrics::{EpisodeRecord, Rates, write_episodes};
+use crate::env::{JunctionEnv, Player};
+use crate::metrics::{EpisodeRecord, Rates, RunLabels, write_episodes};
 use crate::scenario::Scenario;
 
 #[derive(Debug, clap::Args)]
@@ -62,6 +61,21 @@ const FLUSH_EVERY: usize = 100;
 enum Policy {
     Baseline(Baseline),
     Trained { learner: Box<Learner>, algo: Algo },
+}
+
+/// A policy playing one episode, with the episode's random numbers.
+struct Playing<'a> {
+    policy: &'a mut Policy,
+    actions: &'a [Action],
+    rng: rand_chacha::ChaCha8Rng,
+    decisions: &'a mut u64,
+}
+
+impl Player for Playing<'_> {
+    fn choose(&mut self, obs: &Observation) -> usize {
+        *self.decisions += 1;
+        self.policy.act(self.actions, obs, &mut self.rng)
+    }
 }
 
 impl Policy {
@@ -129,56 +143,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     bar.set_message(format!("eval {} on {name}", policy.name()));
     let path = args.out.join("episodes.parquet");
-    let run_id = format!("eval-{}-{name}-s{}", policy.name(), args.seed);
-    let backend_name = format!("{:?}", args.backend).to_lowercase();
+    let labels = RunLabels {
+        run_id: format!("eval-{}-{name}-s{}", policy.name(), args.seed),
+        scenario: name.clone(),
+        algo: policy.name().to_owned(),
+        backend: format!("{:?}", args.backend).to_lowercase(),
+        phase: "test".into(),
+        sumo_version,
+    };
     let mut records: Vec<EpisodeRecord> = Vec::new();
     let mut global_step = 0;
     for trial in 0..args.trials {
         for episode in 0..args.episodes {
             let seed = test_seed(args.seed, trial, args.episodes, episode);
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let started = Instant::now();
-            let sumo_seed = match env.reset(seed) {
-                Ok((mut obs, info)) => {
-                    loop {
-                        let step = env.step(policy.act(&actions, &obs, &mut rng))?;
-                        global_step += 1;
-                        obs = step.obs;
-                        if step.terminated || step.truncated {
-                            break;
-                        }
-                    }
-                    info.sumo_seed
-                }
-                Err(EnvError::Backend(e)) if e.is_lost() => crate::env::sumo_seed(seed),
-                Err(e) => return Err(e).context(format!("episode {episode} of trial {trial} (seed {seed})")),
+            let mut player = Playing {
+                policy: &mut policy,
+                actions: &actions,
+                rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
+                decisions: &mut global_step,
             };
+            let sumo_seed =
+                env.play(seed, &mut player).with_context(|| format!("episode {episode} of trial {trial} (seed {seed})"))?;
             let summary = env.summary().cloned().unwrap_or_default();
-            records.push(EpisodeRecord {
-                run_id: run_id.clone(),
-                scenario: name.clone(),
-                algo: policy.name().to_owned(),
-                backend: backend_name.clone(),
-                seed,
-                sumo_seed,
-                phase: "test".into(),
-                trial,
-                episode,
-                global_step,
-                steps: summary.steps,
-                sim_time_s: summary.sim_time_s,
-                wall_time_s: started.elapsed().as_secs_f64(),
-                reward: summary.reward,
-                outcome: summary.outcome.unwrap_or(Outcome::SimError),
-                collision_with: summary.collision_with,
-                mean_speed_mps: summary.mean_speed_mps,
-                distance_m: summary.distance_m,
-                min_ttc_s: summary.min_ttc_s,
-                min_pet_s: summary.min_pet_s,
-                max_drac_mps2: summary.max_drac_mps2,
-                cosim_version: env!("CARGO_PKG_VERSION").into(),
-                sumo_version: sumo_version.clone(),
-            });
+            let wall = started.elapsed().as_secs_f64();
+            records.push(EpisodeRecord::new(&labels, seed, sumo_seed, trial, episode, global_step, wall, &summary));
             if records.len() % FLUSH_EVERY == 0 {
                 write_episodes(&path, &records)?;
             }

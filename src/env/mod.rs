@@ -47,6 +47,14 @@ pub enum EnvError {
     EgoNotInserted { edge: String, pos: f64 },
 }
 
+/// Whatever plays whole episodes ([`JunctionEnv::play`]): a fixed policy, or a learner.
+pub trait Player {
+    /// The action for this observation.
+    fn choose(&mut self, obs: &Observation) -> usize;
+    /// Sees each decision's outcome (learners learn here).
+    fn learn(&mut self, _obs: &Observation, _action: usize, _step: &Step) {}
+}
+
 /// What `reset` reports beside the first observation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ResetInfo {
@@ -317,6 +325,28 @@ impl JunctionEnv {
             }
         }
         Ok(step)
+    }
+
+    /// Plays one whole episode of `seed` with `player`. Returns the episode's SUMO seed. A
+    /// simulation lost during the reset ends the episode as `sim_error` before any step.
+    pub fn play(&mut self, seed: u64, player: &mut impl Player) -> Result<u64, EnvError> {
+        let (mut obs, info) = match self.reset(seed) {
+            Ok(reset) => reset,
+            Err(EnvError::Backend(e)) if e.is_lost() => {
+                tracing::warn!("simulation lost while resetting episode {seed}: {e}");
+                return Ok(sumo_seed(seed));
+            }
+            Err(e) => return Err(e),
+        };
+        loop {
+            let action = player.choose(&obs);
+            let step = self.step(action)?;
+            player.learn(&obs, action, &step);
+            if step.terminated || step.truncated {
+                return Ok(info.sumo_seed);
+            }
+            obs = step.obs;
+        }
     }
 
     /// The summary of the current (or just ended) episode.

@@ -39,6 +39,59 @@ pub struct EpisodeRecord {
     pub sumo_version: String,
 }
 
+/// What every row of a run shares.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunLabels {
+    pub run_id: String,
+    pub scenario: String,
+    pub algo: String,
+    pub backend: String,
+    pub phase: String,
+    pub sumo_version: String,
+}
+
+impl EpisodeRecord {
+    /// The row of one episode: its run's labels, where it stands in the run, and its summary
+    /// (an episode without an outcome is a sim_error).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        labels: &RunLabels,
+        seed: u64,
+        sumo_seed: u64,
+        trial: u32,
+        episode: u64,
+        global_step: u64,
+        wall_time_s: f64,
+        summary: &crate::env::EpisodeSummary,
+    ) -> EpisodeRecord {
+        EpisodeRecord {
+            run_id: labels.run_id.clone(),
+            scenario: labels.scenario.clone(),
+            algo: labels.algo.clone(),
+            backend: labels.backend.clone(),
+            seed,
+            sumo_seed,
+            phase: labels.phase.clone(),
+            trial,
+            episode,
+            global_step,
+            steps: summary.steps,
+            sim_time_s: summary.sim_time_s,
+            wall_time_s,
+            reward: summary.reward,
+            outcome: summary.outcome.unwrap_or(Outcome::SimError),
+            collision_with: summary.collision_with.clone(),
+            mean_speed_mps: summary.mean_speed_mps,
+            distance_m: summary.distance_m,
+            min_ttc_s: summary.min_ttc_s,
+            min_pet_s: summary.min_pet_s,
+            max_drac_mps2: summary.max_drac_mps2,
+            cosim_version: env!("CARGO_PKG_VERSION").into(),
+            sumo_version: labels.sumo_version.clone(),
+        }
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum MetricsError {
     #[error("building the episodes table: {0}")]
