@@ -293,7 +293,7 @@ impl Trainer {
             self.best_success = success;
             self.save("best")?;
         }
-        if done % self.config.run.checkpoint_every.max(1) == 0 {
+        if done.is_multiple_of(self.config.run.checkpoint_every.max(1)) {
             self.save(&format!("episode-{done}"))?;
             self.checkpoint()?;
         }

@@ -185,7 +185,7 @@ impl Dqn {
         let loss = q.mse_loss(&target, tch::Reduction::Mean);
         self.optimizer.backward_step_clip(&loss, self.config.gradient_clamp);
         self.gradient_steps += 1;
-        if self.gradient_steps % self.config.target_update == 0 {
+        if self.gradient_steps.is_multiple_of(self.config.target_update) {
             // The networks have the same layout by construction.
             self.target_vs.copy(&self.vs).expect("same layout");
         }

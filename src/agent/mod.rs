@@ -87,8 +87,8 @@ impl AgentConfig {
 
 /// A learner of any algorithm.
 pub enum Learner {
-    Dqn(Dqn),
-    OnPolicy(OnPolicy),
+    Dqn(Box<Dqn>),
+    OnPolicy(Box<OnPolicy>),
 }
 
 impl Learner {
@@ -96,9 +96,9 @@ impl Learner {
     /// `total_steps` sizes PPO's linear decay.
     pub fn new(algo: Algo, config: &AgentConfig, shape: [i64; 2], actions: i64, total_steps: u64, seed: u64) -> Result<Learner, tch::TchError> {
         Ok(match (algo.q_net(), algo) {
-            (Some(kind), _) => Learner::Dqn(Dqn::new(kind, config.dqn.clone(), shape, actions, seed)?),
-            (None, Algo::A2c) => Learner::OnPolicy(OnPolicy::new(config.a2c.clone(), shape, actions, total_steps, seed)?),
-            (None, _) => Learner::OnPolicy(OnPolicy::new(config.ppo.clone(), shape, actions, total_steps, seed)?),
+            (Some(kind), _) => Learner::Dqn(Box::new(Dqn::new(kind, config.dqn.clone(), shape, actions, seed)?)),
+            (None, Algo::A2c) => Learner::OnPolicy(Box::new(OnPolicy::new(config.a2c.clone(), shape, actions, total_steps, seed)?)),
+            (None, _) => Learner::OnPolicy(Box::new(OnPolicy::new(config.ppo.clone(), shape, actions, total_steps, seed)?)),
         })
     }
 

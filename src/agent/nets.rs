@@ -166,7 +166,7 @@ impl EgoAttentionNet {
 pub enum QNet {
     /// On the flattened observation.
     Mlp(Mlp),
-    Attention(EgoAttentionNet),
+    Attention(Box<EgoAttentionNet>),
 }
 
 impl QNet {
@@ -179,7 +179,7 @@ impl QNet {
     }
 
     pub fn attention(p: &nn::Path<'_>, config: AttentionConfig) -> QNet {
-        QNet::Attention(EgoAttentionNet::new(p, config))
+        QNet::Attention(Box::new(EgoAttentionNet::new(p, config)))
     }
 
     /// Q-values `[batch, actions]` of observations `[batch, rows, features]`.

@@ -168,7 +168,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let summary = env.summary().cloned().unwrap_or_default();
             let wall = started.elapsed().as_secs_f64();
             records.push(EpisodeRecord::new(&labels, seed, sumo_seed, trial, episode, global_step, wall, &summary));
-            if records.len() % FLUSH_EVERY == 0 {
+            if records.len().is_multiple_of(FLUSH_EVERY) {
                 write_episodes(&path, &records)?;
             }
             bar.inc(1);
