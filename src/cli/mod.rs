@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 pub mod check;
 pub mod eval;
+pub mod report;
 pub mod trace;
 pub mod train;
 pub mod worker;
@@ -29,6 +30,8 @@ pub enum Command {
     Eval(eval::Args),
     /// Train a learner (dqn, attn-dqn, multiq-dqn, a2c, ppo) on a scenario.
     Train(train::Args),
+    /// The study's tables (summary.md, summary.parquet) from run folders' episodes.parquet.
+    Report(report::Args),
     /// Record every vehicle's state at every step of a simulation (CSV), to compare clients.
     Trace(trace::Args),
     /// A backend serving its parent over stdin/stdout (started by cosim itself).
@@ -53,6 +56,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check(args) => check::run(args),
         Command::Eval(args) => eval::run(args),
+        Command::Report(args) => report::run(args),
         Command::Trace(args) => trace::run(args),
         Command::Train(args) => train::run(args),
         Command::Worker(args) => worker::run(args),

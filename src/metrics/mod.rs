@@ -2,6 +2,9 @@
 //! `episodes.parquet` (DESIGN.md §7: columns may be added, never renamed) with polars,
 //! atomically.
 
+pub mod report;
+pub mod stats;
+
 use std::path::Path;
 
 use polars::prelude::*;
@@ -176,7 +179,11 @@ impl Rates {
 pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRecord>, MetricsError> {
     let file = std::fs::File::open(path)
         .map_err(|source| MetricsError::Write(WriteError { path: path.to_owned(), source }))?;
-    let df = ParquetReader::new(file).finish()?;
+    records_of(&ParquetReader::new(file).finish()?)
+}
+
+/// The records of an episodes table.
+pub fn records_of(df: &DataFrame) -> Result<Vec<EpisodeRecord>, MetricsError> {
     let strings = |name: &str| -> PolarsResult<Vec<Option<String>>> {
         Ok(df.column(name)?.str()?.iter().map(|s| s.map(str::to_owned)).collect())
     };

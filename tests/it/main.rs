@@ -10,6 +10,7 @@ mod eval;
 mod learners;
 mod nets;
 mod observation;
+mod report;
 mod scenarios;
 mod support;
 mod traci_codec;

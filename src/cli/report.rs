@@ -1,0 +1,36 @@
+//! `cosim report`: the study's tables from any number of run folders or sweep outputs
+//! (every `episodes.parquet` below them), as `summary.md` and `summary.parquet`.
+
+use std::path::PathBuf;
+
+use crate::metrics::report::{find_tables, load_test_episodes, summarize, summary_markdown, write_summary};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Run folders, sweep folders or episodes.parquet files.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Where summary.md and summary.parquet go [default: <first input>/report].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let tables = find_tables(&args.inputs);
+    anyhow::ensure!(
+        !tables.is_empty(),
+        "no episodes.parquet under {}: pass run folders of cosim train/eval or their sweeps",
+        args.inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+    );
+    let episodes = load_test_episodes(&tables)?;
+    anyhow::ensure!(!episodes.is_empty(), "{} episodes tables read, but none holds test episodes (phase test)", tables.len());
+    let rows = summarize(&episodes);
+    let out = args.out.unwrap_or_else(|| {
+        let first = &args.inputs[0];
+        if first.is_dir() { first.join("report") } else { first.with_file_name("report") }
+    });
+    write_summary(&out, &rows)?;
+    print!("{}", summary_markdown(&rows));
+    println!("\n{} test episodes from {} tables; summary.md and summary.parquet in {}", episodes.len(), tables.len(), out.display());
+    Ok(())
+}

@@ -1,0 +1,216 @@
+//! The report's numbers (DESIGN.md §5.1) from nothing but `episodes.parquet` files: the
+//! study's table per (scenario, algorithm) — collision, success and freezing rates as mean
+//! (std) % over trials, blocked and sim_error counts, total reward, surrogate-safety medians
+//! — and each algorithm against DQN over runs (difference of mean run collision rates, its
+//! 95% CI and Welch's p-value).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use polars::prelude::*;
+
+use super::stats::{Welch, mean, median, std, welch};
+use super::{EpisodeRecord, MetricsError, records_of};
+use crate::atomic_file::write_atomically;
+use crate::env::outcome::Outcome;
+
+/// One row of `summary.parquet`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SummaryRow {
+    pub scenario: String,
+    pub algo: String,
+    pub n_runs: usize,
+    pub n_trials: usize,
+    pub n_episodes: usize,
+    pub collision: (f64, f64),
+    pub success: (f64, f64),
+    pub freezing: (f64, f64),
+    pub blocked_count: usize,
+    pub sim_error_count: usize,
+    pub reward: (f64, f64),
+    pub min_ttc_median_s: f64,
+    pub min_pet_median_s: f64,
+    /// This algorithm's collision rate against DQN's, over runs.
+    pub collision_vs_dqn: Option<Welch>,
+}
+
+/// Every `episodes.parquet` under `roots` (files or folders, searched recursively), sorted.
+pub fn find_tables(roots: &[PathBuf]) -> Vec<PathBuf> {
+    fn walk(path: &Path, found: &mut Vec<PathBuf>) {
+        if path.is_file() && path.file_name().is_some_and(|n| n == "episodes.parquet") {
+            found.push(path.to_owned());
+        } else if let Ok(entries) = std::fs::read_dir(path) {
+            for e in entries.flatten() {
+                walk(&e.path(), found);
+            }
+        }
+    }
+    let mut found = Vec::new();
+    for root in roots {
+        walk(root, &mut found);
+    }
+    found.sort();
+    found.dedup();
+    found
+}
+
+/// The test-phase episodes of `tables`, read with one lazy scan each, concatenated.
+pub fn load_test_episodes(tables: &[PathBuf]) -> Result<Vec<EpisodeRecord>, MetricsError> {
+    if tables.is_empty() {
+        return Ok(Vec::new());
+    }
+    let scans = tables
+        .iter()
+        .map(|p| LazyFrame::scan_parquet(PlRefPath::new(p.to_string_lossy().as_ref()), ScanArgsParquet::default()))
+        .collect::<PolarsResult<Vec<_>>>()?;
+    let frame = concat(scans, UnionArgs::default())?.filter(col("phase").eq(lit("test"))).collect()?;
+    records_of(&frame)
+}
+
+/// A trial's rates (percent of its episodes that are not sim_error) and mean reward.
+struct Trial {
+    run: String,
+    collision: f64,
+    success: f64,
+    freezing: f64,
+    reward: f64,
+}
+
+fn trials(records: &[&EpisodeRecord]) -> Vec<Trial> {
+    let mut groups: BTreeMap<(&str, u32), Vec<&EpisodeRecord>> = BTreeMap::new();
+    for r in records {
+        groups.entry((r.run_id.as_str(), r.trial)).or_default().push(r);
+    }
+    groups
+        .into_iter()
+        .filter_map(|((run, _), episodes)| {
+            let valid: Vec<_> = episodes.into_iter().filter(|r| r.outcome != Outcome::SimError).collect();
+            if valid.is_empty() {
+                return None;
+            }
+            let pct = |f: fn(Outcome) -> bool| 100.0 * valid.iter().filter(|r| f(r.outcome)).count() as f64 / valid.len() as f64;
+            Some(Trial {
+                run: run.to_owned(),
+                collision: pct(|o| o == Outcome::Collision),
+                success: pct(|o| o == Outcome::Success),
+                freezing: pct(|o| matches!(o, Outcome::Frozen | Outcome::Blocked)),
+                reward: valid.iter().map(|r| r.reward).sum::<f64>() / valid.len() as f64,
+            })
+        })
+        .collect()
+}
+
+/// A run's collision rate: the mean of its trials'.
+fn run_rates(trials: &[Trial]) -> Vec<f64> {
+    let mut runs: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+    for t in trials {
+        runs.entry(t.run.as_str()).or_default().push(t.collision);
+    }
+    runs.values().map(|v| mean(v)).collect()
+}
+
+/// The summary of test episodes, one row per (scenario, algorithm), sorted.
+pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
+    let mut groups: BTreeMap<(&str, &str), Vec<&EpisodeRecord>> = BTreeMap::new();
+    for r in records.iter().filter(|r| r.phase == "test") {
+        groups.entry((r.scenario.as_str(), r.algo.as_str())).or_default().push(r);
+    }
+    let by_group: BTreeMap<(&str, &str), Vec<Trial>> = groups.iter().map(|(k, v)| (*k, trials(v))).collect();
+    groups
+        .iter()
+        .map(|(&(scenario, algo), episodes)| {
+            let t = &by_group[&(scenario, algo)];
+            let stat = |f: fn(&Trial) -> f64| {
+                let v: Vec<f64> = t.iter().map(f).collect();
+                (mean(&v), std(&v))
+            };
+            let runs: std::collections::BTreeSet<&str> = episodes.iter().map(|r| r.run_id.as_str()).collect();
+            let vs_dqn = match by_group.get(&(scenario, "dqn")) {
+                Some(dqn) if algo != "dqn" => welch(&run_rates(t), &run_rates(dqn)),
+                _ => None,
+            };
+            SummaryRow {
+                scenario: scenario.to_owned(),
+                algo: algo.to_owned(),
+                n_runs: runs.len(),
+                n_trials: t.len(),
+                n_episodes: episodes.len(),
+                collision: stat(|t| t.collision),
+                success: stat(|t| t.success),
+                freezing: stat(|t| t.freezing),
+                blocked_count: episodes.iter().filter(|r| r.outcome == Outcome::Blocked).count(),
+                sim_error_count: episodes.iter().filter(|r| r.outcome == Outcome::SimError).count(),
+                reward: stat(|t| t.reward),
+                min_ttc_median_s: median(episodes.iter().filter_map(|r| r.min_ttc_s)),
+                min_pet_median_s: median(episodes.iter().filter_map(|r| r.min_pet_s)),
+                collision_vs_dqn: vs_dqn,
+            }
+        })
+        .collect()
+}
+
+/// The summary as a table with DESIGN.md §5.1's columns.
+pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
+    let f = |g: fn(&SummaryRow) -> f64| rows.iter().map(g).collect::<Vec<_>>();
+    let n = |g: fn(&SummaryRow) -> usize| rows.iter().map(|r| g(r) as u64).collect::<Vec<_>>();
+    let vs = |g: fn(&Welch) -> f64| rows.iter().map(|r| r.collision_vs_dqn.as_ref().map(g)).collect::<Vec<Option<f64>>>();
+    df!(
+        "scenario" => rows.iter().map(|r| r.scenario.clone()).collect::<Vec<_>>(),
+        "algo" => rows.iter().map(|r| r.algo.clone()).collect::<Vec<_>>(),
+        "n_runs" => n(|r| r.n_runs),
+        "n_trials" => n(|r| r.n_trials),
+        "n_episodes" => n(|r| r.n_episodes),
+        "collision_mean" => f(|r| r.collision.0),
+        "collision_std" => f(|r| r.collision.1),
+        "success_mean" => f(|r| r.success.0),
+        "success_std" => f(|r| r.success.1),
+        "freezing_mean" => f(|r| r.freezing.0),
+        "freezing_std" => f(|r| r.freezing.1),
+        "blocked_count" => n(|r| r.blocked_count),
+        "sim_error_count" => n(|r| r.sim_error_count),
+        "reward_mean" => f(|r| r.reward.0),
+        "reward_std" => f(|r| r.reward.1),
+        "min_ttc_median_s" => f(|r| r.min_ttc_median_s),
+        "min_pet_median_s" => f(|r| r.min_pet_median_s),
+        "collision_vs_dqn_diff" => vs(|w| w.difference),
+        "collision_vs_dqn_ci_low" => vs(|w| w.ci_low),
+        "collision_vs_dqn_ci_high" => vs(|w| w.ci_high),
+        "collision_vs_dqn_p" => vs(|w| w.p),
+    )
+}
+
+/// The summary as Markdown in the study's table shape: per scenario, one line per metric,
+/// one column per algorithm, "mean (std)" in percent; then the comparisons with DQN.
+pub fn summary_markdown(rows: &[SummaryRow]) -> String {
+    let mut out = String::from("# Test results\n\nRates in % of the test episodes that are not sim_error, as mean (std) over trials.\n");
+    let scenarios: std::collections::BTreeSet<&str> = rows.iter().map(|r| r.scenario.as_str()).collect();
+    let cell = |(m, s): (f64, f64)| format!("{m:.2} ({s:.2})");
+    for scenario in scenarios {
+        let mut here: Vec<&SummaryRow> = rows.iter().filter(|r| r.scenario == scenario).collect();
+        here.sort_by_key(|r| (r.algo != "dqn", r.algo.clone()));
+        out += &format!("\n## {scenario}\n\n| metric | {} |\n|---|{}\n", here.iter().map(|r| r.algo.as_str()).collect::<Vec<_>>().join(" | "), "---|".repeat(here.len()));
+        let line = |name: &str, f: &dyn Fn(&SummaryRow) -> String| format!("| {name} | {} |\n", here.iter().map(|r| f(r)).collect::<Vec<_>>().join(" | "));
+        out += &line("collision", &|r| cell(r.collision));
+        out += &line("success", &|r| cell(r.success));
+        out += &line("freezing", &|r| cell(r.freezing));
+        out += &line("reward", &|r| format!("{:.3} ({:.3})", r.reward.0, r.reward.1));
+        out += &line("blocked / sim_error", &|r| format!("{} / {}", r.blocked_count, r.sim_error_count));
+        out += &line("runs / trials / episodes", &|r| format!("{} / {} / {}", r.n_runs, r.n_trials, r.n_episodes));
+        out += &line("median min TTC / PET (s)", &|r| format!("{:.2} / {:.2}", r.min_ttc_median_s, r.min_pet_median_s));
+        out += &line("collision vs DQN (95% CI, p)", &|r| match &r.collision_vs_dqn {
+            Some(w) => format!("{:+.2} [{:+.2}, {:+.2}], p = {:.3}", w.difference, w.ci_low, w.ci_high, w.p),
+            None => "–".into(),
+        });
+    }
+    out
+}
+
+/// Writes `summary.parquet` and `summary.md` into `out`.
+pub fn write_summary(out: &Path, rows: &[SummaryRow]) -> Result<(), MetricsError> {
+    let mut bytes = Vec::new();
+    ParquetWriter::new(&mut bytes).finish(&mut summary_frame(rows)?)?;
+    write_atomically(&out.join("summary.parquet"), |w| w.write_all(&bytes))?;
+    let md = summary_markdown(rows);
+    write_atomically(&out.join("summary.md"), |w| w.write_all(md.as_bytes()))?;
+    Ok(())
+}
