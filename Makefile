@@ -15,10 +15,11 @@ setup:
 build: setup
 	$(CARGO) build --release
 
-# Until `cosim run` lands: probe everything, validate the scenarios and simulate both
-# networks headless for two minutes of traffic.
+# The main job: train attention-DQN on the roundabout, test it with the study's protocol and
+# write the report (results/roundabout-attn-dqn-s1/).
 run: build
-	target/release/cosim check --simulate 120
+	target/release/cosim check
+	target/release/cosim run --net sumo_nets/roundabout.net.xml
 
 test: setup
 	$(CARGO) $(TEST_RUNNER)

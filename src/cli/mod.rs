@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 pub mod check;
 pub mod eval;
 pub mod report;
+pub mod run;
 pub mod trace;
 pub mod train;
 pub mod worker;
@@ -24,6 +25,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// The main job: train the default agent on the scenario of a network, test it, report.
+    Run(run::Args),
     /// Probe SUMO, libsumo and libtorch, validate scenario files, optionally simulate them.
     Check(check::Args),
     /// Test episodes of a scripted policy or a trained checkpoint; writes episodes.parquet.
@@ -55,6 +58,7 @@ impl Cli {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check(args) => check::run(args),
+        Command::Run(args) => run::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Report(args) => report::run(args),
         Command::Trace(args) => trace::run(args),

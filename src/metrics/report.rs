@@ -196,7 +196,8 @@ pub fn summary_markdown(rows: &[SummaryRow]) -> String {
         out += &line("reward", &|r| format!("{:.3} ({:.3})", r.reward.0, r.reward.1));
         out += &line("blocked / sim_error", &|r| format!("{} / {}", r.blocked_count, r.sim_error_count));
         out += &line("runs / trials / episodes", &|r| format!("{} / {} / {}", r.n_runs, r.n_trials, r.n_episodes));
-        out += &line("median min TTC / PET (s)", &|r| format!("{:.2} / {:.2}", r.min_ttc_median_s, r.min_pet_median_s));
+        let seconds = |v: f64| if v.is_finite() { format!("{v:.2}") } else { "–".into() };
+        out += &line("median min TTC / PET (s)", &|r| format!("{} / {}", seconds(r.min_ttc_median_s), seconds(r.min_pet_median_s)));
         out += &line("collision vs DQN (95% CI, p)", &|r| match &r.collision_vs_dqn {
             Some(w) => format!("{:+.2} [{:+.2}, {:+.2}], p = {:.3}", w.difference, w.ci_low, w.ci_high, w.p),
             None => "–".into(),

@@ -65,3 +65,25 @@ fn a_bad_override_is_a_usage_error() {
         .stderr(predicate::str::contains("is not key=value"))
         .stderr(predicate::str::contains("panicked").not());
 }
+
+#[test]
+fn run_trains_tests_and_reports_for_a_network() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    cosim()
+        .args(["-q", "run", "--net", "sumo_nets/intersection.net.xml", "--episodes", "6", "--trials", "1", "--algo", "dqn", "--out"])
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("| collision |"))
+        .stdout(predicate::str::contains("report/summary.md"));
+    for f in ["episodes.parquet", "checkpoints/last.safetensors", "test/episodes.parquet", "report/summary.md", "report/summary.parquet"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    cosim()
+        .args(["run", "--net", "sumo_nets/intersection.nod.xml"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("no scenario in scenarios uses the network"))
+        .stderr(predicate::str::contains("scenarios/roundabout.toml"));
+}
