@@ -16,6 +16,7 @@
 //!   outcomes).
 //! - [`agent`]: policies — baselines, the study's networks and learners, checkpoints.
 //! - [`train`]: the environment ↔ learner loop and run folders.
+//! - [`sweep`]: grids of runs, resumable and shardable.
 //! - [`metrics`]: episode records and `episodes.parquet`.
 //! - [`atomic_file`]: output files written whole or not at all.
 //!
@@ -34,5 +35,6 @@ pub mod env;
 pub mod metrics;
 pub mod scenario;
 pub mod sumo;
+pub mod sweep;
 pub mod traci;
 pub mod train;

@@ -6,6 +6,7 @@ pub mod check;
 pub mod eval;
 pub mod report;
 pub mod run;
+pub mod sweep;
 pub mod trace;
 pub mod train;
 pub mod worker;
@@ -35,6 +36,8 @@ pub enum Command {
     Train(train::Args),
     /// The study's tables (summary.md, summary.parquet) from run folders' episodes.parquet.
     Report(report::Args),
+    /// Train and test every cell of a sweep file, N at a time, resumably.
+    Sweep(sweep::Args),
     /// Record every vehicle's state at every step of a simulation (CSV), to compare clients.
     Trace(trace::Args),
     /// A backend serving its parent over stdin/stdout (started by cosim itself).
@@ -61,6 +64,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Report(args) => report::run(args),
+        Command::Sweep(args) => sweep::run(args),
         Command::Trace(args) => trace::run(args),
         Command::Train(args) => train::run(args),
         Command::Worker(args) => worker::run(args),

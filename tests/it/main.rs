@@ -13,6 +13,7 @@ mod observation;
 mod report;
 mod scenarios;
 mod support;
+mod sweep;
 mod traci_codec;
 mod traci_fake;
 mod traci_sumo;

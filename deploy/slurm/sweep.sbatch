@@ -1,0 +1,19 @@
+#!/bin/bash
+# A sweep as a Slurm job array: each array task runs its share of the cells
+# (cosim reads SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT), all writing into one shared
+# folder. Cells are independent and resumable: resubmitting the array redoes only unfinished
+# cells. When every task is done: cosim report "$OUT".
+#
+#   sbatch --array=0-49 deploy/slurm/sweep.sbatch scenarios/paper.toml /shared/results/paper
+#
+#SBATCH --job-name=cosim-sweep
+#SBATCH --cpus-per-task=2
+#SBATCH --mem=8G
+#SBATCH --time=48:00:00
+#SBATCH --output=cosim-sweep-%A_%a.log
+set -euo pipefail
+SWEEP=${1:?usage: sbatch --array=0-K deploy/slurm/sweep.sbatch SWEEP_FILE OUT_DIR}
+OUT=${2:?usage: sbatch --array=0-K deploy/slurm/sweep.sbatch SWEEP_FILE OUT_DIR}
+# The project checkout with its set-up done (make setup; cargo build --release).
+cd "${COSIM_HOME:-$SLURM_SUBMIT_DIR}"
+exec target/release/cosim sweep "$SWEEP" --out "$OUT" --jobs "${SLURM_CPUS_PER_TASK:-1}"

@@ -1,0 +1,46 @@
+//! `cosim sweep FILE --out DIR [--jobs N] [--shard I/N]`: the cells of a sweep file, each
+//! trained and tested, resumable (see `sweep`). Then `cosim report DIR` makes the tables.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::sweep::{self, Shard};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The sweep file (e.g. scenarios/quick.toml, scenarios/paper.toml).
+    pub file: PathBuf,
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Cells run at once (each in processes of its own).
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// Run only shard I of N (0-based) [default: from SLURM_ARRAY_TASK_ID/COUNT or
+    /// JOB_COMPLETION_INDEX/COSIM_SHARD_COUNT, else everything].
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (spec, cells) = sweep::load(&args.file)?;
+    let shard = args.shard.or_else(Shard::from_environment);
+    let program = std::env::current_exe().context("locating the cosim binary")?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let bar = ProgressBar::new(cells.len() as u64).with_style(
+        ProgressStyle::with_template("sweep [{bar:30}] {pos}/{len} cells, elapsed {elapsed}, eta {eta}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    let ran = sweep::run(&program, &spec, &cells, &args.out, args.jobs, shard, &bar)?;
+    bar.finish_and_clear();
+    let done = cells.iter().filter(|c| sweep::is_done(&args.out, c)).count();
+    println!(
+        "{ran} cells run now, {done} of {} done{}; `cosim report {}` makes the tables",
+        cells.len(),
+        shard.map(|s| format!(" (shard {}/{})", s.index, s.count)).unwrap_or_default(),
+        args.out.display()
+    );
+    Ok(())
+}

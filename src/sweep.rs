@@ -1,0 +1,226 @@
+//! Sweeps: a grid of scenarios × algorithms × seeds (× any scenario or agent key) expanded
+//! into cells, each trained and tested in a child process of its own (`cosim train`, then
+//! `cosim eval` of its best checkpoint), N at a time. A cell is done only when its `done`
+//! marker is written, after all its files; rerunning the same sweep redoes only the cells
+//! without one (from scratch), so a kill at any moment leaves nothing corrupt or duplicated.
+//! `--shard I/N` (or Slurm's and Kubernetes' array indices) runs a deterministic share.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command};
+use std::time::Duration;
+
+use anyhow::Context;
+use serde::{Deserialize, Serialize};
+
+use crate::agent::Algo;
+use crate::atomic_file::write_atomically;
+use crate::backend::BackendKind;
+
+/// A sweep file's `[sweep]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Scenario files, relative to the sweep file.
+    pub scenarios: Vec<PathBuf>,
+    pub algos: Vec<Algo>,
+    pub seeds: Vec<u64>,
+    /// Training episodes per cell.
+    pub episodes: u64,
+    /// Test protocol: trials of `test_episodes` episodes.
+    pub test_trials: u32,
+    pub test_episodes: u64,
+    pub backend: BackendKind,
+    /// Further axes: a scenario key (`traffic.density`) or agent key (`agent.dqn.gamma`) to
+    /// the values it takes.
+    #[serde(default)]
+    pub grid: toml::Table,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    sweep: SweepSpec,
+}
+
+/// One cell of the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    pub id: String,
+    pub scenario: PathBuf,
+    pub algo: Algo,
+    pub seed: u64,
+    /// `key=value` overrides of this cell's grid point.
+    pub overrides: Vec<String>,
+}
+
+/// Reads a sweep file and expands its grid, cells sorted by id.
+pub fn load(path: &Path) -> anyhow::Result<(SweepSpec, Vec<Cell>)> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let file: SweepFile = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let spec = file.sweep;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    anyhow::ensure!(!spec.scenarios.is_empty() && !spec.algos.is_empty() && !spec.seeds.is_empty(), "{}: sweep.scenarios, sweep.algos and sweep.seeds each need at least one entry", path.display());
+    let mut points: Vec<Vec<String>> = vec![Vec::new()];
+    for (key, values) in &spec.grid {
+        let values = values.as_array().with_context(|| format!("{}: sweep.grid.{key} must be a list of values", path.display()))?;
+        points = points
+            .into_iter()
+            .flat_map(|p| values.iter().map(move |v| [p.clone(), vec![format!("{key}={v}")]].concat()))
+            .collect();
+    }
+    let mut cells = Vec::new();
+    for scenario in &spec.scenarios {
+        let scenario = dir.join(scenario);
+        anyhow::ensure!(scenario.is_file(), "{}: sweep.scenarios: {} does not exist", path.display(), scenario.display());
+        let name = scenario.file_stem().and_then(|s| s.to_str()).unwrap_or("scenario").to_owned();
+        for algo in &spec.algos {
+            for seed in &spec.seeds {
+                for point in &points {
+                    let suffix: String = point.iter().map(|o| format!("-{}", o.replace(['=', '"', ' ', '/'], "_"))).collect();
+                    cells.push(Cell { id: format!("{name}-{}-s{seed}{suffix}", algo.name()), scenario: scenario.clone(), algo: *algo, seed: *seed, overrides: point.clone() });
+                }
+            }
+        }
+    }
+    cells.sort_by(|a, b| a.id.cmp(&b.id));
+    Ok((spec, cells))
+}
+
+/// A shard `I/N` (0-based index).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Shard, String> {
+        let (i, n) = s.split_once('/').ok_or_else(|| format!("{s:?}: a shard is I/N, e.g. 0/4"))?;
+        let (index, count) = (i.trim().parse::<usize>(), n.trim().parse::<usize>());
+        match (index, count) {
+            (Ok(index), Ok(count)) if count > 0 && index < count => Ok(Shard { index, count }),
+            _ => Err(format!("{s:?}: a shard is I/N with 0 ≤ I < N")),
+        }
+    }
+}
+
+impl Shard {
+    /// The shard given by a cluster's array job, if any: Slurm's SLURM_ARRAY_TASK_ID and
+    /// SLURM_ARRAY_TASK_COUNT, or Kubernetes' JOB_COMPLETION_INDEX with COSIM_SHARD_COUNT.
+    pub fn from_environment() -> Option<Shard> {
+        let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<usize>().ok());
+        let (index, count) = match (var("SLURM_ARRAY_TASK_ID"), var("SLURM_ARRAY_TASK_COUNT")) {
+            (Some(i), Some(n)) => (i, n),
+            _ => (var("JOB_COMPLETION_INDEX")?, var("COSIM_SHARD_COUNT")?),
+        };
+        (index < count).then_some(Shard { index, count })
+    }
+
+    pub fn contains(&self, position: usize) -> bool {
+        position % self.count == self.index
+    }
+}
+
+fn done_marker(cell_dir: &Path) -> PathBuf {
+    cell_dir.join("done")
+}
+
+/// Whether a cell has finished (all its files are there).
+pub fn is_done(out: &Path, cell: &Cell) -> bool {
+    done_marker(&out.join("cells").join(&cell.id)).is_file()
+}
+
+/// A cosim child that dies with the sweep (a killed sweep must not leave cells running that
+/// its next run would clear under their feet).
+fn child_command(program: &Path) -> Command {
+    let mut command = Command::new(program);
+    // SAFETY: prctl is async-signal-safe.
+    unsafe {
+        use std::os::unix::process::CommandExt;
+        command.pre_exec(|| {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+            Ok(())
+        });
+    }
+    command
+}
+
+/// The commands of one cell: train, then test the best (or last) checkpoint.
+fn cell_commands(program: &Path, spec: &SweepSpec, cell: &Cell, dir: &Path) -> [Command; 2] {
+    let backend = format!("{:?}", spec.backend).to_lowercase();
+    let mut train = child_command(program);
+    train.arg("-q").arg("train").arg("--scenario").arg(&cell.scenario);
+    train.args(["--algo", cell.algo.name(), "--episodes", &spec.episodes.to_string(), "--seed", &cell.seed.to_string()]);
+    train.args(["--backend", &backend, "--checkpoint-every", &spec.episodes.div_ceil(4).max(1).to_string()]);
+    train.arg("--out").arg(dir);
+    let mut test = child_command(program);
+    test.arg("-q").arg("eval").arg("--scenario").arg(&cell.scenario);
+    test.arg("--checkpoint").arg(dir.join("checkpoints/best.safetensors"));
+    test.args(["--episodes", &spec.test_episodes.to_string(), "--trials", &spec.test_trials.to_string()]);
+    test.args(["--seed", &cell.seed.to_string(), "--backend", &backend]);
+    test.arg("--out").arg(dir.join("test"));
+    for o in &cell.overrides {
+        train.args(["--set", o]);
+        if !o.starts_with("agent.") {
+            test.args(["--set", o]);
+        }
+    }
+    [train, test]
+}
+
+/// A cell being worked on: its folder, its remaining commands and the one running.
+struct Running {
+    cell: Cell,
+    dir: PathBuf,
+    commands: Vec<Command>,
+    child: Child,
+}
+
+/// Runs the sweep's unfinished cells (of `shard`), `jobs` at a time; returns how many ran.
+pub fn run(program: &Path, spec: &SweepSpec, cells: &[Cell], out: &Path, jobs: usize, shard: Option<Shard>, bar: &indicatif::ProgressBar) -> anyhow::Result<usize> {
+    let mine: Vec<&Cell> = cells.iter().enumerate().filter(|(i, _)| shard.is_none_or(|s| s.contains(*i))).map(|(_, c)| c).collect();
+    let todo: Vec<&Cell> = mine.iter().copied().filter(|c| !is_done(out, c)).collect();
+    bar.set_length(mine.len() as u64);
+    bar.set_position((mine.len() - todo.len()) as u64);
+    let mut queue = todo.into_iter();
+    let mut running: Vec<Running> = Vec::new();
+    let mut ran = 0;
+    loop {
+        while running.len() < jobs.max(1) {
+            let Some(cell) = queue.next() else { break };
+            let dir = out.join("cells").join(&cell.id);
+            // An unfinished cell starts over: whatever a killed run left is removed first.
+            if dir.exists() {
+                std::fs::remove_dir_all(&dir).with_context(|| format!("clearing the unfinished cell {}", dir.display()))?;
+            }
+            std::fs::create_dir_all(&dir)?;
+            let [mut train, test] = cell_commands(program, spec, cell, &dir);
+            let child = train.spawn().with_context(|| format!("starting cell {}", cell.id))?;
+            running.push(Running { cell: cell.clone(), dir, commands: vec![test], child });
+        }
+        if running.is_empty() {
+            return Ok(ran);
+        }
+        std::thread::sleep(Duration::from_millis(100));
+        let mut i = 0;
+        while i < running.len() {
+            let Some(status) = running[i].child.try_wait()? else {
+                i += 1;
+                continue;
+            };
+            let r = &mut running[i];
+            anyhow::ensure!(status.success(), "cell {} failed ({status}); its folder {} is left for a look, and will be redone by the next run", r.cell.id, r.dir.display());
+            if r.commands.is_empty() {
+                write_atomically(&done_marker(&r.dir), |w| w.write_all(b"done\n"))?;
+                ran += 1;
+                bar.inc(1);
+                running.remove(i);
+            } else {
+                let mut next = r.commands.remove(0);
+                r.child = next.spawn().with_context(|| format!("continuing cell {}", r.cell.id))?;
+                i += 1;
+            }
+        }
+    }
+}

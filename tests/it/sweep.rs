@@ -1,0 +1,70 @@
+//! Sweeps end to end: the grid's cells, a kill in the middle, and a resume that redoes only
+//! what was unfinished.
+
+use std::process::Command as Process;
+use std::time::{Duration, Instant};
+
+use cosim::metrics::read_episodes;
+use cosim::sweep::{Shard, load};
+
+use crate::support::root;
+
+fn sweep_file(dir: &std::path::Path) -> std::path::PathBuf {
+    let path = dir.join("tiny.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[sweep]\nscenarios = [\"{}\"]\nalgos = [\"dqn\", \"ppo\"]\nseeds = [1, 2]\nepisodes = 3\ntest_trials = 1\ntest_episodes = 4\nbackend = \"traci\"\n[sweep.grid]\n\"traffic.density\" = [1.0]\n",
+            root().join("scenarios/intersection.toml").display()
+        ),
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn the_grid_expands_and_shards_deterministically() {
+    let dir = tempfile::tempdir().unwrap();
+    let (spec, cells) = load(&sweep_file(dir.path())).unwrap();
+    assert_eq!(spec.episodes, 3);
+    let ids: Vec<_> = cells.iter().map(|c| c.id.as_str()).collect();
+    assert_eq!(ids, ["intersection-dqn-s1-traffic.density_1.0", "intersection-dqn-s2-traffic.density_1.0", "intersection-ppo-s1-traffic.density_1.0", "intersection-ppo-s2-traffic.density_1.0"]);
+    assert_eq!(cells[0].overrides, ["traffic.density=1.0"]);
+    let shards: Vec<Shard> = ["0/2", "1/2"].iter().map(|s| s.parse().unwrap()).collect();
+    let share = |s: &Shard| (0..cells.len()).filter(|i| s.contains(*i)).collect::<Vec<_>>();
+    assert_eq!((share(&shards[0]), share(&shards[1])), (vec![0, 2], vec![1, 3]));
+    assert!("2/2".parse::<Shard>().is_err() && "x".parse::<Shard>().is_err());
+    let (_, paper) = load(&root().join("scenarios/paper.toml")).unwrap();
+    assert_eq!(paper.len(), 2 * 5 * 5, "the study: 2 scenarios × 5 algorithms × 5 seeds");
+}
+
+#[test]
+fn a_killed_sweep_resumes_with_only_the_unfinished_cells() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sweep_file(dir.path());
+    let out = dir.path().join("out");
+    let cosim = assert_cmd::cargo::cargo_bin("cosim");
+    let mut first = Process::new(&cosim).arg("-q").arg("sweep").arg(&file).arg("--out").arg(&out).spawn().unwrap();
+    // Kill it as soon as the first cell is complete (a second is then under way).
+    let started = Instant::now();
+    while !out.join("cells/intersection-dqn-s1-traffic.density_1.0/done").is_file() {
+        assert!(started.elapsed() < Duration::from_secs(120), "the first cell never finished");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    first.kill().unwrap();
+    first.wait().unwrap();
+    let done_before = std::fs::read_dir(out.join("cells")).unwrap().flatten().filter(|e| e.path().join("done").is_file()).count();
+    let out_text = Process::new(&cosim).arg("-q").arg("sweep").arg(&file).arg("--out").arg(&out).args(["--jobs", "2"]).output().unwrap();
+    assert!(out_text.status.success(), "{}", String::from_utf8_lossy(&out_text.stderr));
+    let stdout = String::from_utf8_lossy(&out_text.stdout);
+    assert!(stdout.contains(&format!("{} cells run now, 4 of 4 done", 4 - done_before)), "{stdout} ({done_before} done before)");
+    for cell in std::fs::read_dir(out.join("cells")).unwrap().flatten() {
+        let train = read_episodes(&cell.path().join("episodes.parquet")).unwrap();
+        let test = read_episodes(&cell.path().join("test/episodes.parquet")).unwrap();
+        assert_eq!((train.len(), test.len()), (3, 4), "{}", cell.path().display());
+        assert!(test.iter().all(|r| r.phase == "test"));
+    }
+    let report = Process::new(&cosim).arg("report").arg(&out).output().unwrap();
+    let text = String::from_utf8_lossy(&report.stdout);
+    assert!(report.status.success() && text.contains("16 test episodes from 8 tables"), "{text}");
+}
