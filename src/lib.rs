@@ -32,6 +32,8 @@ pub mod backend;
 pub mod cli;
 pub mod config;
 pub mod env;
+pub mod interrupt;
+pub mod manifest;
 pub mod metrics;
 pub mod scenario;
 pub mod sumo;

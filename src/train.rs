@@ -3,7 +3,9 @@
 //! (`last`, `best` by rolling success rate, and every K episodes), resumable from its folder.
 //!
 //! A run folder: `scenario.toml` (the resolved scenario, absolute paths), `config.toml`
-//! (the run and agent settings), `episodes.parquet` (phase `train`), `checkpoints/`.
+//! (the run and agent settings), `manifest.toml` (versions, git revision, command line),
+//! `episodes.parquet` (phase `train`), `monitor.csv` (the same, streamed), `checkpoints/`.
+//! Ctrl-C stops after the current episode and writes everything finished.
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -97,7 +99,11 @@ pub struct Trainer {
     rolling: VecDeque<Outcome>,
     best_success: f64,
     labels: RunLabels,
+    started_unix: f64,
 }
+
+/// The streaming episode log of a run folder.
+pub const MONITOR: &str = "monitor.csv";
 
 impl Trainer {
     /// A new run: writes the resolved scenario and configuration to `out`.
@@ -106,6 +112,9 @@ impl Trainer {
         write_atomically(&out.join("scenario.toml"), |w| w.write_all(absolute_scenario(&scenario)?.as_bytes()))?;
         let text = toml::to_string(&config).context("serialising the run configuration")?;
         write_atomically(&out.join("config.toml"), |w| w.write_all(text.as_bytes()))?;
+        crate::manifest::write(out)?;
+        // A new run starts a new monitor (an old one belongs to a run this one replaces).
+        let _ = std::fs::remove_file(out.join(MONITOR));
         Trainer::open(scenario, config, out, program, Vec::new())
     }
 
@@ -168,6 +177,7 @@ impl Trainer {
             rolling: VecDeque::new(),
             best_success: -1.0,
             labels,
+            started_unix: std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64()),
         })
     }
 
@@ -204,6 +214,9 @@ impl Trainer {
             Learner::OnPolicy(_) => self.run_on_policy(&bar, started, steps_before)?,
         }
         bar.finish_and_clear();
+        if crate::interrupt::requested() {
+            tracing::warn!("interrupted: {} episodes finished are kept; `cosim train --resume {}` continues", self.records.len(), self.out.display());
+        }
         self.checkpoint()?;
         for env in &mut self.envs {
             env.close()?;
@@ -212,7 +225,7 @@ impl Trainer {
     }
 
     fn run_dqn(&mut self, bar: &ProgressBar, started: Instant, steps_before: u64) -> anyhow::Result<()> {
-        while (self.records.len() as u64) < self.config.run.episodes {
+        while (self.records.len() as u64) < self.config.run.episodes && !crate::interrupt::requested() {
             let episode = self.records.len() as u64;
             let seed = train_seed(self.config.run.seed, episode);
             let clock = Instant::now();
@@ -236,7 +249,7 @@ impl Trainer {
             let (obs, info) = self.envs[i].reset(seed).with_context(|| format!("training episode {episode}"))?;
             running.push((episode, seed, info.sumo_seed, Instant::now(), obs));
         }
-        while (self.records.len() as u64) < self.config.run.episodes {
+        while (self.records.len() as u64) < self.config.run.episodes && !crate::interrupt::requested() {
             let batch = Tensor::stack(&running.iter().map(|r| tensor(&r.4)).collect::<Vec<_>>(), 0);
             let Learner::OnPolicy(learner) = &mut self.learner else { unreachable!("an on-policy run") };
             let actions = learner.act(&batch, true);
@@ -282,6 +295,7 @@ impl Trainer {
         let summary = self.envs[env].summary().cloned().unwrap_or_default();
         let record = EpisodeRecord::new(&self.labels, seed, sumo_seed, 0, episode, self.learner.env_steps(), clock.elapsed().as_secs_f64(), &summary);
         let outcome = record.outcome;
+        self.monitor(&record)?;
         self.records.push(record);
         self.rolling.push_back(outcome);
         if self.rolling.len() > ROLLING {
@@ -297,6 +311,22 @@ impl Trainer {
             self.save(&format!("episode-{done}"))?;
             self.checkpoint()?;
         }
+        Ok(())
+    }
+
+    /// Appends the episode to `monitor.csv` (stable-baselines3's monitor format, plus the
+    /// outcome), line by line, so that a crash loses nothing already finished.
+    fn monitor(&self, r: &EpisodeRecord) -> anyhow::Result<()> {
+        use std::io::Write as _;
+        let path = self.out.join(MONITOR);
+        let new = !path.exists();
+        let mut file = std::fs::OpenOptions::new().create(true).append(true).open(&path)?;
+        if new {
+            writeln!(file, "#{{\"t_start\": {:.3}, \"env_id\": \"cosim-{}\"}}", self.started_unix, r.scenario)?;
+            writeln!(file, "r,l,t,outcome,episode,seed")?;
+        }
+        let t = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64()) - self.started_unix;
+        writeln!(file, "{},{},{t:.3},{},{},{}", r.reward, r.steps, r.outcome.as_str(), r.episode, r.seed)?;
         Ok(())
     }
 

@@ -153,8 +153,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let mut records: Vec<EpisodeRecord> = Vec::new();
     let mut global_step = 0;
-    for trial in 0..args.trials {
+    crate::manifest::write(&args.out)?;
+    'trials: for trial in 0..args.trials {
         for episode in 0..args.episodes {
+            if crate::interrupt::requested() {
+                tracing::warn!("interrupted: the {} finished episodes are written", records.len());
+                break 'trials;
+            }
             let seed = test_seed(args.seed, trial, args.episodes, episode);
             let started = Instant::now();
             let mut player = Playing {

@@ -94,6 +94,10 @@ fn trace(backend: &mut dyn Backend, args: &Args) -> anyhow::Result<Vec<String>> 
     let mut rows = Vec::new();
     let mut ego_driving = !args.ego_route.is_empty();
     for step in 1..=args.steps {
+        if crate::interrupt::requested() {
+            tracing::warn!("interrupted after {} steps: writing what was recorded", step - 1);
+            break;
+        }
         if ego_driving {
             backend.apply(&ego_controls(step, steps_per_second, args))?;
         }

@@ -82,12 +82,15 @@ impl SumoProcess {
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
-        // SAFETY: prctl and sched_setaffinity are async-signal-safe. The first asks the kernel
-        // to kill SUMO when its parent (cosim) dies, so no SUMO outlives a crashed or killed
-        // cosim; the second keeps SUMO on the CPU its client runs on.
+        // SAFETY: setpgid, prctl and sched_setaffinity are async-signal-safe. SUMO gets a
+        // process group of its own, so a Ctrl-C in the terminal reaches cosim (which finishes
+        // its episode and closes SUMO) rather than killing SUMO mid-step; the kernel kills
+        // SUMO when its parent dies, so no SUMO outlives a crashed or killed cosim; and SUMO
+        // stays on the CPU its client runs on.
         unsafe {
             use std::os::unix::process::CommandExt;
             command.pre_exec(move || {
+                libc::setpgid(0, 0);
                 libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
                 match cpu {
                     Some(cpu) => set_affinity(cpu),

@@ -85,3 +85,34 @@ fn a_checkpoint_is_evaluated_greedily_and_refused_where_it_does_not_fit() {
     assert!(!out.status.success());
     assert!(stderr.contains("is a checkpoint of attn-dqn on 15×7 observations with 3 actions, not of attn-dqn on 15×7 observations with 5 actions"), "{stderr}");
 }
+
+#[test]
+fn ctrl_c_stops_training_after_the_episode_and_keeps_everything_finished() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let mut child = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .args(["-q", "train", "--algo", "dqn", "--episodes", "100000", "--scenario"])
+        .arg(root().join("scenarios/roundabout.toml"))
+        .arg("--out")
+        .arg(&out)
+        .spawn()
+        .unwrap();
+    let monitor = out.join("monitor.csv");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&monitor).map_or(0, |t| t.lines().count()) < 2 + 3 {
+        assert!(started.elapsed() < std::time::Duration::from_secs(60), "no episodes streamed to monitor.csv");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    assert!(Process::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    let status = child.wait().unwrap();
+    assert!(status.success(), "a clean exit after Ctrl-C: {status}");
+    let streamed = std::fs::read_to_string(&monitor).unwrap();
+    let mut lines = streamed.lines();
+    assert!(lines.next().unwrap().starts_with("#{\"t_start\": "));
+    assert_eq!(lines.next(), Some("r,l,t,outcome,episode,seed"));
+    let rows = lines.count();
+    let table = read_episodes(&out.join("episodes.parquet")).unwrap();
+    assert!(rows >= 3 && table.len() == rows, "{rows} streamed, {} in the table", table.len());
+    assert!(std::fs::read_to_string(out.join("checkpoints/last.toml")).unwrap().contains(&format!("episodes = {rows}")));
+    assert!(std::fs::read_to_string(out.join("manifest.toml")).unwrap().contains("traci_api = 22"));
+}
