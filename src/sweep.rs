@@ -166,6 +166,16 @@ fn cell_commands(program: &Path, spec: &SweepSpec, cell: &Cell, dir: &Path) -> [
             test.args(["--set", o]);
         }
     }
+    // Each cell's output goes to its own log, not over the sweep's progress bar.
+    for command in [&mut train, &mut test] {
+        let log = std::fs::OpenOptions::new().create(true).append(true).open(dir.join("log.txt"));
+        if let Ok(log) = log {
+            if let Ok(copy) = log.try_clone() {
+                command.stdout(copy);
+            }
+            command.stderr(log);
+        }
+    }
     [train, test]
 }
 
@@ -210,7 +220,12 @@ pub fn run(program: &Path, spec: &SweepSpec, cells: &[Cell], out: &Path, jobs: u
                 continue;
             };
             let r = &mut running[i];
-            anyhow::ensure!(status.success(), "cell {} failed ({status}); its folder {} is left for a look, and will be redone by the next run", r.cell.id, r.dir.display());
+            anyhow::ensure!(
+                status.success(),
+                "cell {} failed ({status}); see {}; the cell is redone by the next run",
+                r.cell.id,
+                r.dir.join("log.txt").display()
+            );
             if r.commands.is_empty() {
                 write_atomically(&done_marker(&r.dir), |w| w.write_all(b"done\n"))?;
                 ran += 1;
