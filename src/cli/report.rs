@@ -1,8 +1,10 @@
 //! `cosim report`: the study's tables from any number of run folders or sweep outputs
-//! (every `episodes.parquet` below them), as `summary.md` and `summary.parquet`.
+//! (every `episodes.parquet` below them), as `summary.md` and `summary.parquet`, and its
+//! pictures in `plots/` (training curves per scenario, test rates).
 
 use std::path::PathBuf;
 
+use crate::metrics::read_episodes;
 use crate::metrics::report::{find_tables, load_test_episodes, summarize, summary_markdown, write_summary};
 
 #[derive(Debug, clap::Args)]
@@ -30,7 +32,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if first.is_dir() { first.join("report") } else { first.with_file_name("report") }
     });
     write_summary(&out, &rows)?;
+    // The training curves need the training episodes too: every table, whole.
+    let mut all = Vec::new();
+    for table in &tables {
+        all.extend(read_episodes(table)?);
+    }
+    let pictures = crate::metrics::plots::draw_all(&out.join("plots"), &all, &rows)?;
     print!("{}", summary_markdown(&rows));
+    println!("\nplots: {}", pictures.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
     println!("\n{} test episodes from {} tables; summary.md and summary.parquet in {}", episodes.len(), tables.len(), out.display());
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! `episodes.parquet` (DESIGN.md §7: columns may be added, never renamed) with polars,
 //! atomically.
 
+pub mod plots;
 pub mod report;
 pub mod stats;
 

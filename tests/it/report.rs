@@ -128,6 +128,16 @@ freezing_std,blocked_count,sim_error_count,reward_mean,reward_std,min_ttc_median
 collision_vs_dqn_ci_low,collision_vs_dqn_ci_high,collision_vs_dqn_p"
     );
     assert_eq!(text.lines().nth(1), Some("2"));
+    // The pictures: PNG and SVG, at their sizes.
+    for (name, (w, h)) in [("training-intersection", (1400u32, 1000u32)), ("test-rates", (1400, 600))] {
+        let png = std::fs::read(report.join(format!("plots/{name}.png"))).unwrap();
+        assert_eq!(&png[1..4], b"PNG", "{name}");
+        let size = (u32::from_be_bytes(png[16..20].try_into().unwrap()), u32::from_be_bytes(png[20..24].try_into().unwrap()));
+        assert_eq!(size, (w, h), "{name}");
+        assert!(png.len() > 10_000, "{name}: {} bytes is too little to hold a figure", png.len());
+        let svg = std::fs::read_to_string(report.join(format!("plots/{name}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("collision"), "{name}.svg");
+    }
     let empty = tempfile::tempdir().unwrap();
     let out = Process::new(assert_cmd::cargo::cargo_bin("cosim")).arg("report").arg(empty.path()).output().unwrap();
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("no episodes.parquet under"));

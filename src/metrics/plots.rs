@@ -1,0 +1,230 @@
+//! The report's pictures, as PNG and SVG: the study's 4-panel training figure per scenario
+//! (collision, success and freezing rate and total reward against training episode, each a
+//! rolling 100-episode window, mean over runs with a 95% Student-t band, one colour per
+//! algorithm) and a bar chart of the test rates (mean with the std over trials).
+//!
+//! Text is drawn with the Roboto font that SUMO ships in its data folder.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+use super::EpisodeRecord;
+use super::report::SummaryRow;
+use super::stats::{mean, std, t95};
+use crate::env::outcome::Outcome;
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("no font for the plots: {0}")]
+    Font(String),
+    #[error("drawing {}: {message}", path.display())]
+    Draw { path: PathBuf, message: String },
+}
+
+const FONT: &str = "sans-serif";
+const WINDOW: usize = 100;
+const COLOURS: [RGBColor; 6] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
+
+/// Registers SUMO's Roboto as the plots' font (once).
+pub fn load_font() -> Result<(), PlotError> {
+    static LOADED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
+    LOADED
+        .get_or_init(|| {
+            let homes = [crate::sumo::binary::sumo_home().map(Path::to_path_buf), option_env!("COSIM_SUMO_HOME").map(PathBuf::from)];
+            let file = homes
+                .into_iter()
+                .flatten()
+                .map(|h| h.join("data/font/Roboto-Medium.ttf"))
+                .find(|p| p.is_file())
+                .ok_or("SUMO's data/font/Roboto-Medium.ttf was not found (run the set-up)")?;
+            let bytes = std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+            plotters::style::register_font(FONT, FontStyle::Normal, Box::leak(bytes.into_boxed_slice()))
+                .map_err(|_| format!("{} is not a font", file.display()))
+        })
+        .clone()
+        .map_err(PlotError::Font)
+}
+
+/// A curve over episodes: mean and the 95% band over runs.
+struct Curve {
+    algo: String,
+    runs: usize,
+    mean: Vec<f64>,
+    low: Vec<f64>,
+    high: Vec<f64>,
+}
+
+/// Per run, the rolling value of `f` over the last WINDOW episodes at every episode; across
+/// runs, mean and band up to the shortest run.
+fn curves(records: &[&EpisodeRecord], f: &dyn Fn(&EpisodeRecord) -> f64) -> Vec<Curve> {
+    let mut by_algo: BTreeMap<&str, BTreeMap<&str, Vec<&EpisodeRecord>>> = BTreeMap::new();
+    for r in records {
+        by_algo.entry(r.algo.as_str()).or_default().entry(r.run_id.as_str()).or_default().push(r);
+    }
+    by_algo
+        .into_iter()
+        .map(|(algo, runs)| {
+            let rolled: Vec<Vec<f64>> = runs
+                .into_values()
+                .map(|mut episodes| {
+                    episodes.sort_by_key(|r| r.episode);
+                    let values: Vec<f64> = episodes.iter().map(|r| f(r)).collect();
+                    (0..values.len()).map(|i| mean(&values[i.saturating_sub(WINDOW - 1)..=i])).collect()
+                })
+                .collect();
+            let len = rolled.iter().map(Vec::len).min().unwrap_or(0);
+            let n = rolled.len();
+            let (mut m, mut lo, mut hi) = (Vec::with_capacity(len), Vec::with_capacity(len), Vec::with_capacity(len));
+            for i in 0..len {
+                let at: Vec<f64> = rolled.iter().map(|r| r[i]).collect();
+                let (mu, half) = (mean(&at), if n > 1 { t95(n as f64 - 1.0) * std(&at) / (n as f64).sqrt() } else { 0.0 });
+                m.push(mu);
+                lo.push(mu - half);
+                hi.push(mu + half);
+            }
+            Curve { algo: algo.to_owned(), runs: n, mean: m, low: lo, high: hi }
+        })
+        .collect()
+}
+
+fn draw_err(path: &Path) -> impl Fn(String) -> PlotError + '_ {
+    move |message| PlotError::Draw { path: path.to_owned(), message }
+}
+
+fn training_panels<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, scenario: &str, records: &[&EpisodeRecord]) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root.titled(&format!("{scenario}: training (rolling {WINDOW}-episode window, mean over runs, 95% band)"), (FONT, 22)).map_err(|e| e.to_string())?;
+    let pct = |o: fn(Outcome) -> bool| move |r: &EpisodeRecord| if o(r.outcome) { 100.0 } else { 0.0 };
+    let panels: [(&str, Box<dyn Fn(&EpisodeRecord) -> f64>); 4] = [
+        ("collision rate (%)", Box::new(pct(|o| o == Outcome::Collision))),
+        ("success rate (%)", Box::new(pct(|o| o == Outcome::Success))),
+        ("freezing rate (%)", Box::new(pct(|o| matches!(o, Outcome::Frozen | Outcome::Blocked)))),
+        ("total reward", Box::new(|r: &EpisodeRecord| r.reward)),
+    ];
+    let valid: Vec<&EpisodeRecord> = records.iter().copied().filter(|r| r.outcome != Outcome::SimError).collect();
+    for (area, (label, f)) in root.split_evenly((2, 2)).into_iter().zip(panels) {
+        let cs = curves(&valid, f.as_ref());
+        let episodes = cs.iter().map(|c| c.mean.len()).max().unwrap_or(1).max(2);
+        // The axis follows the means (bands over few runs are wide: they are cut at its ends).
+        let (lo, hi) = cs.iter().flat_map(|c| c.mean.iter()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+        let margin = 0.15 * (hi - lo).max(1e-3);
+        let (lo, hi) = if label.ends_with("(%)") { (0.0, 100.0) } else if lo.is_finite() { (lo - margin, hi + margin) } else { (-1.0, 1.0) };
+        let mut chart = ChartBuilder::on(&area)
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(52)
+            .build_cartesian_2d(0..episodes, lo..hi)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("training episode")
+            .y_desc(label)
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, c) in cs.iter().enumerate() {
+            let colour = COLOURS[i % COLOURS.len()];
+            let clamp = |v: f64| v.clamp(lo, hi);
+            let band: Vec<(usize, f64)> =
+                c.high.iter().map(|v| clamp(*v)).enumerate().chain(c.low.iter().map(|v| clamp(*v)).enumerate().rev()).collect();
+            chart.draw_series(std::iter::once(Polygon::new(band, colour.mix(0.12)))).map_err(|e| e.to_string())?;
+            chart
+                .draw_series(LineSeries::new(c.mean.iter().copied().enumerate(), colour.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(format!("{} (n = {})", c.algo, c.runs))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+fn test_bars<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, rows: &[SummaryRow]) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root.titled("test rates: mean over trials, std as error bars", (FONT, 22)).map_err(|e| e.to_string())?;
+    let scenarios: Vec<&str> = rows.iter().map(|r| r.scenario.as_str()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    let areas = root.split_evenly((1, scenarios.len().max(1)));
+    for (area, scenario) in areas.into_iter().zip(&scenarios) {
+        let here: Vec<&SummaryRow> = rows.iter().filter(|r| r.scenario == *scenario).collect();
+        let groups = here.len() * 4;
+        let mut chart = ChartBuilder::on(&area)
+            .caption(*scenario, (FONT, 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(52)
+            // Room below 0 for the algorithms' names under their groups of bars.
+            .build_cartesian_2d(0.0..groups as f64, -9.0..100.0)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(0)
+            .y_label_formatter(&|y: &f64| if *y < 0.0 { String::new() } else { format!("{y:.0}") })
+            .y_desc("% of test episodes")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let centred = TextStyle::from((FONT, 15)).pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Center,
+        ));
+        chart
+            .draw_series(here.iter().enumerate().map(|(g, r)| Text::new(r.algo.clone(), (g as f64 * 4.0 + 2.0, -4.5), centred.clone())))
+            .map_err(|e| e.to_string())?;
+        let metrics: [(&str, fn(&SummaryRow) -> (f64, f64), RGBColor); 3] =
+            [("collision", |r| r.collision, COLOURS[3]), ("success", |r| r.success, COLOURS[2]), ("freezing", |r| r.freezing, COLOURS[0])];
+        for (m, (label, value, colour)) in metrics.into_iter().enumerate() {
+            let bars = here.iter().enumerate().map(|(g, r)| {
+                let x = g as f64 * 4.0 + 0.5 + m as f64;
+                Rectangle::new([(x, 0.0), (x + 0.9, value(r).0)], colour.filled())
+            });
+            chart
+                .draw_series(bars)
+                .map_err(|e| e.to_string())?
+                .label(label)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour.filled()));
+            let errors = here.iter().enumerate().map(|(g, r)| {
+                let (mu, s) = value(r);
+                let x = g as f64 * 4.0 + 0.95 + m as f64;
+                ErrorBar::new_vertical(x, (mu - s).max(0.0), mu, (mu + s).min(100.0), BLACK.filled(), 6)
+            });
+            chart.draw_series(errors).map_err(|e| e.to_string())?;
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font((FONT, 14)).draw().map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Draws every picture into `dir`: `training-<scenario>.{png,svg}` for the scenarios with
+/// training episodes, `test-rates.{png,svg}` when there are test rows. Returns the files.
+pub fn draw_all(dir: &Path, records: &[EpisodeRecord], rows: &[SummaryRow]) -> Result<Vec<PathBuf>, PlotError> {
+    load_font()?;
+    std::fs::create_dir_all(dir).map_err(|e| draw_err(dir)(e.to_string()))?;
+    let mut files = Vec::new();
+    let train: Vec<&EpisodeRecord> = records.iter().filter(|r| r.phase == "train").collect();
+    let scenarios: std::collections::BTreeSet<&str> = train.iter().map(|r| r.scenario.as_str()).collect();
+    for scenario in scenarios {
+        let here: Vec<&EpisodeRecord> = train.iter().copied().filter(|r| r.scenario == scenario).collect();
+        let (png, svg) = (dir.join(format!("training-{scenario}.png")), dir.join(format!("training-{scenario}.svg")));
+        training_panels(BitMapBackend::new(&png, (1400, 1000)).into_drawing_area(), scenario, &here).map_err(draw_err(&png))?;
+        training_panels(SVGBackend::new(&svg, (1400, 1000)).into_drawing_area(), scenario, &here).map_err(draw_err(&svg))?;
+        files.extend([png, svg]);
+    }
+    if !rows.is_empty() {
+        let (png, svg) = (dir.join("test-rates.png"), dir.join("test-rates.svg"));
+        test_bars(BitMapBackend::new(&png, (1400, 600)).into_drawing_area(), rows).map_err(draw_err(&png))?;
+        test_bars(SVGBackend::new(&svg, (1400, 600)).into_drawing_area(), rows).map_err(draw_err(&svg))?;
+        files.extend([png, svg]);
+    }
+    Ok(files)
+}
