@@ -1,5 +1,5 @@
 //! `cosim run --net FILE`: the main job. Picks the scenario that uses the network, trains the
-//! default agent (attention-DQN) with a preset sized for a few minutes on a 2-core machine,
+//! default agent (attention-DQN) with a preset sized for about 15 minutes on a 2-core machine,
 //! tests the best checkpoint with the study's protocol (trials × 100 episodes on fixed test
 //! seeds), writes the report, and says where everything is.
 
@@ -17,8 +17,8 @@ pub struct Args {
     /// A SUMO network that a scenario in scenarios/ uses (e.g. sumo_nets/roundabout.net.xml).
     #[arg(long, value_name = "FILE")]
     pub net: PathBuf,
-    /// Training episodes (the preset shows learning in a few minutes).
-    #[arg(long, default_value_t = 3000)]
+    /// Training episodes (the preset takes about 15 minutes on 2 cores and shows learning).
+    #[arg(long, default_value_t = 10_000)]
     pub episodes: u64,
     /// Test trials of 100 episodes each.
     #[arg(long, default_value_t = 10)]
