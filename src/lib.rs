@@ -18,6 +18,7 @@
 //! - [`train`]: the environment ↔ learner loop and run folders.
 //! - [`sweep`]: grids of runs, resumable and shardable.
 //! - [`metrics`]: episode records and `episodes.parquet`.
+//! - [`bench`]: the speed figures of `cosim bench`, side by side.
 //! - [`atomic_file`]: output files written whole or not at all.
 //!
 //! # Data flow
@@ -29,6 +30,7 @@
 pub mod agent;
 pub mod atomic_file;
 pub mod backend;
+pub mod bench;
 pub mod cli;
 pub mod config;
 pub mod env;

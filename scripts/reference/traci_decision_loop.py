@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """The decision loop of cosim's TraCI benchmark, in SUMO's official Python `traci` client.
 
-    .venv/bin/python scripts/reference/traci_decision_loop.py ARGS_FILE DECISIONS [--windowed]
+    .venv/bin/python scripts/reference/traci_decision_loop.py ARGS_FILE DECISIONS [--windowed] [--libsumo]
 
 Episodes as cosim runs them: load the simulation (SUMO arguments from ARGS_FILE), warm up
 30 s, insert the ego 60 m south of the junction, subscribe to the vehicles within 180 m of it
-(position, speed, angle, lane index) and to the step's colliding and arrived vehicles; then up
+(the 8 variables cosim's backends report) and to the step's colliding and arrived vehicles; then up
 to 13 decisions of one second each (setSpeed, then simulationStep to the next second, then the
 subscription results). Prints the seconds spent in decisions only (loading and warm-up are not
 timed), for DECISIONS decisions in all.
@@ -13,16 +13,23 @@ timed), for DECISIONS decisions in all.
 SUMO evaluates every subscription after every internal step, so a context subscription costs
 ten evaluations per one-second decision. With --windowed the context is subscribed anew each
 decision for that decision's end alone (begin = end = the target time): two evaluations.
+With --libsumo the same loop runs on SUMO's in-process libsumo module instead of TraCI.
 """
 import os
 import sys
 import time
 
-import traci
 import traci.constants as tc
 
+if "--libsumo" in sys.argv[3:]:
+    import libsumo as traci
+else:
+    import traci
+
 WARMUP_S, DECISIONS_PER_EPISODE, RANGE_M = 30.0, 13, 180.0
-CONTEXT_VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_INDEX]
+# The variables cosim's backends report of every vehicle (backend::VEHICLE_VARS).
+CONTEXT_VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LANE_INDEX,
+                tc.VAR_LANEPOSITION, tc.VAR_LENGTH, tc.VAR_DISTANCE]
 SPEEDS = [0.0, 4.5, 9.0]
 
 

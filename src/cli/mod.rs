@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod bench;
 pub mod check;
 pub mod eval;
 pub mod report;
@@ -28,6 +29,8 @@ pub struct Cli {
 pub enum Command {
     /// The main job: train the default agent on the scenario of a network, test it, report.
     Run(run::Args),
+    /// Speed figures side by side: raw SUMO, both backends, Python clients, vectors, learners.
+    Bench(bench::Args),
     /// Probe SUMO, libsumo and libtorch, validate scenario files, optionally simulate them.
     Check(check::Args),
     /// Test episodes of a scripted policy or a trained checkpoint; writes episodes.parquet.
@@ -60,6 +63,7 @@ impl Cli {
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Bench(args) => bench::run_cli(args),
         Command::Check(args) => check::run(args),
         Command::Run(args) => run::run(args),
         Command::Eval(args) => eval::run(args),

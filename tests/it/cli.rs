@@ -87,3 +87,36 @@ fn run_trains_tests_and_reports_for_a_network() {
         .stderr(predicate::str::contains("no scenario in scenarios uses the network"))
         .stderr(predicate::str::contains("scenarios/roundabout.toml"));
 }
+
+#[test]
+fn bench_quick_produces_every_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("bench.json");
+    cosim().args(["-q", "bench", "--quick", "--json"]).arg(&json).assert().success().stdout(predicate::str::contains("raw_sumo"));
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(report["machine"]["cpus"].as_u64().unwrap() >= 1);
+    let figures = report["figures"].as_array().unwrap();
+    let names: Vec<&str> = figures.iter().map(|f| f["name"].as_str().unwrap()).collect();
+    for expected in [
+        "raw_sumo",
+        "traci_backend",
+        "libsumo_backend",
+        "python_traci",
+        "python_libsumo",
+        "vector_traci_n1",
+        "vector_traci_n2",
+        "vector_libsumo_n1",
+        "vector_libsumo_n2",
+        "dqn_step_mlp",
+        "dqn_step_attention",
+        "ppo_rollout_and_update",
+        "train_loop_dqn",
+        "train_loop_attn-dqn",
+    ] {
+        assert!(names.contains(&expected), "{expected} missing from {names:?}");
+    }
+    // Only that each figure was produced: never a timing assertion.
+    for f in figures {
+        assert!(f["median"].as_f64().is_some_and(|m| m > 0.0), "{f}");
+    }
+}

@@ -1,0 +1,341 @@
+//! `cosim bench`: every speed figure of the project measured side by side in one run, each a
+//! few times (median and spread), on the same machine: raw SUMO (the floor), the two backends,
+//! SUMO's own Python clients on the same decision loop, vectors of simulations, the learners'
+//! updates and the whole training loop.
+//!
+//! A decision everywhere is the environment's: the ego's speed command, an advance of 1 s
+//! (10 SUMO steps at 0.1 s) with the ego's surroundings (a context subscription for the
+//! target time alone) and the step's events, on the scenario's demand after its warm-up.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+use tch::{Device, Kind, Tensor};
+
+use crate::agent::actor_critic::{OnPolicy, OnPolicyConfig};
+use crate::agent::dqn::{Dqn, DqnConfig, QNetKind};
+use crate::agent::{AgentConfig, Algo};
+use crate::backend::libsumo::LibsumoBackend;
+use crate::backend::traci::TraciBackend;
+use crate::backend::vector::VecBackend;
+use crate::backend::{Backend, BackendKind, Control};
+use crate::scenario::LoadedScenario;
+use crate::sumo::{SumoArgs, binary};
+use crate::traci::ConnectOptions;
+
+const DECISIONS_PER_EPISODE: u64 = 13;
+const SPEEDS: [f64; 3] = [0.0, 4.5, 9.0];
+
+/// One figure: the value of each repetition, their median and spread.
+#[derive(Debug, Clone, Serialize)]
+pub struct Figure {
+    pub name: String,
+    pub unit: String,
+    pub samples: Vec<f64>,
+    pub median: f64,
+    pub min: f64,
+    pub max: f64,
+    /// A short note: what it is compared with.
+    pub note: String,
+}
+
+impl Figure {
+    fn new(name: &str, unit: &str, mut samples: Vec<f64>) -> Figure {
+        samples.sort_by(f64::total_cmp);
+        let median = samples.get(samples.len() / 2).copied().unwrap_or(f64::NAN);
+        Figure {
+            name: name.into(),
+            unit: unit.into(),
+            min: samples.first().copied().unwrap_or(f64::NAN),
+            max: samples.last().copied().unwrap_or(f64::NAN),
+            median,
+            samples,
+            note: String::new(),
+        }
+    }
+}
+
+/// What the run was measured on.
+#[derive(Debug, Clone, Serialize)]
+pub struct Machine {
+    pub cpus: usize,
+    pub cpu_model: String,
+    pub kernel: String,
+    pub cosim_version: String,
+    pub sumo_version: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    pub machine: Machine,
+    pub scenario: String,
+    pub figures: Vec<Figure>,
+}
+
+pub struct BenchOptions {
+    /// Decisions per repetition.
+    pub decisions: u64,
+    pub repeats: usize,
+    /// Training episodes for the whole-loop figures.
+    pub train_episodes: u64,
+    /// The cosim binary (for worker processes and training runs).
+    pub program: PathBuf,
+    pub repo: PathBuf,
+}
+
+fn machine() -> Machine {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    Machine {
+        cpus: crate::sumo::process::cpu_count(),
+        cpu_model: cpuinfo.lines().find_map(|l| l.strip_prefix("model name")).map(|l| l.trim_start_matches([' ', '\t', ':']).to_owned()).unwrap_or_default(),
+        kernel: std::fs::read_to_string("/proc/sys/kernel/osrelease").unwrap_or_default().trim().to_owned(),
+        cosim_version: env!("CARGO_PKG_VERSION").into(),
+        sumo_version: binary::find("sumo").and_then(|p| binary::version(&p)).unwrap_or_else(|_| "unknown".into()),
+    }
+}
+
+/// The scenario's ego, to insert.
+fn scenario_ego(scenario: &LoadedScenario) -> Control {
+    let s = &scenario.scenario;
+    Control::AddVehicle {
+        id: "ego".into(),
+        route: s.ego.route.clone(),
+        vtype: s.ego.vtype.clone(),
+        depart_lane: "first".into(),
+        depart_pos: scenario.start_lane_pos_m,
+        depart_speed: s.ego.start_speed_mps,
+    }
+}
+
+/// The untimed start of an episode: load, warm up, insert and watch the ego.
+fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario, seed: u64) -> anyhow::Result<f64> {
+    let s = &scenario.scenario;
+    backend.load(&SumoArgs::for_scenario(scenario, seed)?)?;
+    backend.step(s.traffic.warmup_s)?;
+    backend.apply(&[scenario_ego(scenario)])?;
+    let t = backend.step(s.traffic.warmup_s + s.sumo.step_length_s)?.time;
+    backend.watch("ego", s.observation.perception_radius_m)?;
+    Ok(t)
+}
+
+/// Seconds spent in `n` decisions on one backend (episode starts are not timed).
+pub fn backend_decisions(backend: &mut dyn Backend, scenario: &LoadedScenario, n: u64) -> anyhow::Result<Duration> {
+    let (mut timed, mut done, mut seed) = (Duration::ZERO, 0, 1);
+    while done < n {
+        let mut now = start_episode(backend, scenario, seed)?;
+        seed += 1;
+        for k in 0..DECISIONS_PER_EPISODE.min(n - done) {
+            let started = Instant::now();
+            backend.apply(&[Control::SetSpeed { id: "ego".into(), speed: SPEEDS[k as usize % 3] }])?;
+            now += 1.0;
+            let report = backend.step(now)?;
+            timed += started.elapsed();
+            done += 1;
+            if report.watched.is_empty() {
+                break;
+            }
+        }
+    }
+    Ok(timed)
+}
+
+/// Seconds for `rounds` decisions of every member of `vec` at once.
+fn vector_decisions(vec: &mut VecBackend, scenario: &LoadedScenario, rounds: u64) -> anyhow::Result<Duration> {
+    let s = &scenario.scenario;
+    let n = vec.len();
+    let (mut timed, mut done, mut seed) = (Duration::ZERO, 0, 1);
+    while done < rounds {
+        let all = (0..n as u64).map(|i| SumoArgs::for_scenario(scenario, seed + i)).collect::<Result<Vec<_>, _>>()?;
+        seed += n as u64;
+        vec.load_all(&all).into_iter().collect::<Result<Vec<_>, _>>()?;
+        vec.step_all(vec![(Vec::new(), s.traffic.warmup_s); n]).into_iter().collect::<Result<Vec<_>, _>>()?;
+        let start = s.traffic.warmup_s + s.sumo.step_length_s;
+        vec.step_all(vec![(vec![scenario_ego(scenario)], start); n]).into_iter().collect::<Result<Vec<_>, _>>()?;
+        vec.watch_all("ego", s.observation.perception_radius_m).into_iter().collect::<Result<Vec<_>, _>>()?;
+        let mut now = start;
+        for k in 0..DECISIONS_PER_EPISODE.min(rounds - done) {
+            let controls = vec![Control::SetSpeed { id: "ego".into(), speed: SPEEDS[k as usize % 3] }];
+            now += 1.0;
+            let started = Instant::now();
+            let reports = vec.step_all(vec![(controls, now); n]);
+            timed += started.elapsed();
+            done += 1;
+            if reports.iter().any(|r| r.as_ref().map_or(true, |r| r.watched.is_empty())) {
+                break;
+            }
+        }
+    }
+    Ok(timed)
+}
+
+/// Raw SUMO: `n` simulated seconds after the warm-up with no client, as the difference of
+/// two runs so that loading the network cancels out.
+fn raw_sumo(scenario: &LoadedScenario, n: u64) -> anyhow::Result<Duration> {
+    let sumo = binary::find("sumo")?;
+    let args = SumoArgs::for_scenario(scenario, 1)?;
+    let warmup = scenario.scenario.traffic.warmup_s;
+    let run = |end: f64| -> anyhow::Result<Duration> {
+        let started = Instant::now();
+        let status = Command::new(&sumo).args(args.to_args()).args(["--end", &end.to_string()]).stdout(Stdio::null()).stderr(Stdio::null()).status()?;
+        anyhow::ensure!(status.success(), "sumo failed ({status})");
+        Ok(started.elapsed())
+    };
+    Ok(run(warmup + n as f64)?.saturating_sub(run(warmup)?))
+}
+
+/// SUMO's Python client (`traci`, or `libsumo`) on the same windowed decision loop; the
+/// seconds it measured itself.
+fn python_decisions(options: &BenchOptions, scenario: &LoadedScenario, n: u64, libsumo: bool) -> anyhow::Result<Duration> {
+    let dir = tempfile::tempdir()?;
+    let args_file = dir.path().join("sumo-args.txt");
+    std::fs::write(&args_file, SumoArgs::for_scenario(scenario, 1)?.to_args().join("\n"))?;
+    let sumo = binary::find("sumo")?;
+    let home = sumo.parent().and_then(Path::parent).map(Path::to_path_buf).unwrap_or_default();
+    let mut command = Command::new(options.repo.join(".venv/bin/python"));
+    command.arg(options.repo.join("scripts/reference/traci_decision_loop.py")).arg(&args_file).arg(n.to_string()).arg("--windowed");
+    if libsumo {
+        command.arg("--libsumo");
+    }
+    let out = command.env("SUMO_HOME", home).stderr(Stdio::null()).output()?;
+    anyhow::ensure!(out.status.success(), "the Python reference loop failed ({})", out.status);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let seconds: f64 = text.lines().last().unwrap_or_default().trim().parse()?;
+    Ok(Duration::from_secs_f64(seconds))
+}
+
+fn repeat(options: &BenchOptions, mut f: impl FnMut() -> anyhow::Result<f64>) -> anyhow::Result<Vec<f64>> {
+    (0..options.repeats.max(1)).map(|_| f()).collect()
+}
+
+fn per_decision_us(d: Duration, n: u64) -> f64 {
+    d.as_secs_f64() * 1e6 / n as f64
+}
+
+/// Every figure, in order, with progress on `progress`.
+pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(&str)) -> anyhow::Result<BenchReport> {
+    tch::set_num_threads(1);
+    let n = options.decisions;
+    let mut figures = Vec::new();
+    let name = scenario.scenario.name.clone();
+
+    progress("raw SUMO");
+    let raw = Figure::new("raw_sumo", "µs/decision", repeat(options, || Ok(per_decision_us(raw_sumo(scenario, n)?, n)))?);
+    let floor = raw.median;
+    figures.push(raw);
+
+    progress("traci backend");
+    let mut traci = TraciBackend::new(ConnectOptions::co_located())?;
+    figures.push(Figure::new("traci_backend", "µs/decision", repeat(options, || Ok(per_decision_us(backend_decisions(&mut traci, scenario, n)?, n)))?));
+    traci.close()?;
+    progress("libsumo backend");
+    let mut libsumo = LibsumoBackend::new()?;
+    figures.push(Figure::new("libsumo_backend", "µs/decision", repeat(options, || Ok(per_decision_us(backend_decisions(&mut libsumo, scenario, n)?, n)))?));
+    libsumo.close()?;
+    drop(libsumo);
+
+    for (label, lib) in [("python_traci", false), ("python_libsumo", true)] {
+        progress(label);
+        figures.push(Figure::new(label, "µs/decision", repeat(options, || Ok(per_decision_us(python_decisions(options, scenario, n, lib)?, n)))?));
+    }
+    for f in figures.iter_mut().skip(1) {
+        f.note = format!("{:.2} × raw SUMO", f.median / floor);
+    }
+    let find = |figures: &[Figure], name: &str| figures.iter().find(|f| f.name == name).map_or(f64::NAN, |f| f.median);
+    let (traci_us, libsumo_us) = (find(&figures, "traci_backend"), find(&figures, "libsumo_backend"));
+    let (py_traci, py_libsumo) = (find(&figures, "python_traci"), find(&figures, "python_libsumo"));
+    for f in figures.iter_mut() {
+        match f.name.as_str() {
+            "python_traci" => f.note += &format!("; overhead {:.1} × cosim's traci", (py_traci - floor) / (traci_us - floor).max(1e-3)),
+            "python_libsumo" => f.note += &format!("; overhead {:.1} × cosim's libsumo", (py_libsumo - floor) / (libsumo_us - floor).max(1e-3)),
+            _ => {}
+        }
+    }
+
+    for kind in [BackendKind::Traci, BackendKind::Libsumo] {
+        let mut first = f64::NAN;
+        for members in 1..=options_vector_sizes() {
+            progress(&format!("vector {kind:?} N={members}"));
+            let mut vec = VecBackend::new(kind, members, &options.program);
+            let mut fig = Figure::new(
+                &format!("vector_{}_n{members}", format!("{kind:?}").to_lowercase()),
+                "decisions/s",
+                repeat(options, || Ok((n * members as u64) as f64 / vector_decisions(&mut vec, scenario, n)?.as_secs_f64()))?,
+            );
+            if members == 1 {
+                first = fig.median;
+            }
+            fig.note = format!("{:.2} × N=1", fig.median / first);
+            figures.push(fig);
+        }
+    }
+
+    progress("learners");
+    let shape = [scenario.scenario.observation.vehicles as i64, scenario.scenario.observation.features.len() as i64];
+    let actions = scenario.scenario.actions.set.len() as i64;
+    for (label, kind) in [("dqn_step_mlp", QNetKind::Mlp), ("dqn_step_attention", QNetKind::Attention)] {
+        let mut dqn = Dqn::new(kind, DqnConfig::default(), shape, actions, 0)?;
+        let obs = || Tensor::rand(shape, (Kind::Float, Device::Cpu));
+        for _ in 0..dqn.config.batch_size {
+            dqn.observe(&obs(), 0, 0.0, &obs(), false);
+        }
+        let (s, s2) = (obs(), obs());
+        let steps = (n / 4).max(8);
+        figures.push(Figure::new(label, "µs/gradient step (batch 64)", repeat(options, || {
+            let started = Instant::now();
+            for _ in 0..steps {
+                dqn.observe(&s, 1, 0.5, &s2, false);
+            }
+            Ok(started.elapsed().as_secs_f64() * 1e6 / steps as f64)
+        })?));
+    }
+    let config = OnPolicyConfig::ppo();
+    let (envs, n_steps) = (config.envs, config.n_steps);
+    let mut ppo = OnPolicy::new(config, shape, actions, 1_000_000, 0)?;
+    let batch = Tensor::rand([envs as i64, shape[0], shape[1]], (Kind::Float, Device::Cpu));
+    let finals: Vec<Option<Tensor>> = (0..envs).map(|_| None).collect();
+    let (rewards, flags) = (vec![0.1; envs], vec![false; envs]);
+    figures.push(Figure::new("ppo_rollout_and_update", "ms/rollout (4 × 128 steps)", repeat(options, || {
+        let started = Instant::now();
+        for _ in 0..n_steps {
+            ppo.act(&batch, true);
+            ppo.observe(&rewards, &flags, &flags, &batch, &finals);
+        }
+        Ok(started.elapsed().as_secs_f64() * 1e3)
+    })?));
+
+    for algo in [Algo::Dqn, Algo::AttnDqn] {
+        progress(&format!("training loop {}", algo.name()));
+        figures.push(Figure::new(&format!("train_loop_{}", algo.name()), "env steps/s (traci backend)", repeat(options, || train_rate(scenario, options, algo))?));
+    }
+    Ok(BenchReport { machine: machine(), scenario: name, figures })
+}
+
+fn options_vector_sizes() -> usize {
+    crate::sumo::process::cpu_count().clamp(2, 4)
+}
+
+/// Environment steps per second of `cosim train` itself over a few episodes (libsumo).
+fn train_rate(scenario: &LoadedScenario, options: &BenchOptions, algo: Algo) -> anyhow::Result<f64> {
+    use crate::train::{RunConfig, TrainConfig, Trainer};
+    let dir = tempfile::tempdir()?;
+    let run = RunConfig { algo, episodes: options.train_episodes, seed: 1, backend: BackendKind::Traci, checkpoint_every: u64::MAX };
+    let mut trainer = Trainer::create(scenario.clone(), TrainConfig { run, agent: AgentConfig::default() }, dir.path(), &options.program)?;
+    let started = Instant::now();
+    trainer.run()?;
+    let steps: u64 = trainer.records().iter().map(|r| u64::from(r.steps)).sum();
+    Ok(steps as f64 / started.elapsed().as_secs_f64())
+}
+
+/// The figures as a table.
+pub fn table(report: &BenchReport) -> String {
+    let mut out = format!(
+        "cosim bench on {} ({} CPUs, {}; SUMO {})\n{:<28} {:>12} {:>12} {:>12}  {:<28} {}\n",
+        report.scenario, report.machine.cpus, report.machine.cpu_model, report.machine.sumo_version, "figure", "median", "min", "max", "unit", "compared"
+    );
+    for f in &report.figures {
+        out += &format!("{:<28} {:>12.1} {:>12.1} {:>12.1}  {:<28} {}\n", f.name, f.median, f.min, f.max, f.unit, f.note);
+    }
+    out
+}
