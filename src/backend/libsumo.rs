@@ -26,6 +26,36 @@ pub struct LibsumoBackend {
     started: bool,
     watched: Option<(String, f64)>,
     pending: Vec<Control>,
+    /// libsumo's functions of the decision loop, looked up once.
+    calls: Option<Calls>,
+}
+
+/// Bound libsumo functions (a lookup each time costs more than the call itself).
+struct Calls {
+    vehicle: Py<PyAny>,
+    simulation_step: Py<PyAny>,
+    subscribe_context: Py<PyAny>,
+    context_results: Py<PyAny>,
+    event_results: Py<PyAny>,
+    collisions: Py<PyAny>,
+    /// The context's variables as a Python list, made once.
+    context_vars: Py<PyAny>,
+}
+
+impl Calls {
+    fn new(py: Python<'_>) -> PyResult<Calls> {
+        let sumo = libsumo(py)?;
+        let (vehicle, simulation) = (sumo.getattr("vehicle")?, sumo.getattr("simulation")?);
+        Ok(Calls {
+            simulation_step: sumo.getattr("simulationStep")?.unbind(),
+            subscribe_context: vehicle.getattr("subscribeContext")?.unbind(),
+            context_results: vehicle.getattr("getContextSubscriptionResults")?.unbind(),
+            event_results: simulation.getattr("getSubscriptionResults")?.unbind(),
+            collisions: simulation.getattr("getCollisions")?.unbind(),
+            context_vars: PyList::new(py, VEHICLE_VARS)?.into_any().unbind(),
+            vehicle: vehicle.unbind(),
+        })
+    }
 }
 
 fn failed(e: PythonError) -> BackendError {
@@ -55,7 +85,7 @@ impl LibsumoBackend {
             IN_USE.store(false, Ordering::SeqCst);
             return Err(BackendError::Unavailable(e.to_string()));
         }
-        Ok(LibsumoBackend { started: false, watched: None, pending: Vec::new() })
+        Ok(LibsumoBackend { started: false, watched: None, pending: Vec::new(), calls: None })
     }
 }
 
@@ -75,7 +105,7 @@ impl Backend for LibsumoBackend {
         self.watched = None;
         self.pending.clear();
         let started = self.started;
-        with_python(|py| {
+        let calls = with_python(|py| {
             let sumo = libsumo(py)?;
             if started {
                 sumo.call_method1("load", (args.to_args(),))?;
@@ -85,9 +115,10 @@ impl Backend for LibsumoBackend {
                 sumo.call_method1("start", (argv,))?;
             }
             sumo.getattr("simulation")?.call_method1("subscribe", (EVENT_VARS.to_vec(),))?;
-            Ok(())
+            Calls::new(py)
         })
         .map_err(failed)?;
+        self.calls = Some(calls);
         self.started = true;
         Ok(())
     }
@@ -105,29 +136,26 @@ impl Backend for LibsumoBackend {
     fn step(&mut self, target_time: f64) -> Result<StepReport, BackendError> {
         let pending = std::mem::take(&mut self.pending);
         let watched = self.watched.clone();
+        let calls = self.calls.as_ref().ok_or_else(|| BackendError::Unavailable("the simulation is not loaded".into()))?;
         with_python(|py| {
-            let sumo = libsumo(py)?;
-            let vehicle = sumo.getattr("vehicle")?;
+            let vehicle = calls.vehicle.bind(py);
             let mut refusal = None;
             for control in &pending {
                 // Like TraCI: every command runs; the first refusal is reported afterwards.
-                if let Err(e) = apply(py, &sumo, &vehicle, control) {
+                if let Err(e) = apply(py, vehicle, control) {
                     refusal.get_or_insert(e);
                 }
             }
             if let Some((id, radius)) = &watched {
-                vehicle.call_method1(
-                    "subscribeContext",
-                    (id, CMD_GET_VEHICLE_VARIABLE, *radius, VEHICLE_VARS.to_vec(), target_time, target_time),
-                )?;
+                let vars = calls.context_vars.bind(py);
+                calls.subscribe_context.bind(py).call1((id, CMD_GET_VEHICLE_VARIABLE, *radius, vars, target_time, target_time))?;
             }
             if let Some(e) = refusal {
                 return Err(e);
             }
-            sumo.call_method1("simulationStep", (target_time,))?;
-            let simulation = sumo.getattr("simulation")?;
+            calls.simulation_step.bind(py).call1((target_time,))?;
             let mut report = StepReport::default();
-            let events = simulation.call_method0("getSubscriptionResults")?;
+            let events = calls.event_results.bind(py).call0()?;
             let events = events.cast::<PyDict>()?;
             for (var, value) in events.iter() {
                 let var: u8 = var.extract()?;
@@ -141,7 +169,7 @@ impl Backend for LibsumoBackend {
                 }
             }
             if let Some((id, _)) = &watched {
-                let context = vehicle.call_method1("getContextSubscriptionResults", (id,))?;
+                let context = calls.context_results.bind(py).call1((id,))?;
                 let context = context.cast::<PyDict>()?;
                 let mut states = Vec::with_capacity(context.len());
                 for (vid, values) in context.iter() {
@@ -155,7 +183,7 @@ impl Backend for LibsumoBackend {
                 report.watched = states;
             }
             if !report.colliding.is_empty() {
-                let collisions = simulation.call_method0("getCollisions")?;
+                let collisions = calls.collisions.bind(py).call0()?;
                 for c in collisions.cast::<PyTuple>()?.iter() {
                     report.collisions.push(Collision {
                         collider: c.getattr("collider")?.extract()?,
@@ -206,14 +234,15 @@ impl Backend for LibsumoBackend {
             return Ok(());
         }
         self.watched = None;
+        self.calls = None;
         with_python(|py| libsumo(py)?.call_method0("close").map(|_| ())).map_err(failed)
     }
 }
 
-fn apply(py: Python<'_>, sumo: &Bound<'_, PyModule>, vehicle: &Bound<'_, PyAny>, control: &Control) -> PyResult<()> {
+fn apply(py: Python<'_>, vehicle: &Bound<'_, PyAny>, control: &Control) -> PyResult<()> {
     match control {
         Control::AddVehicle { id, route, vtype, depart_lane, depart_pos, depart_speed } => {
-            sumo.getattr("route")?.call_method1("add", (id, PyList::new(py, route)?))?;
+            libsumo(py)?.getattr("route")?.call_method1("add", (id, PyList::new(py, route)?))?;
             let kwargs = PyDict::new(py);
             kwargs.set_item("typeID", vtype)?;
             kwargs.set_item("departLane", depart_lane)?;
@@ -237,22 +266,27 @@ fn apply(py: Python<'_>, sumo: &Bound<'_, PyModule>, vehicle: &Bound<'_, PyAny>,
     Ok(())
 }
 
-/// A vehicle's state from one entry of a context subscription's results ({variable: value}).
+/// A vehicle's state from one entry of a context subscription's results ({variable: value}),
+/// read in one pass over the entry.
 fn state_from_results(id: String, values: &Bound<'_, PyDict>) -> PyResult<VehicleState> {
-    let get = |var: u8| -> PyResult<Bound<'_, PyAny>> {
-        values.get_item(var)?.ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(format!("{id}: variable 0x{var:02x} missing")))
-    };
-    let (x, y): (f64, f64) = get(VAR_POSITION)?.extract()?;
-    Ok(VehicleState {
-        x,
-        y,
-        speed: get(VAR_SPEED)?.extract()?,
-        angle: get(VAR_ANGLE)?.extract()?,
-        lane: get(VAR_LANE_ID)?.extract()?,
-        lane_index: get(VAR_LANE_INDEX)?.extract()?,
-        lane_position: get(VAR_LANEPOSITION)?.extract()?,
-        length: get(VAR_LENGTH)?.extract()?,
-        distance: get(VAR_DISTANCE)?.extract()?,
-        id,
-    })
+    let mut v = VehicleState { id, x: 0.0, y: 0.0, speed: 0.0, angle: 0.0, lane: String::new(), lane_index: 0, lane_position: 0.0, length: 0.0, distance: 0.0 };
+    let mut seen = 0;
+    for (var, value) in values.iter() {
+        match var.extract::<u8>()? {
+            VAR_POSITION => (v.x, v.y) = value.extract()?,
+            VAR_SPEED => v.speed = value.extract()?,
+            VAR_ANGLE => v.angle = value.extract()?,
+            VAR_LANE_ID => v.lane = value.extract()?,
+            VAR_LANE_INDEX => v.lane_index = value.extract()?,
+            VAR_LANEPOSITION => v.lane_position = value.extract()?,
+            VAR_LENGTH => v.length = value.extract()?,
+            VAR_DISTANCE => v.distance = value.extract()?,
+            _ => continue,
+        }
+        seen += 1;
+    }
+    if seen != VEHICLE_VARS.len() {
+        return Err(pyo3::exceptions::PyKeyError::new_err(format!("{}: {seen} of {} variables in its context results", v.id, VEHICLE_VARS.len())));
+    }
+    Ok(v)
 }
