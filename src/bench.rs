@@ -171,7 +171,8 @@ fn vector_decisions(vec: &mut VecBackend, scenario: &LoadedScenario, rounds: u64
 }
 
 /// Raw SUMO: `n` simulated seconds after the warm-up with no client, as the difference of
-/// two runs so that loading the network cancels out.
+/// two runs so that loading the network cancels out (each the fastest of three, to keep the
+/// processes' start-up noise out of the difference).
 fn raw_sumo(scenario: &LoadedScenario, n: u64) -> anyhow::Result<Duration> {
     let sumo = binary::find("sumo")?;
     let args = SumoArgs::for_scenario(scenario, 1)?;
@@ -182,7 +183,8 @@ fn raw_sumo(scenario: &LoadedScenario, n: u64) -> anyhow::Result<Duration> {
         anyhow::ensure!(status.success(), "sumo failed ({status})");
         Ok(started.elapsed())
     };
-    Ok(run(warmup + n as f64)?.saturating_sub(run(warmup)?))
+    let fastest = |end: f64| -> anyhow::Result<Duration> { Ok((0..3).map(|_| run(end)).collect::<anyhow::Result<Vec<_>>>()?.into_iter().min().unwrap_or_default()) };
+    Ok(fastest(warmup + n as f64)?.saturating_sub(fastest(warmup)?))
 }
 
 /// SUMO's Python client (`traci`, or `libsumo`) on the same windowed decision loop; the
@@ -221,7 +223,9 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
     let name = scenario.scenario.name.clone();
 
     progress("raw SUMO");
-    let raw = Figure::new("raw_sumo", "µs/decision", repeat(options, || Ok(per_decision_us(raw_sumo(scenario, n)?, n)))?);
+    // Long enough that the run-to-run noise of process start-up stays small beside it.
+    let raw_n = n.max(300);
+    let raw = Figure::new("raw_sumo", "µs/decision", repeat(options, || Ok(per_decision_us(raw_sumo(scenario, raw_n)?, raw_n)))?);
     let floor = raw.median;
     figures.push(raw);
 
