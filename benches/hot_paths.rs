@@ -75,6 +75,7 @@ fn observation(c: &mut Criterion) {
             lane_index: 0,
             lane_position: 10.0,
             length: 5.0,
+            width: 1.8,
             distance: 0.0,
         })
         .collect();

@@ -18,6 +18,7 @@
 //! - [`train`]: the environment ↔ learner loop and run folders.
 //! - [`sweep`]: grids of runs, resumable and shardable.
 //! - [`metrics`]: episode records and `episodes.parquet`.
+//! - [`render`]: episode pictures with attention lines.
 //! - [`bench`]: the speed figures of `cosim bench`, side by side.
 //! - [`atomic_file`]: output files written whole or not at all.
 //!
@@ -37,6 +38,7 @@ pub mod env;
 pub mod interrupt;
 pub mod manifest;
 pub mod metrics;
+pub mod render;
 pub mod scenario;
 pub mod sumo;
 pub mod sweep;

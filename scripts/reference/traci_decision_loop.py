@@ -5,7 +5,7 @@
 
 Episodes as cosim runs them: load the simulation (SUMO arguments from ARGS_FILE), warm up
 30 s, insert the ego 60 m south of the junction, subscribe to the vehicles within 180 m of it
-(the 8 variables cosim's backends report) and to the step's colliding and arrived vehicles; then up
+(the 9 variables cosim's backends report) and to the step's colliding and arrived vehicles; then up
 to 13 decisions of one second each (setSpeed, then simulationStep to the next second, then the
 subscription results). Prints the seconds spent in decisions only (loading and warm-up are not
 timed), for DECISIONS decisions in all.
@@ -29,7 +29,7 @@ else:
 WARMUP_S, DECISIONS_PER_EPISODE, RANGE_M = 30.0, 13, 180.0
 # The variables cosim's backends report of every vehicle (backend::VEHICLE_VARS).
 CONTEXT_VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LANE_INDEX,
-                tc.VAR_LANEPOSITION, tc.VAR_LENGTH, tc.VAR_DISTANCE]
+                tc.VAR_LANEPOSITION, tc.VAR_LENGTH, tc.VAR_WIDTH, tc.VAR_DISTANCE]
 SPEEDS = [0.0, 4.5, 9.0]
 
 

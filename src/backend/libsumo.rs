@@ -216,6 +216,7 @@ impl Backend for LibsumoBackend {
                         lane_index: get("getLaneIndex")?.extract()?,
                         lane_position: get("getLanePosition")?.extract()?,
                         length: get("getLength")?.extract()?,
+                        width: get("getWidth")?.extract()?,
                         distance: get("getDistance")?.extract()?,
                         id,
                     })
@@ -269,7 +270,7 @@ fn apply(py: Python<'_>, vehicle: &Bound<'_, PyAny>, control: &Control) -> PyRes
 /// A vehicle's state from one entry of a context subscription's results ({variable: value}),
 /// read in one pass over the entry.
 fn state_from_results(id: String, values: &Bound<'_, PyDict>) -> PyResult<VehicleState> {
-    let mut v = VehicleState { id, x: 0.0, y: 0.0, speed: 0.0, angle: 0.0, lane: String::new(), lane_index: 0, lane_position: 0.0, length: 0.0, distance: 0.0 };
+    let mut v = VehicleState { id, x: 0.0, y: 0.0, speed: 0.0, angle: 0.0, lane: String::new(), lane_index: 0, lane_position: 0.0, length: 0.0, width: 0.0, distance: 0.0 };
     let mut seen = 0;
     for (var, value) in values.iter() {
         match var.extract::<u8>()? {
@@ -280,6 +281,7 @@ fn state_from_results(id: String, values: &Bound<'_, PyDict>) -> PyResult<Vehicl
             VAR_LANE_INDEX => v.lane_index = value.extract()?,
             VAR_LANEPOSITION => v.lane_position = value.extract()?,
             VAR_LENGTH => v.length = value.extract()?,
+            VAR_WIDTH => v.width = value.extract()?,
             VAR_DISTANCE => v.distance = value.extract()?,
             _ => continue,
         }

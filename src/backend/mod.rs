@@ -16,8 +16,8 @@ pub mod worker;
 
 /// What both backends subscribe to, so that they do the same work in SUMO: the variables of
 /// every reported vehicle, and the step's events.
-pub(crate) const VEHICLE_VARS: [u8; 8] =
-    [VAR_POSITION, VAR_SPEED, VAR_ANGLE, VAR_LANE_ID, VAR_LANE_INDEX, VAR_LANEPOSITION, VAR_LENGTH, VAR_DISTANCE];
+pub(crate) const VEHICLE_VARS: [u8; 9] =
+    [VAR_POSITION, VAR_SPEED, VAR_ANGLE, VAR_LANE_ID, VAR_LANE_INDEX, VAR_LANEPOSITION, VAR_LENGTH, VAR_WIDTH, VAR_DISTANCE];
 pub(crate) const EVENT_VARS: [u8; 5] = [
     VAR_TIME,
     VAR_DEPARTED_VEHICLES_IDS,
@@ -40,6 +40,7 @@ pub struct VehicleState {
     /// Metres from the start of its lane.
     pub lane_position: f64,
     pub length: f64,
+    pub width: f64,
     /// Metres driven since departure.
     pub distance: f64,
 }

@@ -24,6 +24,8 @@ pub struct TraciBackend {
     client: Option<Client>,
     watched: Option<(String, f64)>,
     pending: Batch,
+    /// With sumo-gui: the delay between steps (ms); the view follows the watched vehicle.
+    gui_delay_ms: Option<f64>,
 }
 
 fn lost(e: impl std::fmt::Display) -> BackendError {
@@ -44,7 +46,16 @@ impl TraciBackend {
             .build()
             .map_err(|e| BackendError::Unavailable(format!("cannot start a tokio runtime: {e}")))?;
         let program = binary::find("sumo").map_err(|e| BackendError::Unavailable(e.to_string()))?;
-        Ok(TraciBackend { runtime, options, program, client: None, watched: None, pending: Batch::new() })
+        Ok(TraciBackend { runtime, options, program, client: None, watched: None, pending: Batch::new(), gui_delay_ms: None })
+    }
+
+    /// A backend on sumo-gui (for a person to watch): it starts running at once, waits
+    /// `delay_ms` between steps, quits at the end, and its view follows the watched vehicle.
+    pub fn gui(delay_ms: f64) -> Result<TraciBackend, BackendError> {
+        let mut backend = TraciBackend::new(ConnectOptions::default())?;
+        backend.program = binary::find("sumo-gui").map_err(|e| BackendError::Unavailable(e.to_string()))?;
+        backend.gui_delay_ms = Some(delay_ms);
+        Ok(backend)
     }
 
     /// A backend over a SUMO that is already running and serving TraCI at `addr`; its
@@ -65,6 +76,14 @@ impl Backend for TraciBackend {
     fn load(&mut self, args: &SumoArgs) -> Result<(), BackendError> {
         self.watched = None;
         self.pending = Batch::new();
+        let gui_args;
+        let args = match self.gui_delay_ms {
+            Some(delay) => {
+                gui_args = args.clone().with(["--start", "true", "--quit-on-end", "true", "--delay", &delay.to_string()].map(String::from));
+                &gui_args
+            }
+            None => args,
+        };
         let runtime = &self.runtime;
         // A SUMO that died (or a connection given up) is replaced by a new one.
         if let Some(client) = self.client.as_mut() {
@@ -89,6 +108,9 @@ impl Backend for TraciBackend {
 
     fn watch(&mut self, vehicle: &str, radius_m: f64) -> Result<(), BackendError> {
         self.watched = Some((vehicle.to_owned(), radius_m));
+        if self.gui_delay_ms.is_some() {
+            self.pending.set(crate::traci::domain::gui::track_vehicle(crate::traci::domain::gui::DEFAULT_VIEW, vehicle));
+        }
         Ok(())
     }
 
@@ -247,6 +269,7 @@ fn vehicle_state(id: String, values: &[VarResult]) -> Result<VehicleState, Backe
         lane_index: 0,
         lane_position: 0.0,
         length: 0.0,
+        width: 0.0,
         distance: 0.0,
     };
     for (var, value) in values {
@@ -259,6 +282,7 @@ fn vehicle_state(id: String, values: &[VarResult]) -> Result<VehicleState, Backe
             (VAR_LANE_INDEX, Value::Int(i)) => v.lane_index = *i,
             (VAR_LANEPOSITION, Value::Double(p)) => v.lane_position = *p,
             (VAR_LENGTH, Value::Double(l)) => v.length = *l,
+            (VAR_WIDTH, Value::Double(w)) => v.width = *w,
             (VAR_DISTANCE, Value::Double(d)) => v.distance = *d,
             (var, value) => return Err(bad(&format!("variable 0x{var:02x} came as {value:?}"))),
         }

@@ -58,7 +58,7 @@ pub fn test_seed(seed: u64, trial: u32, episodes_per_trial: u64, episode: u64) -
 const FLUSH_EVERY: usize = 100;
 
 /// What chooses the actions.
-enum Policy {
+pub enum Policy {
     Baseline(Baseline),
     Trained { learner: Box<Learner>, algo: Algo },
 }
@@ -79,14 +79,25 @@ impl Player for Playing<'_> {
 }
 
 impl Policy {
-    fn name(&self) -> &'static str {
+    /// The ego's attention per head over the observation's rows (`[heads][rows]`), for
+    /// attention agents.
+    pub fn attention(&self, obs: &Observation) -> Option<Vec<Vec<f64>>> {
+        let Policy::Trained { learner, .. } = self else { return None };
+        let crate::agent::Learner::Dqn(dqn) = learner.as_ref() else { return None };
+        let x = tch::Tensor::from_slice(&obs.values).view([1, obs.rows as i64, obs.features as i64]);
+        let weights = tch::no_grad(|| dqn.network().attention_weights(&x))?.squeeze_dim(0).to_kind(tch::Kind::Double);
+        let heads = weights.size()[0];
+        Some((0..heads).map(|h| Vec::<f64>::try_from(weights.get(h)).unwrap_or_default()).collect())
+    }
+
+    pub fn name(&self) -> &'static str {
         match self {
             Policy::Baseline(b) => b.name(),
             Policy::Trained { algo, .. } => algo.name(),
         }
     }
 
-    fn act(&mut self, actions: &[Action], obs: &Observation, rng: &mut impl rand::Rng) -> usize {
+    pub fn act(&mut self, actions: &[Action], obs: &Observation, rng: &mut impl rand::Rng) -> usize {
         match self {
             Policy::Baseline(b) => b.act(actions, rng),
             Policy::Trained { learner, .. } => {
@@ -98,7 +109,7 @@ impl Policy {
 
 /// The trained agent of `weights`, refused unless it fits the scenario. Its architecture
 /// comes from the run's `config.toml` when the checkpoint sits in a run folder.
-fn trained(weights: &Path, scenario: &LoadedScenario) -> anyhow::Result<Policy> {
+pub fn trained(weights: &Path, scenario: &LoadedScenario) -> anyhow::Result<Policy> {
     let meta = checkpoint::read_meta(weights)?;
     let algo = Algo::from_name(&meta.algo)
         .with_context(|| format!("{}: unknown algorithm {:?}", checkpoint::sidecar(weights).display(), meta.algo))?;

@@ -5,11 +5,13 @@ use clap::{Parser, Subcommand};
 pub mod bench;
 pub mod check;
 pub mod eval;
+pub mod render;
 pub mod report;
 pub mod run;
 pub mod sweep;
 pub mod trace;
 pub mod train;
+pub mod view;
 pub mod worker;
 
 #[derive(Debug, Parser)]
@@ -37,12 +39,16 @@ pub enum Command {
     Eval(eval::Args),
     /// Train a learner (dqn, attn-dqn, multiq-dqn, a2c, ppo) on a scenario.
     Train(train::Args),
+    /// Draw one episode decision by decision (GIF or PNG/SVG frames), attention lines included.
+    Render(render::Args),
     /// The study's tables (summary.md, summary.parquet) from run folders' episodes.parquet.
     Report(report::Args),
     /// Train and test every cell of a sweep file, N at a time, resumably.
     Sweep(sweep::Args),
     /// Record every vehicle's state at every step of a simulation (CSV), to compare clients.
     Trace(trace::Args),
+    /// Play one episode in sumo-gui with the view following the ego (needs a display).
+    View(view::Args),
     /// A backend serving its parent over stdin/stdout (started by cosim itself).
     #[command(hide = true)]
     Worker(worker::Args),
@@ -67,10 +73,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Check(args) => check::run(args),
         Command::Run(args) => run::run(args),
         Command::Eval(args) => eval::run(args),
+        Command::Render(args) => render::run(args),
         Command::Report(args) => report::run(args),
         Command::Sweep(args) => sweep::run(args),
         Command::Trace(args) => trace::run(args),
         Command::Train(args) => train::run(args),
+        Command::View(args) => view::run(args),
         Command::Worker(args) => worker::run(args),
     }
 }

@@ -349,6 +349,11 @@ impl JunctionEnv {
         }
     }
 
+    /// Every vehicle in the network now (for pictures).
+    pub fn vehicles(&mut self) -> Result<Vec<VehicleState>, EnvError> {
+        Ok(self.backend.vehicles()?)
+    }
+
     /// The summary of the current (or just ended) episode.
     pub fn summary(&self) -> Option<&EpisodeSummary> {
         self.episode.as_ref().map(|e| &e.summary)

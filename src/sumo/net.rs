@@ -14,6 +14,9 @@ pub enum NetError {
     Invalid { path: PathBuf, message: String },
 }
 
+/// SUMO's lane width where a net does not give one, metres.
+pub const DEFAULT_LANE_WIDTH_M: f64 = 3.2;
+
 /// A point in the net's frame, metres.
 pub type Point = (f64, f64);
 
@@ -23,6 +26,8 @@ pub struct Lane {
     pub index: usize,
     pub length: f64,
     pub speed: f64,
+    /// Metres (SUMO's default 3.2 where the net does not say).
+    pub width: f64,
     pub shape: Vec<Point>,
 }
 
@@ -125,7 +130,8 @@ fn lane(el: &xml::Element) -> Result<Lane, String> {
     };
     let shape = parse_shape(el.attr("shape").unwrap_or_default())
         .ok_or_else(|| format!("lane {id:?}: shape is not a list of x,y points"))?;
-    Ok(Lane { index: number("index")? as usize, length: number("length")?, speed: number("speed")?, shape, id })
+    let width = el.attr("width").and_then(|w| w.parse().ok()).unwrap_or(DEFAULT_LANE_WIDTH_M);
+    Ok(Lane { index: number("index")? as usize, length: number("length")?, speed: number("speed")?, width, shape, id })
 }
 
 /// SUMO's shape syntax: `x,y x,y ...` (a third coordinate, if any, is dropped).

@@ -120,3 +120,15 @@ fn bench_quick_produces_every_figure() {
         assert!(f["median"].as_f64().is_some_and(|m| m > 0.0), "{f}");
     }
 }
+
+#[test]
+fn view_without_a_display_says_so_and_points_at_render() {
+    cosim()
+        .args(["view", "--policy", "idle", "--scenario", "scenarios/intersection.toml"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("needs a display"))
+        .stderr(predicate::str::contains("cosim render"));
+}

@@ -62,6 +62,7 @@ fn lane_position_at_a_distance_from_the_centre() {
         index: 0,
         length: 192.8,
         speed: 13.89,
+        width: 3.2,
         shape: parse_shape("1.60,-200.00 1.60,-7.20").unwrap(),
     };
     let pos = lane.position_at_distance_from((0.0, 0.0), 60.0).unwrap();

@@ -19,6 +19,7 @@ fn vehicle(id: &str, x: f64, y: f64, speed: f64, angle: f64) -> VehicleState {
         lane_index: 0,
         lane_position: 0.0,
         length: 5.0,
+        width: 1.8,
         distance: 0.0,
     }
 }
