@@ -24,6 +24,11 @@ pub enum PlotError {
 }
 
 const FONT: &str = "sans-serif";
+
+/// A value of each episode, for a training panel.
+type PerEpisode = dyn Fn(&EpisodeRecord) -> f64;
+/// A rate (mean, std) of a summary row, for a bar.
+type RateOf = fn(&SummaryRow) -> (f64, f64);
 const WINDOW: usize = 100;
 const COLOURS: [RGBColor; 6] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
 
@@ -97,7 +102,7 @@ fn training_panels<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Sh
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let root = root.titled(&format!("{scenario}: training (rolling {WINDOW}-episode window, mean over runs, 95% band)"), (FONT, 22)).map_err(|e| e.to_string())?;
     let pct = |o: fn(Outcome) -> bool| move |r: &EpisodeRecord| if o(r.outcome) { 100.0 } else { 0.0 };
-    let panels: [(&str, Box<dyn Fn(&EpisodeRecord) -> f64>); 4] = [
+    let panels: [(&str, Box<PerEpisode>); 4] = [
         ("collision rate (%)", Box::new(pct(|o| o == Outcome::Collision))),
         ("success rate (%)", Box::new(pct(|o| o == Outcome::Success))),
         ("freezing rate (%)", Box::new(pct(|o| matches!(o, Outcome::Frozen | Outcome::Blocked)))),
@@ -181,7 +186,7 @@ fn test_bars<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, 
         chart
             .draw_series(here.iter().enumerate().map(|(g, r)| Text::new(r.algo.clone(), (g as f64 * 4.0 + 2.0, -4.5), centred.clone())))
             .map_err(|e| e.to_string())?;
-        let metrics: [(&str, fn(&SummaryRow) -> (f64, f64), RGBColor); 3] =
+        let metrics: [(&str, RateOf, RGBColor); 3] =
             [("collision", |r| r.collision, COLOURS[3]), ("success", |r| r.success, COLOURS[2]), ("freezing", |r| r.freezing, COLOURS[0])];
         for (m, (label, value, colour)) in metrics.into_iter().enumerate() {
             let bars = here.iter().enumerate().map(|(g, r)| {
