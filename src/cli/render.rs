@@ -13,16 +13,43 @@ use crate::env::action::EGO;
 use crate::render::{Frame, Output, Scene};
 use crate::scenario::{LoadedScenario, Scenario};
 
+/// Which episode, played by whom: shared by `render` and `view`.
 #[derive(Debug, clap::Args)]
-pub struct Args {
+pub struct EpisodeArgs {
+    /// A trained agent (greedy).
     #[arg(long, value_name = "FILE", required_unless_present = "policy")]
     pub checkpoint: Option<PathBuf>,
+    /// A policy that needs no training.
     #[arg(long, value_enum, conflicts_with = "checkpoint")]
     pub policy: Option<Baseline>,
     #[arg(long, value_name = "FILE")]
     pub scenario: PathBuf,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+}
+
+impl EpisodeArgs {
+    /// The scenario, its policy, and an environment on `backend` (SUMO driving the ego for the
+    /// `sumo` policy).
+    pub fn open(&self, backend: Box<dyn crate::backend::Backend>) -> anyhow::Result<(LoadedScenario, Policy, JunctionEnv)> {
+        let scenario = Scenario::load(&self.scenario, &[])?;
+        let policy = match (&self.checkpoint, self.policy) {
+            (Some(weights), _) => trained(weights, &scenario)?,
+            (None, Some(b)) => Policy::Baseline(b),
+            (None, None) => unreachable!("clap requires --checkpoint or --policy"),
+        };
+        let mut env = JunctionEnv::new(scenario.clone(), backend);
+        if matches!(policy, Policy::Baseline(Baseline::Sumo)) {
+            env = env.with_sumo_driver();
+        }
+        Ok((scenario, policy, env))
+    }
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub episode: EpisodeArgs,
     /// `episode.gif`, or a folder for numbered PNG and SVG frames.
     #[arg(long, value_name = "PATH")]
     pub out: PathBuf,
@@ -83,22 +110,9 @@ pub fn record(env: &mut JunctionEnv, policy: &mut Policy, seed: u64) -> anyhow::
     }
 }
 
-fn policy_of(args: &Args, scenario: &LoadedScenario) -> anyhow::Result<Policy> {
-    Ok(match (&args.checkpoint, args.policy) {
-        (Some(weights), _) => trained(weights, scenario)?,
-        (None, Some(b)) => Policy::Baseline(b),
-        (None, None) => unreachable!("clap requires --checkpoint or --policy"),
-    })
-}
-
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let scenario = Scenario::load(&args.scenario, &[])?;
-    let mut policy = policy_of(&args, &scenario)?;
-    let mut env = JunctionEnv::new(scenario.clone(), args.backend.open()?);
-    if matches!(policy, Policy::Baseline(Baseline::Sumo)) {
-        env = env.with_sumo_driver();
-    }
-    let frames = record(&mut env, &mut policy, args.seed)?;
+    let (scenario, mut policy, mut env) = args.episode.open(args.backend.open()?)?;
+    let frames = record(&mut env, &mut policy, args.episode.seed)?;
     env.close()?;
     let view = args.view_m.unwrap_or(scenario.scenario.observation.position_range_m + 20.0);
     let scene = Scene::new(&scenario.net, &scenario.scenario.ego.route, EGO, Some(view));
@@ -108,7 +122,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         frames.len(),
         policy.name(),
         scenario.scenario.name,
-        args.seed,
+        args.episode.seed,
         frames.last().and_then(|f| f.outcome.clone()).unwrap_or_default(),
         if files.len() == 1 { files[0].display().to_string() } else { args.out.display().to_string() }
     );
