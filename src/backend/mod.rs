@@ -105,7 +105,8 @@ impl BackendError {
 }
 
 /// A SUMO simulation the environment drives.
-pub trait Backend {
+/// `Send`, so that several environments can be stepped on threads of their own.
+pub trait Backend: Send {
     /// Starts the simulation with `args`, or replaces the running one (a reset).
     fn load(&mut self, args: &SumoArgs) -> Result<(), BackendError>;
     /// From the next advance on, reports `vehicle` and everything within `radius_m` of it.
