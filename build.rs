@@ -22,6 +22,12 @@ fn main() {
         println!("cargo:rustc-env=COSIM_LIBTORCH_VERSION={}", version.as_deref().unwrap_or("unknown"));
     }
 
+    // Keep the symbols of static archives out of the binary's dynamic symbol table. torch-sys's
+    // C++ shim is built at opt-level 0 (see Cargo.toml) and carries weak copies of libstdc++'s
+    // inline functions (std::string's among them); exported, they interpose libstdc++'s own for
+    // every shared library loaded, so libsumo and libtorch would run unoptimised string code.
+    println!("cargo:rustc-link-arg=-Wl,--exclude-libs,ALL");
+
     let python = env::var("PYO3_PYTHON").unwrap_or_else(|_| "python3".to_owned());
     // The base interpreter's prefix (PYTHONHOME must never be the venv), its LIBDIR (where
     // libpython lives) and the venv's site-packages (added with site.addsitedir at start-up).

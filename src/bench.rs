@@ -75,6 +75,8 @@ pub struct BenchReport {
 }
 
 pub struct BenchOptions {
+    /// The groups to measure ([`GROUPS`]); all when empty.
+    pub only: Vec<String>,
     /// Decisions per repetition.
     pub decisions: u64,
     pub repeats: usize,
@@ -83,6 +85,15 @@ pub struct BenchOptions {
     /// The cosim binary (for worker processes and training runs).
     pub program: PathBuf,
     pub repo: PathBuf,
+}
+
+/// The groups of figures, in the order they are measured (`--only` takes these names).
+pub const GROUPS: [&str; 6] = ["raw", "backends", "python", "vector", "learners", "train"];
+
+impl BenchOptions {
+    fn wants(&self, group: &str) -> bool {
+        self.only.is_empty() || self.only.iter().any(|g| g == group)
+    }
 }
 
 fn machine() -> Machine {
@@ -222,42 +233,31 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
     let mut figures = Vec::new();
     let name = scenario.scenario.name.clone();
 
-    progress("raw SUMO");
-    // Long enough that the run-to-run noise of process start-up stays small beside it.
-    let raw_n = n.max(300);
-    let raw = Figure::new("raw_sumo", "µs/decision", repeat(options, || Ok(per_decision_us(raw_sumo(scenario, raw_n)?, raw_n)))?);
-    let floor = raw.median;
-    figures.push(raw);
-
-    progress("traci backend");
-    let mut traci = TraciBackend::new(ConnectOptions::co_located())?;
-    figures.push(Figure::new("traci_backend", "µs/decision", repeat(options, || Ok(per_decision_us(backend_decisions(&mut traci, scenario, n)?, n)))?));
-    traci.close()?;
-    progress("libsumo backend");
-    let mut libsumo = LibsumoBackend::new()?;
-    figures.push(Figure::new("libsumo_backend", "µs/decision", repeat(options, || Ok(per_decision_us(backend_decisions(&mut libsumo, scenario, n)?, n)))?));
-    libsumo.close()?;
-    drop(libsumo);
-
-    for (label, lib) in [("python_traci", false), ("python_libsumo", true)] {
-        progress(label);
-        figures.push(Figure::new(label, "µs/decision", repeat(options, || Ok(per_decision_us(python_decisions(options, scenario, n, lib)?, n)))?));
+    if options.wants("raw") {
+        progress("raw SUMO");
+        // Long enough that the run-to-run noise of process start-up stays small beside it.
+        let raw_n = n.max(300);
+        figures.push(Figure::new("raw_sumo", "µs/decision", repeat(options, || Ok(per_decision_us(raw_sumo(scenario, raw_n)?, raw_n)))?));
     }
-    for f in figures.iter_mut().skip(1) {
-        f.note = format!("{:.2} × raw SUMO", f.median / floor);
+    if options.wants("backends") {
+        progress("traci backend");
+        let mut traci = TraciBackend::new(ConnectOptions::co_located())?;
+        figures.push(Figure::new("traci_backend", "µs/decision", repeat(options, || Ok(per_decision_us(backend_decisions(&mut traci, scenario, n)?, n)))?));
+        traci.close()?;
+        progress("libsumo backend");
+        let mut libsumo = LibsumoBackend::new()?;
+        figures.push(Figure::new("libsumo_backend", "µs/decision", repeat(options, || Ok(per_decision_us(backend_decisions(&mut libsumo, scenario, n)?, n)))?));
+        libsumo.close()?;
     }
-    let find = |figures: &[Figure], name: &str| figures.iter().find(|f| f.name == name).map_or(f64::NAN, |f| f.median);
-    let (traci_us, libsumo_us) = (find(&figures, "traci_backend"), find(&figures, "libsumo_backend"));
-    let (py_traci, py_libsumo) = (find(&figures, "python_traci"), find(&figures, "python_libsumo"));
-    for f in figures.iter_mut() {
-        match f.name.as_str() {
-            "python_traci" => f.note += &format!("; overhead {:.1} × cosim's traci", (py_traci - floor) / (traci_us - floor).max(1e-3)),
-            "python_libsumo" => f.note += &format!("; overhead {:.1} × cosim's libsumo", (py_libsumo - floor) / (libsumo_us - floor).max(1e-3)),
-            _ => {}
+    if options.wants("python") {
+        for (label, lib) in [("python_traci", false), ("python_libsumo", true)] {
+            progress(label);
+            figures.push(Figure::new(label, "µs/decision", repeat(options, || Ok(per_decision_us(python_decisions(options, scenario, n, lib)?, n)))?));
         }
     }
+    compare_decisions(&mut figures);
 
-    for kind in [BackendKind::Traci, BackendKind::Libsumo] {
+    for kind in [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector")) {
         let mut first = f64::NAN;
         for members in 1..=options_vector_sizes() {
             progress(&format!("vector {kind:?} N={members}"));
@@ -275,7 +275,40 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
         }
     }
 
-    progress("learners");
+    if options.wants("learners") {
+        progress("learners");
+        learners(scenario, options, &mut figures)?;
+    }
+    for algo in [Algo::Dqn, Algo::AttnDqn].into_iter().filter(|_| options.wants("train")) {
+        progress(&format!("training loop {}", algo.name()));
+        figures.push(Figure::new(&format!("train_loop_{}", algo.name()), "env steps/s (traci backend)", repeat(options, || train_rate(scenario, options, algo))?));
+    }
+    Ok(BenchReport { machine: machine(), scenario: name, figures })
+}
+
+/// The decision figures' notes: each against raw SUMO, and the Python clients' overhead
+/// (above raw SUMO) against cosim's (where the figures compared were measured).
+fn compare_decisions(figures: &mut [Figure]) {
+    let find = |figures: &[Figure], name: &str| figures.iter().find(|f| f.name == name).map(|f| f.median);
+    let Some(floor) = find(figures, "raw_sumo") else { return };
+    let overhead = |us: f64| (us - floor).max(1e-3);
+    let (traci_us, libsumo_us) = (find(figures, "traci_backend"), find(figures, "libsumo_backend"));
+    for f in figures.iter_mut().filter(|f| f.name != "raw_sumo") {
+        f.note = format!("{:.2} × raw SUMO", f.median / floor);
+        let cosim = match f.name.as_str() {
+            "python_traci" => traci_us.map(|us| ("traci", us)),
+            "python_libsumo" => libsumo_us.map(|us| ("libsumo", us)),
+            _ => None,
+        };
+        if let Some((backend, us)) = cosim {
+            f.note += &format!("; overhead {:.1} × cosim's {backend}", overhead(f.median) / overhead(us));
+        }
+    }
+}
+
+/// One DQN gradient step (MLP and attention) and one PPO rollout with its update.
+fn learners(scenario: &LoadedScenario, options: &BenchOptions, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+    let n = options.decisions;
     let shape = [scenario.scenario.observation.vehicles as i64, scenario.scenario.observation.features.len() as i64];
     let actions = scenario.scenario.actions.set.len() as i64;
     for (label, kind) in [("dqn_step_mlp", QNetKind::Mlp), ("dqn_step_attention", QNetKind::Attention)] {
@@ -308,12 +341,7 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
         }
         Ok(started.elapsed().as_secs_f64() * 1e3)
     })?));
-
-    for algo in [Algo::Dqn, Algo::AttnDqn] {
-        progress(&format!("training loop {}", algo.name()));
-        figures.push(Figure::new(&format!("train_loop_{}", algo.name()), "env steps/s (traci backend)", repeat(options, || train_rate(scenario, options, algo))?));
-    }
-    Ok(BenchReport { machine: machine(), scenario: name, figures })
+    Ok(())
 }
 
 fn options_vector_sizes() -> usize {

@@ -4,9 +4,11 @@
 //! Rust values. libsumo holds one simulation per process: a second backend in the same
 //! process is refused (parallel simulations run libsumo in worker processes).
 //!
-//! Subscriptions are used as in the TraCI backend (an event subscription on the simulation,
-//! a context around the watched vehicle subscribed for each advance's target time alone), so
-//! both backends do the same work in SUMO and report the same values.
+//! The step's events come from a simulation subscription, as in the TraCI backend. The
+//! watched vehicle's surroundings come from a context subscription made after the advance for
+//! that moment alone (begin = end = now): libsumo evaluates a subscription as it is made, so
+//! this is one evaluation per advance, where subscribing ahead for the target time would be
+//! two (measured: ~12 µs each for ~10 vehicles). Both backends report the same values.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -146,10 +148,6 @@ impl Backend for LibsumoBackend {
                     refusal.get_or_insert(e);
                 }
             }
-            if let Some((id, radius)) = &watched {
-                let vars = calls.context_vars.bind(py);
-                calls.subscribe_context.bind(py).call1((id, CMD_GET_VEHICLE_VARIABLE, *radius, vars, target_time, target_time))?;
-            }
             if let Some(e) = refusal {
                 return Err(e);
             }
@@ -168,7 +166,10 @@ impl Backend for LibsumoBackend {
                     _ => {}
                 }
             }
-            if let Some((id, _)) = &watched {
+            // A watched vehicle that arrived during the advance has no surroundings any more.
+            if let Some((id, radius)) = watched.as_ref().filter(|(id, _)| !report.arrived.contains(id)) {
+                let (vars, now) = (calls.context_vars.bind(py), report.time);
+                calls.subscribe_context.bind(py).call1((id, CMD_GET_VEHICLE_VARIABLE, *radius, vars, now, now))?;
                 let context = calls.context_results.bind(py).call1((id,))?;
                 let context = context.cast::<PyDict>()?;
                 let mut states = Vec::with_capacity(context.len());

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 
-use crate::bench::{BenchOptions, run, table};
+use crate::bench::{BenchOptions, GROUPS, run, table};
 use crate::scenario::Scenario;
 
 #[derive(Debug, clap::Args)]
@@ -23,6 +23,10 @@ pub struct Args {
     /// Decisions per repetition.
     #[arg(long, default_value_t = 650)]
     pub decisions: u64,
+    /// Only these groups of figures (comma-separated): raw, backends, python, vector,
+    /// learners, train.
+    #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(GROUPS))]
+    pub only: Vec<String>,
 }
 
 pub fn run_cli(args: Args) -> anyhow::Result<()> {
@@ -30,9 +34,9 @@ pub fn run_cli(args: Args) -> anyhow::Result<()> {
     let program = std::env::current_exe().context("locating the cosim binary")?;
     let repo = std::env::current_dir()?;
     let options = if args.quick {
-        BenchOptions { decisions: 20, repeats: 1, train_episodes: 2, program, repo }
+        BenchOptions { only: args.only, decisions: 20, repeats: 1, train_episodes: 2, program, repo }
     } else {
-        BenchOptions { decisions: args.decisions, repeats: args.repeats, train_episodes: 60, program, repo }
+        BenchOptions { only: args.only, decisions: args.decisions, repeats: args.repeats, train_episodes: 60, program, repo }
     };
     let report = run(&scenario, &options, &|what| tracing::info!("measuring {what}"))?;
     print!("{}", table(&report));
