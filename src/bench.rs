@@ -121,7 +121,7 @@ fn scenario_ego(scenario: &LoadedScenario) -> Control {
 }
 
 /// The untimed start of an episode: load, warm up, insert and watch the ego.
-fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario, seed: u64) -> anyhow::Result<f64> {
+fn start_episode<B: Backend + ?Sized>(backend: &mut B, scenario: &LoadedScenario, seed: u64) -> anyhow::Result<f64> {
     let s = &scenario.scenario;
     backend.load(&SumoArgs::for_scenario(scenario, seed)?)?;
     backend.step(s.traffic.warmup_s)?;
@@ -131,25 +131,52 @@ fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario, seed: u64
     Ok(t)
 }
 
-/// Seconds spent in `n` decisions on one backend (episode starts are not timed).
-pub fn backend_decisions(backend: &mut dyn Backend, scenario: &LoadedScenario, n: u64) -> anyhow::Result<Duration> {
-    let (mut timed, mut done, mut seed) = (Duration::ZERO, 0, 1);
+/// Time spent in decisions: in all, and (where it can be read) by the SUMO process itself,
+/// so that what a client adds is the difference.
+#[derive(Debug, Clone, Copy, Default)]
+struct Timing {
+    wall: Duration,
+    sumo_cpu: Option<Duration>,
+}
+
+impl Timing {
+    /// Microseconds per decision: in all, and of the client alone (in all less SUMO's CPU).
+    fn per_decision_us(self, n: u64) -> (f64, Option<f64>) {
+        let us = |d: Duration| d.as_secs_f64() * 1e6 / n as f64;
+        (us(self.wall), self.sumo_cpu.map(|cpu| us(self.wall.saturating_sub(cpu))))
+    }
+}
+
+/// `n` decisions on one backend (episode starts are not timed); `sumo_cpu` reads the CPU
+/// time of the backend's SUMO process, where it has one.
+fn backend_decisions<B: Backend + ?Sized>(
+    backend: &mut B,
+    scenario: &LoadedScenario,
+    n: u64,
+    sumo_cpu: impl Fn(&mut B) -> Option<Duration>,
+) -> anyhow::Result<Timing> {
+    let (mut timing, mut done, mut seed) = (Timing::default(), 0, 1);
     while done < n {
         let mut now = start_episode(backend, scenario, seed)?;
         seed += 1;
         for k in 0..DECISIONS_PER_EPISODE.min(n - done) {
+            let cpu_before = sumo_cpu(backend);
             let started = Instant::now();
             backend.apply(&[Control::SetSpeed { id: "ego".into(), speed: SPEEDS[k as usize % 3] }])?;
             now += 1.0;
             let report = backend.step(now)?;
-            timed += started.elapsed();
+            timing.wall += started.elapsed();
+            timing.sumo_cpu = match (timing.sumo_cpu.or(Some(Duration::ZERO)), cpu_before, sumo_cpu(backend)) {
+                (Some(total), Some(before), Some(after)) => Some(total + after.saturating_sub(before)),
+                _ => None,
+            };
             done += 1;
             if report.watched.is_empty() {
                 break;
             }
         }
     }
-    Ok(timed)
+    Ok(timing)
 }
 
 /// Seconds for `rounds` decisions of every member of `vec` at once.
@@ -198,32 +225,46 @@ fn raw_sumo(scenario: &LoadedScenario, n: u64) -> anyhow::Result<Duration> {
     Ok(fastest(warmup + n as f64)?.saturating_sub(fastest(warmup)?))
 }
 
-/// SUMO's Python client (`traci`, or `libsumo`) on the same windowed decision loop; the
-/// seconds it measured itself.
-fn python_decisions(options: &BenchOptions, scenario: &LoadedScenario, n: u64, libsumo: bool) -> anyhow::Result<Duration> {
+/// SUMO's Python client (`traci`, or `libsumo`) on the same windowed decision loop, with the
+/// times it measured itself (with `traci`, the SUMO process's CPU time too).
+fn python_decisions(options: &BenchOptions, scenario: &LoadedScenario, n: u64, libsumo: bool) -> anyhow::Result<Timing> {
     let dir = tempfile::tempdir()?;
     let args_file = dir.path().join("sumo-args.txt");
     std::fs::write(&args_file, SumoArgs::for_scenario(scenario, 1)?.to_args().join("\n"))?;
     let sumo = binary::find("sumo")?;
     let home = sumo.parent().and_then(Path::parent).map(Path::to_path_buf).unwrap_or_default();
     let mut command = Command::new(options.repo.join(".venv/bin/python"));
-    command.arg(options.repo.join("scripts/reference/traci_decision_loop.py")).arg(&args_file).arg(n.to_string()).arg("--windowed");
+    command.arg(options.repo.join("scripts/reference/traci_decision_loop.py")).arg(&args_file).arg(n.to_string());
     if libsumo {
         command.arg("--libsumo");
     }
     let out = command.env("SUMO_HOME", home).stderr(Stdio::null()).output()?;
     anyhow::ensure!(out.status.success(), "the Python reference loop failed ({})", out.status);
     let text = String::from_utf8_lossy(&out.stdout);
-    let seconds: f64 = text.lines().last().unwrap_or_default().trim().parse()?;
-    Ok(Duration::from_secs_f64(seconds))
+    let last = text.lines().last().unwrap_or_default();
+    let mut numbers = last.split_whitespace().map(str::parse::<f64>);
+    let wall = numbers.next().ok_or_else(|| anyhow::anyhow!("the Python reference loop printed nothing"))??;
+    let sumo_cpu = numbers.next().transpose()?.filter(|s| *s >= 0.0);
+    Ok(Timing { wall: Duration::from_secs_f64(wall), sumo_cpu: sumo_cpu.map(Duration::from_secs_f64) })
 }
 
-fn repeat(options: &BenchOptions, mut f: impl FnMut() -> anyhow::Result<f64>) -> anyhow::Result<Vec<f64>> {
+fn repeat<T>(options: &BenchOptions, mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow::Result<Vec<T>> {
     (0..options.repeats.max(1)).map(|_| f()).collect()
 }
 
 fn per_decision_us(d: Duration, n: u64) -> f64 {
     d.as_secs_f64() * 1e6 / n as f64
+}
+
+/// A decision loop's figures: `name` (µs per decision in all) and, where SUMO's CPU time was
+/// read, `name_client` (what the client added: in all less SUMO's CPU time).
+fn decision_figures(name: &str, timings: &[Timing], n: u64) -> Vec<Figure> {
+    let (all, client): (Vec<f64>, Vec<Option<f64>>) = timings.iter().map(|t| t.per_decision_us(n)).unzip();
+    let mut figures = vec![Figure::new(name, "µs/decision", all)];
+    if let Some(client) = client.into_iter().collect::<Option<Vec<f64>>>() {
+        figures.push(Figure::new(&format!("{name}_client"), "µs/decision (less SUMO's CPU)", client));
+    }
+    figures
 }
 
 /// Every figure, in order, with progress on `progress`.
@@ -242,17 +283,20 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
     if options.wants("backends") {
         progress("traci backend");
         let mut traci = TraciBackend::new(ConnectOptions::co_located())?;
-        figures.push(Figure::new("traci_backend", "µs/decision", repeat(options, || Ok(per_decision_us(backend_decisions(&mut traci, scenario, n)?, n)))?));
+        let timings = repeat(options, || backend_decisions(&mut traci, scenario, n, TraciBackend::sumo_cpu_time))?;
+        figures.extend(decision_figures("traci_backend", &timings, n));
         traci.close()?;
         progress("libsumo backend");
         let mut libsumo = LibsumoBackend::new()?;
-        figures.push(Figure::new("libsumo_backend", "µs/decision", repeat(options, || Ok(per_decision_us(backend_decisions(&mut libsumo, scenario, n)?, n)))?));
+        let timings = repeat(options, || backend_decisions(&mut libsumo, scenario, n, |_| None))?;
+        figures.extend(decision_figures("libsumo_backend", &timings, n));
         libsumo.close()?;
     }
     if options.wants("python") {
         for (label, lib) in [("python_traci", false), ("python_libsumo", true)] {
             progress(label);
-            figures.push(Figure::new(label, "µs/decision", repeat(options, || Ok(per_decision_us(python_decisions(options, scenario, n, lib)?, n)))?));
+            let timings = repeat(options, || python_decisions(options, scenario, n, lib))?;
+            figures.extend(decision_figures(label, &timings, n));
         }
     }
     compare_decisions(&mut figures);
@@ -286,23 +330,33 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
     Ok(BenchReport { machine: machine(), scenario: name, figures })
 }
 
-/// The decision figures' notes: each against raw SUMO, and the Python clients' overhead
-/// (above raw SUMO) against cosim's (where the figures compared were measured).
+/// The decision figures' notes: each against raw SUMO; the Python clients' overhead above raw
+/// SUMO against cosim's; and the Python client's own time against cosim's client's.
 fn compare_decisions(figures: &mut [Figure]) {
     let find = |figures: &[Figure], name: &str| figures.iter().find(|f| f.name == name).map(|f| f.median);
-    let Some(floor) = find(figures, "raw_sumo") else { return };
-    let overhead = |us: f64| (us - floor).max(1e-3);
-    let (traci_us, libsumo_us) = (find(figures, "traci_backend"), find(figures, "libsumo_backend"));
-    for f in figures.iter_mut().filter(|f| f.name != "raw_sumo") {
-        f.note = format!("{:.2} × raw SUMO", f.median / floor);
-        let cosim = match f.name.as_str() {
-            "python_traci" => traci_us.map(|us| ("traci", us)),
-            "python_libsumo" => libsumo_us.map(|us| ("libsumo", us)),
-            _ => None,
-        };
-        if let Some((backend, us)) = cosim {
-            f.note += &format!("; overhead {:.1} × cosim's {backend}", overhead(f.median) / overhead(us));
+    let floor = find(figures, "raw_sumo");
+    let cosim_of = |python: &str| match python {
+        "python_traci" => Some("traci_backend"),
+        "python_traci_client" => Some("traci_backend_client"),
+        "python_libsumo" => Some("libsumo_backend"),
+        _ => None,
+    };
+    let cosim: Vec<Option<(&str, f64)>> = figures.iter().map(|f| cosim_of(&f.name).and_then(|name| Some((name, find(figures, name)?)))).collect();
+    for (f, cosim) in figures.iter_mut().zip(cosim) {
+        let client = f.name.ends_with("_client");
+        let mut notes = Vec::new();
+        if let (Some(floor), false, true) = (floor, client, f.name != "raw_sumo") {
+            notes.push(format!("{:.2} × raw SUMO", f.median / floor));
         }
+        match (cosim, floor) {
+            (Some((name, us)), _) if client => notes.push(format!("{:.1} × {name}", f.median / us.max(1e-3))),
+            (Some((name, us)), Some(floor)) => {
+                let overhead = |us: f64| (us - floor).max(1e-3);
+                notes.push(format!("overhead above raw {:.1} × {name}'s", overhead(f.median) / overhead(us)));
+            }
+            _ => {}
+        }
+        f.note = notes.join("; ");
     }
 }
 

@@ -1,83 +1,120 @@
 #!/usr/bin/env python3
-"""The decision loop of cosim's TraCI benchmark, in SUMO's official Python `traci` client.
+"""The decision loop of cosim's benchmark, in SUMO's official Python `traci` client.
 
-    .venv/bin/python scripts/reference/traci_decision_loop.py ARGS_FILE DECISIONS [--windowed] [--libsumo]
+    .venv/bin/python scripts/reference/traci_decision_loop.py ARGS_FILE DECISIONS
+        [--context standing|ahead|after] [--libsumo]
 
 Episodes as cosim runs them: load the simulation (SUMO arguments from ARGS_FILE), warm up
-30 s, insert the ego 60 m south of the junction, subscribe to the vehicles within 180 m of it
-(the 9 variables cosim's backends report) and to the step's colliding and arrived vehicles; then up
-to 13 decisions of one second each (setSpeed, then simulationStep to the next second, then the
-subscription results). Prints the seconds spent in decisions only (loading and warm-up are not
-timed), for DECISIONS decisions in all.
+30 s, insert the ego 60 m south of the junction, subscribe to the step's events (the five
+simulation variables cosim's backends subscribe to); then up to 13 decisions of one second
+each: setSpeed, simulationStep to the next second, and the vehicles within 180 m of the ego
+(a context subscription with the 9 variables cosim's backends report) with the step's events.
 
-SUMO evaluates every subscription after every internal step, so a context subscription costs
-ten evaluations per one-second decision. With --windowed the context is subscribed anew each
-decision for that decision's end alone (begin = end = the target time): two evaluations.
+Prints the seconds spent in decisions only (loading and warm-up are not timed), for DECISIONS
+decisions in all, and with TraCI the SUMO process's CPU seconds in those decisions (read from
+/proc outside the timed spans; -1 where it cannot be read).
+
+SUMO evaluates a subscription as it is made and after every internal step. --context says
+when the context is subscribed:
+  standing  once per episode, for good: ten evaluations per one-second decision;
+  ahead     before each step, for the step's end alone (begin = end = target): two;
+  after     after each step, for that moment alone (begin = end = now), its immediate
+            answer being the result: one. This is what cosim's backends do (the default).
 With --libsumo the same loop runs on SUMO's in-process libsumo module instead of TraCI.
 """
+import argparse
 import os
-import sys
 import time
 
 import traci.constants as tc
 
-if "--libsumo" in sys.argv[3:]:
+parser = argparse.ArgumentParser()
+parser.add_argument("args_file")
+parser.add_argument("decisions", type=int)
+parser.add_argument("--context", choices=["standing", "ahead", "after"], default="after")
+parser.add_argument("--libsumo", action="store_true")
+options = parser.parse_args()
+
+if options.libsumo:
     import libsumo as traci
 else:
     import traci
 
 WARMUP_S, DECISIONS_PER_EPISODE, RANGE_M = 30.0, 13, 180.0
-# The variables cosim's backends report of every vehicle (backend::VEHICLE_VARS).
+# What cosim's backends subscribe to (backend::VEHICLE_VARS and backend::EVENT_VARS).
 CONTEXT_VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LANE_INDEX,
                 tc.VAR_LANEPOSITION, tc.VAR_LENGTH, tc.VAR_WIDTH, tc.VAR_DISTANCE]
+EVENT_VARS = [tc.VAR_TIME, tc.VAR_DEPARTED_VEHICLES_IDS, tc.VAR_ARRIVED_VEHICLES_IDS,
+              tc.VAR_COLLIDING_VEHICLES_IDS, tc.VAR_TELEPORT_STARTING_VEHICLES_IDS]
 SPEEDS = [0.0, 4.5, 9.0]
+
+
+def sumo_cpu_seconds():
+    """The CPU time the SUMO process has used so far, or None (libsumo, or no /proc)."""
+    process = getattr(traci.getConnection(), "_process", None) if hasattr(traci, "getConnection") else None
+    try:
+        with open(f"/proc/{process.pid}/schedstat", encoding="ascii") as f:
+            return int(f.read().split()[0]) / 1e9
+    except (AttributeError, OSError, ValueError, IndexError):
+        return None
 
 
 def subscribe_context(begin=tc.INVALID_DOUBLE_VALUE, end=tc.INVALID_DOUBLE_VALUE):
     traci.vehicle.subscribeContext("ego", tc.CMD_GET_VEHICLE_VARIABLE, RANGE_M, CONTEXT_VARS, begin, end)
 
 
-def start_episode(args, seed, windowed):
+def start_episode(args, seed):
     traci.load(args + ["--seed", str(seed)])
+    traci.simulation.subscribe(EVENT_VARS)
     traci.simulationStep(WARMUP_S)
     traci.route.add("ego_route", ["south_in", "west_out"])
     traci.vehicle.add("ego", "ego_route", typeID="ego", departPos="140", departSpeed="9")
     traci.simulationStep()
-    if not windowed:
+    if options.context == "standing":
         subscribe_context()
-    traci.simulation.subscribe([tc.VAR_COLLIDING_VEHICLES_IDS, tc.VAR_ARRIVED_VEHICLES_IDS])
     return traci.simulation.getTime()
 
 
+def decide(k, now):
+    """One decision; whether the ego is still there."""
+    traci.vehicle.setSpeed("ego", SPEEDS[k % 3])
+    if options.context == "ahead":
+        subscribe_context(now, now)
+    traci.simulationStep(now)
+    events = traci.simulation.getSubscriptionResults()
+    if "ego" in events.get(tc.VAR_ARRIVED_VEHICLES_IDS, ()):
+        return False
+    if options.context == "after":
+        subscribe_context(now, now)
+    return bool(traci.vehicle.getContextSubscriptionResults("ego"))
+
+
 def main():
-    args_file, decisions = sys.argv[1], int(sys.argv[2])
-    windowed = "--windowed" in sys.argv[3:]
-    with open(args_file, encoding="utf-8") as f:
+    with open(options.args_file, encoding="utf-8") as f:
         args = [line.rstrip("\n") for line in f if line.strip()]
     base = [a for i, a in enumerate(args) if a != "--seed" and (i == 0 or args[i - 1] != "--seed")]
     home = os.environ.get("SUMO_HOME")
     traci.start([os.path.join(home, "bin", "sumo") if home else "sumo"] + args)
-    timed, done, seed = 0.0, 0, 1
-    while done < decisions:
-        now = start_episode(base, seed, windowed)
+    timed, sumo_cpu, done, seed = 0.0, 0.0, 0, 1
+    while done < options.decisions:
+        now = start_episode(base, seed)
         seed += 1
         for k in range(DECISIONS_PER_EPISODE):
-            if done >= decisions:
+            if done >= options.decisions:
                 break
+            cpu_before = sumo_cpu_seconds()
             t0 = time.perf_counter()
-            traci.vehicle.setSpeed("ego", SPEEDS[k % 3])
             now += 1.0
-            if windowed:
-                subscribe_context(now, now)
-            traci.simulationStep(now)
-            context = traci.vehicle.getContextSubscriptionResults("ego")
-            events = traci.simulation.getSubscriptionResults()
+            present = decide(k, now)
             timed += time.perf_counter() - t0
+            cpu_after = sumo_cpu_seconds()
+            known = None not in (sumo_cpu, cpu_before, cpu_after)
+            sumo_cpu = sumo_cpu + cpu_after - cpu_before if known else None
             done += 1
-            if not context or "ego" in events.get(tc.VAR_ARRIVED_VEHICLES_IDS, ()):
+            if not present:
                 break
     traci.close()
-    print(timed)
+    print(timed, -1 if sumo_cpu is None else sumo_cpu)
 
 
 main()

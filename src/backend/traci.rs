@@ -1,11 +1,14 @@
 //! The TraCI backend: a SUMO process driven by cosim's async TraCI client behind a
-//! current-thread runtime. Controls are batched into one message; each advance is one
-//! simulationStep whose reply carries the step's events (a simulation subscription) and the
-//! watched vehicle's surroundings (a context subscription).
+//! current-thread runtime. An advance is up to three messages: the controls, batched; the
+//! simulationStep alone, whose reply carries the step's events (a simulation subscription);
+//! and the watched vehicle's surroundings, read with a context subscription for that moment
+//! alone (begin = end = now), whose immediate answer is the result (with the step's
+//! collisions in the same message when there were any).
 //!
-//! SUMO evaluates every subscription after every internal step (measured on 1.28: a context
-//! of ~15 vehicles costs ~29 µs an evaluation), so the context is subscribed anew before each
-//! advance for that advance's target time alone: two evaluations per advance, not ten.
+//! SUMO evaluates every subscription after every internal step, and once more as it is made
+//! (measured on 1.28: ~12 µs an evaluation for ~10 vehicles). Subscribing after the advance
+//! costs one evaluation; ahead of it, for the target time, it would cost two, and a standing
+//! subscription ten.
 
 use std::path::PathBuf;
 
@@ -56,6 +59,11 @@ impl TraciBackend {
         backend.program = binary::find("sumo-gui").map_err(|e| BackendError::Unavailable(e.to_string()))?;
         backend.gui_delay_ms = Some(delay_ms);
         Ok(backend)
+    }
+
+    /// The CPU time of the SUMO process this backend started (for `cosim bench`).
+    pub fn sumo_cpu_time(&mut self) -> Option<std::time::Duration> {
+        self.client.as_mut()?.process()?.cpu_time()
     }
 
     /// A backend over a SUMO that is already running and serving TraCI at `addr`; its
@@ -147,48 +155,58 @@ impl Backend for TraciBackend {
     }
 
     fn step(&mut self, target_time: f64) -> Result<StepReport, BackendError> {
-        let mut batch = std::mem::take(&mut self.pending);
-        if let Some((id, radius)) = &self.watched {
-            let context = Subscription::context(Domain::VEHICLE, id, Domain::VEHICLE, *radius, &VEHICLE_VARS)
-                .between(target_time, target_time);
-            batch.subscribe(&context);
-        }
-        let watched = self.watched.as_ref().map(|(id, _)| id.clone());
+        let controls = std::mem::take(&mut self.pending);
         let runtime = &self.runtime;
         let client = self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
-        if !batch.is_empty() {
-            let replies = runtime.block_on(client.execute(batch)).map_err(lost)?;
+        if !controls.is_empty() {
+            let replies = runtime.block_on(client.execute(controls)).map_err(lost)?;
             // Every command's status: the first refusal is reported (the rest still ran).
             replies.all_ok().map_err(classify)?;
         }
-        let results = runtime.block_on(client.step(target_time)).map_err(classify)?;
         let mut report = StepReport::default();
-        for result in results {
-            match result {
-                SubscriptionResult::Variable(v) if v.response == Domain::SIMULATION.subscribe_response() => {
-                    read_events(&v.values, &mut report);
-                }
-                SubscriptionResult::Context(c) if Some(&c.object) == watched.as_ref() => {
-                    report.watched = c
-                        .objects
-                        .into_iter()
-                        .map(|(id, values)| vehicle_state(id, &values))
-                        .collect::<Result<_, _>>()?;
+        for result in runtime.block_on(client.step(target_time)).map_err(classify)? {
+            if let SubscriptionResult::Variable(v) = result
+                && v.response == Domain::SIMULATION.subscribe_response()
+            {
+                read_events(&v.values, &mut report);
+            }
+        }
+        // A watched vehicle that arrived during the advance has no surroundings any more.
+        let watched = self.watched.as_ref().filter(|(id, _)| !report.arrived.contains(id));
+        let mut after = Batch::new();
+        let collisions = (!report.colliding.is_empty()).then(|| after.get(simulation::collisions()));
+        let context = watched.map(|(id, radius)| {
+            let now = report.time;
+            after.subscribe(&Subscription::context(Domain::VEHICLE, id, Domain::VEHICLE, *radius, &VEHICLE_VARS).between(now, now))
+        });
+        if after.is_empty() {
+            return Ok(report);
+        }
+        let replies = runtime.block_on(client.execute(after)).map_err(lost)?;
+        if let Some(slot) = collisions {
+            report.collisions = replies
+                .take(&slot)
+                .map_err(classify)?
+                .into_iter()
+                .map(|c| Collision { collider: c.collider, victim: c.victim, kind: c.kind, lane: c.lane })
+                .collect();
+        }
+        if let (Some(slots), Some((id, _))) = (context, watched) {
+            for slot in &slots {
+                replies.take(slot).map_err(classify)?;
+            }
+            for result in replies.into_subscriptions() {
+                if let SubscriptionResult::Context(c) = result
+                    && c.object == *id
+                {
+                    report.watched = c.objects.into_iter().map(|(id, values)| vehicle_state(id, &values)).collect::<Result<_, _>>()?;
                     // The watched vehicle first, the others in SUMO's order.
-                    if let Some(i) = report.watched.iter().position(|v| Some(&v.id) == watched.as_ref()) {
+                    if let Some(i) = report.watched.iter().position(|v| v.id == *id) {
                         let own = report.watched.remove(i);
                         report.watched.insert(0, own);
                     }
                 }
-                _ => {}
             }
-        }
-        if !report.colliding.is_empty() {
-            let collisions = runtime.block_on(client.get(simulation::collisions())).map_err(classify)?;
-            report.collisions = collisions
-                .into_iter()
-                .map(|c| Collision { collider: c.collider, victim: c.victim, kind: c.kind, lane: c.lane })
-                .collect();
         }
         Ok(report)
     }

@@ -58,6 +58,12 @@ fn set_affinity(cpu: usize) -> std::io::Result<()> {
     Ok(())
 }
 
+/// The CPU time process `pid` has used so far, from `/proc/PID/schedstat`.
+pub fn cpu_time_of(pid: u32) -> Option<std::time::Duration> {
+    let text = std::fs::read_to_string(format!("/proc/{pid}/schedstat")).ok()?;
+    text.split_whitespace().next()?.parse().ok().map(std::time::Duration::from_nanos)
+}
+
 /// A free TCP port on the loopback interface (free now; SUMO may still lose a race for it).
 pub fn free_port() -> Result<u16, ProcessError> {
     let listener = TcpListener::bind((Ipv4Addr::LOCALHOST, 0)).map_err(ProcessError::NoPort)?;
@@ -123,6 +129,12 @@ impl SumoProcess {
 
     pub fn pid(&self) -> u32 {
         self.child.id()
+    }
+
+    /// The CPU time SUMO has used so far (the kernel's scheduler statistics, in nanoseconds);
+    /// `None` where the kernel does not keep them.
+    pub fn cpu_time(&self) -> Option<std::time::Duration> {
+        cpu_time_of(self.child.id())
     }
 
     /// The exit status if SUMO has exited, as an error with its last output lines.
