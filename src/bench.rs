@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 use tch::{Device, Kind, Tensor};
 
@@ -21,11 +22,15 @@ use crate::backend::libsumo::LibsumoBackend;
 use crate::backend::traci::TraciBackend;
 use crate::backend::vector::VecBackend;
 use crate::backend::{Backend, BackendKind, Control};
+use crate::env::observation::Observation;
+use crate::env::{JunctionEnv, Player};
 use crate::scenario::LoadedScenario;
 use crate::sumo::{SumoArgs, binary};
 use crate::traci::ConnectOptions;
 
 const DECISIONS_PER_EPISODE: u64 = 13;
+/// highway-env's intersection-v0, stepped alone on this kind of machine (the figure).
+const HIGHWAY_ENV_DECISIONS_PER_S: f64 = 25.0;
 const SPEEDS: [f64; 3] = [0.0, 4.5, 9.0];
 
 /// One figure: the value of each repetition, their median and spread.
@@ -88,7 +93,7 @@ pub struct BenchOptions {
 }
 
 /// The groups of figures, in the order they are measured (`--only` takes these names).
-pub const GROUPS: [&str; 6] = ["raw", "backends", "python", "vector", "learners", "train"];
+pub const GROUPS: [&str; 7] = ["raw", "backends", "python", "env", "vector", "learners", "train"];
 
 impl BenchOptions {
     fn wants(&self, group: &str) -> bool {
@@ -225,6 +230,36 @@ fn raw_sumo(scenario: &LoadedScenario, n: u64) -> anyhow::Result<Duration> {
     Ok(fastest(warmup + n as f64)?.saturating_sub(fastest(warmup)?))
 }
 
+/// How much faster `members` raw SUMO runs go at once (each started from a thread pinned to
+/// a CPU of its own) than one alone: the machine's own ceiling for vectors of simulations
+/// (shared caches, memory bandwidth, and virtual CPUs that share a core all show here).
+fn parallel_ceiling(scenario: &LoadedScenario, members: usize, n: u64) -> anyhow::Result<f64> {
+    let sumo = binary::find("sumo")?;
+    let args = SumoArgs::for_scenario(scenario, 1)?.to_args();
+    let end = (scenario.scenario.traffic.warmup_s + n.max(300) as f64).to_string();
+    let cores = crate::sumo::process::cpu_count();
+    let runs = |k: usize| -> anyhow::Result<Duration> {
+        let started = Instant::now();
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..k)
+                .map(|i| {
+                    let (sumo, args, end) = (&sumo, &args, &end);
+                    scope.spawn(move || -> anyhow::Result<()> {
+                        let _ = crate::sumo::process::pin_current_thread(i % cores);
+                        let status = Command::new(sumo).args(args).args(["--end", end]).stdout(Stdio::null()).stderr(Stdio::null()).status()?;
+                        anyhow::ensure!(status.success(), "sumo failed ({status})");
+                        Ok(())
+                    })
+                })
+                .collect();
+            handles.into_iter().try_for_each(|h| h.join().map_err(|_| anyhow::anyhow!("a SUMO run's thread panicked"))?)
+        })?;
+        Ok(started.elapsed())
+    };
+    let (alone, together) = (runs(1)?, runs(members)?);
+    Ok(members as f64 * alone.as_secs_f64() / together.as_secs_f64())
+}
+
 /// SUMO's Python client (`traci`, or `libsumo`) on the same windowed decision loop, with the
 /// times it measured itself (with `traci`, the SUMO process's CPU time too).
 fn python_decisions(options: &BenchOptions, scenario: &LoadedScenario, n: u64, libsumo: bool) -> anyhow::Result<Timing> {
@@ -300,7 +335,30 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
         }
     }
     compare_decisions(&mut figures);
+    for kind in [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("env")) {
+        for prefetch in [false, true] {
+            progress(&format!("env loop {kind:?}{}", if prefetch { " with prefetch" } else { "" }));
+            let name = format!("env_loop_{}{}", format!("{kind:?}").to_lowercase(), if prefetch { "_prefetch" } else { "" });
+            let mut env = match prefetch {
+                true => JunctionEnv::prefetching(scenario.clone(), kind, &options.program)?,
+                false => JunctionEnv::new(scenario.clone(), kind.open()?),
+            };
+            let mut seed = 0;
+            let mut fig = Figure::new(&name, "decisions/s (resets included)", repeat(options, || env_rate(&mut env, n, &mut seed))?);
+            fig.note = format!("{:.0} × highway-env's intersection (≈{HIGHWAY_ENV_DECISIONS_PER_S} decisions/s)", fig.median / HIGHWAY_ENV_DECISIONS_PER_S);
+            figures.push(fig);
+            env.close()?;
+        }
+    }
 
+    if options.wants("vector") {
+        for members in 2..=options_vector_sizes() {
+            progress(&format!("the machine's ceiling N={members}"));
+            let mut fig = Figure::new(&format!("vector_ceiling_n{members}"), "× one raw SUMO", repeat(options, || parallel_ceiling(scenario, members, n))?);
+            fig.note = format!("{members} raw SUMO runs at once, one a CPU: the most any vector of {members} can scale");
+            figures.push(fig);
+        }
+    }
     for kind in [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector")) {
         let mut first = f64::NAN;
         for members in 1..=options_vector_sizes() {
@@ -396,6 +454,33 @@ fn learners(scenario: &LoadedScenario, options: &BenchOptions, figures: &mut Vec
         Ok(started.elapsed().as_secs_f64() * 1e3)
     })?));
     Ok(())
+}
+
+/// A uniformly random player.
+struct RandomPlayer {
+    actions: usize,
+    rng: rand_chacha::ChaCha8Rng,
+}
+
+impl Player for RandomPlayer {
+    fn choose(&mut self, _obs: &Observation) -> usize {
+        self.rng.random_range(0..self.actions)
+    }
+}
+
+/// Decisions per second of the environment itself, as highway-env's figure is measured:
+/// whole episodes of a random player, resets included, until `n` decisions (seeds from
+/// `seed` on).
+fn env_rate(env: &mut JunctionEnv, n: u64, seed: &mut u64) -> anyhow::Result<f64> {
+    let actions = env.scenario().scenario.actions.set.len();
+    let mut player = RandomPlayer { actions, rng: rand_chacha::ChaCha8Rng::seed_from_u64(*seed) };
+    let (started, mut decisions) = (Instant::now(), 0);
+    while decisions < n {
+        env.play_then(*seed, Some(*seed + 1), &mut player)?;
+        *seed += 1;
+        decisions += u64::from(env.summary().map_or(0, |s| s.steps));
+    }
+    Ok(decisions as f64 / started.elapsed().as_secs_f64())
 }
 
 fn options_vector_sizes() -> usize {

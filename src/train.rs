@@ -60,15 +60,14 @@ fn tensor(obs: &Observation) -> Tensor {
     Tensor::from_slice(&obs.values).view([obs.rows as i64, obs.features as i64])
 }
 
-/// The backends of a run: libsumo in this process for one environment, in worker processes
-/// (started from `program`) for several; TraCI always a SUMO process each.
+/// The backends of a run of several environments: libsumo in worker processes (started from
+/// `program`), TraCI a SUMO process each.
 fn backends(kind: BackendKind, n: usize, program: &Path) -> Result<Vec<Box<dyn Backend>>, anyhow::Error> {
     (0..n)
         .map(|_| -> anyhow::Result<Box<dyn Backend>> {
-            Ok(match (kind, n) {
-                (BackendKind::Libsumo, 1) => kind.open()?,
-                (BackendKind::Libsumo, _) => Box::new(WorkerBackend::new(program, BackendKind::Libsumo)),
-                (BackendKind::Traci, _) => kind.open()?,
+            Ok(match kind {
+                BackendKind::Libsumo => Box::new(WorkerBackend::new(program, BackendKind::Libsumo)),
+                BackendKind::Traci => kind.open()?,
             })
         })
         .collect()
@@ -146,10 +145,11 @@ impl Trainer {
         let text = toml::to_string(&config)?;
         let config_hash = format!("{:016x}", text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)));
         let n = config.agent.envs(config.run.algo);
-        let envs = backends(config.run.backend, n, program)?
-            .into_iter()
-            .map(|b| JunctionEnv::new(scenario.clone(), b))
-            .collect();
+        // One environment (DQN) prefetches its next episode on a standby simulation.
+        let envs = match n {
+            1 => vec![JunctionEnv::prefetching(scenario.clone(), config.run.backend, program)?],
+            _ => backends(config.run.backend, n, program)?.into_iter().map(|b| JunctionEnv::new(scenario.clone(), b)).collect(),
+        };
         let o = &scenario.scenario.observation;
         let shape = [o.vehicles as i64, o.features.len() as i64];
         let actions = scenario.scenario.actions.set.len() as i64;
@@ -230,8 +230,9 @@ impl Trainer {
             let seed = train_seed(self.config.run.seed, episode);
             let clock = Instant::now();
             let Learner::Dqn(dqn) = &mut self.learner else { unreachable!("a DQN run") };
+            let next = (episode + 1 < self.config.run.episodes).then(|| train_seed(self.config.run.seed, episode + 1));
             let sumo_seed = self.envs[0]
-                .play(seed, &mut Exploring(dqn))
+                .play_then(seed, next, &mut Exploring(dqn))
                 .with_context(|| format!("training episode {episode} (seed {seed})"))?;
             self.finish_episode(0, seed, sumo_seed, clock)?;
             self.report(bar, started, steps_before);

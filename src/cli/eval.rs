@@ -141,8 +141,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let sumo_version = crate::sumo::binary::find("sumo")
         .and_then(|p| crate::sumo::binary::version(&p))
         .unwrap_or_else(|_| "unknown".into());
-    let backend = args.backend.open()?;
-    let mut env = JunctionEnv::new(scenario, backend);
+    let program = std::env::current_exe().context("locating the cosim binary for worker processes")?;
+    let mut env = JunctionEnv::prefetching(scenario, args.backend, &program)?;
     if matches!(policy, Policy::Baseline(Baseline::Sumo)) {
         env = env.with_sumo_driver();
     }
@@ -179,8 +179,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
                 decisions: &mut global_step,
             };
-            let sumo_seed =
-                env.play(seed, &mut player).with_context(|| format!("episode {episode} of trial {trial} (seed {seed})"))?;
+            let next = match (episode + 1 < args.episodes, trial + 1 < args.trials) {
+                (true, _) => Some(test_seed(args.seed, trial, args.episodes, episode + 1)),
+                (false, true) => Some(test_seed(args.seed, trial + 1, args.episodes, 0)),
+                (false, false) => None,
+            };
+            let sumo_seed = env
+                .play_then(seed, next, &mut player)
+                .with_context(|| format!("episode {episode} of trial {trial} (seed {seed})"))?;
             let summary = env.summary().cloned().unwrap_or_default();
             let wall = started.elapsed().as_secs_f64();
             records.push(EpisodeRecord::new(&labels, seed, sumo_seed, trial, episode, global_step, wall, &summary));

@@ -10,6 +10,7 @@
 pub mod action;
 pub mod observation;
 pub mod outcome;
+mod prefetch;
 pub mod reward;
 
 use rand::SeedableRng;
@@ -21,6 +22,7 @@ use crate::sumo::SumoArgs;
 use action::{Driver, EGO, edge_of};
 use observation::{Observation, observe};
 use outcome::Outcome;
+use prefetch::Standby;
 use reward::{Decision, RewardTerms, reward};
 
 /// The ego's speed mode: acceleration and deceleration limits kept, safe speed and right of
@@ -122,6 +124,8 @@ pub struct JunctionEnv {
     episode: Option<Episode>,
     /// SUMO's own driver model drives the ego; actions are ignored.
     sumo_drives: bool,
+    /// A second simulation where the next episode's start is prepared meanwhile.
+    standby: Option<Standby>,
 }
 
 /// The SUMO seed of an episode, from the run's seed: portable (ChaCha8), so the same seed
@@ -133,7 +137,25 @@ pub fn sumo_seed(seed: u64) -> u64 {
 
 impl JunctionEnv {
     pub fn new(scenario: LoadedScenario, backend: Box<dyn Backend>) -> JunctionEnv {
-        JunctionEnv { scenario, backend, rng: ChaCha8Rng::seed_from_u64(0), episode: None, sumo_drives: false }
+        JunctionEnv { scenario, backend, rng: ChaCha8Rng::seed_from_u64(0), episode: None, sumo_drives: false, standby: None }
+    }
+
+    /// Adds a standby simulation: [`JunctionEnv::prefetch`] then prepares the next episode's
+    /// start (load, warm-up, the ego's insertion) there, on a thread of its own, while the
+    /// current episode runs; `reset` takes it over when it is that episode's. `cpus` are the
+    /// CPUs the current backend's and the standby's simulations run on (the thread driving a
+    /// simulation is pinned to its CPU). Episodes are the same with or without.
+    pub fn with_standby(mut self, standby: Box<dyn Backend>, cpus: [Option<usize>; 2]) -> JunctionEnv {
+        self.standby = Some(Standby::new(self.scenario.clone(), standby, cpus));
+        self
+    }
+
+    /// Starts preparing the episode of `seed` on the standby simulation, if there is one and
+    /// it is free; the next `reset(seed)` then only takes it over.
+    pub fn prefetch(&mut self, seed: u64) {
+        if let Some(standby) = self.standby.as_mut() {
+            standby.prepare(seed, self.sumo_drives);
+        }
     }
 
     /// Lets SUMO's own driver model drive the ego (with its safety checks and right of way):
@@ -150,62 +172,25 @@ impl JunctionEnv {
     /// The SUMO command line of an episode: the scenario's, with an SSM device on the ego and
     /// SUMO's warnings off.
     pub fn sumo_args(&self, sumo_seed: u64) -> Result<SumoArgs, EnvError> {
-        let args = SumoArgs::for_scenario(&self.scenario, sumo_seed)
-            .map_err(|e| EnvError::Backend(BackendError::Unavailable(e.to_string())))?;
-        // SUMO's warnings (every collision, every emergency brake) would drown the progress
-        // output, and libsumo prints them straight to stderr: the tables record what matters.
-        Ok(args.with([
-            "--no-warnings",
-            "true",
-            "--device.ssm.explicit",
-            EGO,
-            "--device.ssm.measures",
-            "TTC DRAC PET",
-            "--device.ssm.file",
-            "/dev/null",
-        ]))
+        episode_args(&self.scenario, sumo_seed)
     }
 
     /// Starts an episode: the traffic of `seed`, the ego at its start, the first observation.
+    /// With a standby simulation, the start prepared there is taken when it is this seed's.
     pub fn reset(&mut self, seed: u64) -> Result<(Observation, ResetInfo), EnvError> {
         self.episode = None;
         self.rng = ChaCha8Rng::seed_from_u64(seed);
-        let s = &self.scenario.scenario;
         let sumo_seed = sumo_seed(seed);
-        let args = self.sumo_args(sumo_seed)?;
-        self.backend.load(&args)?;
-        let step = s.sumo.step_length_s;
-        let mut now = self.backend.step(s.traffic.warmup_s)?.time;
-        self.backend.apply(&[Control::AddVehicle {
-            id: EGO.into(),
-            route: s.ego.route.clone(),
-            vtype: s.ego.vtype.clone(),
-            depart_lane: "first".into(),
-            depart_pos: self.scenario.start_lane_pos_m,
-            depart_speed: s.ego.start_speed_mps,
-        }])?;
-        let deadline = now + MAX_INSERTION_WAIT_S;
-        let departure_s = loop {
-            let report = self.backend.step(now + step)?;
-            now = report.time;
-            if report.departed.iter().any(|id| id == EGO) {
-                break now;
-            }
-            if now >= deadline {
-                return Err(EnvError::EgoNotInserted { edge: s.ego.route[0].clone(), pos: self.scenario.start_lane_pos_m });
-            }
+        let prepared = match self.standby.as_mut() {
+            Some(standby) => standby.take(seed, &mut self.backend),
+            None => None,
         };
+        let Start { departure_s, report } = match prepared {
+            Some(start) => start?,
+            None => start_episode(self.backend.as_mut(), &self.scenario, self.sumo_drives, seed)?,
+        };
+        let s = &self.scenario.scenario;
         let driver = Driver::new(&s.actions, s.ego.start_speed_mps);
-        if !self.sumo_drives {
-            self.backend.apply(&[
-                Control::SetSpeedMode { id: EGO.into(), mode: EGO_SPEED_MODE },
-                Control::SetLaneChangeMode { id: EGO.into(), mode: EGO_LANE_CHANGE_MODE },
-                Control::SetSpeed { id: EGO.into(), speed: driver.target_speed() },
-            ])?;
-        }
-        self.backend.watch(EGO, s.observation.perception_radius_m)?;
-        // One SUMO step so that the first observation comes from the watch.
-        let report = self.backend.step(now + step)?;
         let ego = report.watched.first().filter(|v| v.id == EGO).cloned().ok_or_else(|| {
             EnvError::Backend(BackendError::Lost("the ego vanished right after its departure".into()))
         })?;
@@ -330,7 +315,17 @@ impl JunctionEnv {
     /// Plays one whole episode of `seed` with `player`. Returns the episode's SUMO seed. A
     /// simulation lost during the reset ends the episode as `sim_error` before any step.
     pub fn play(&mut self, seed: u64, player: &mut impl Player) -> Result<u64, EnvError> {
-        let (mut obs, info) = match self.reset(seed) {
+        self.play_then(seed, None, player)
+    }
+
+    /// [`JunctionEnv::play`], with the start of episode `next` prepared meanwhile on the
+    /// standby simulation (if there is one).
+    pub fn play_then(&mut self, seed: u64, next: Option<u64>, player: &mut impl Player) -> Result<u64, EnvError> {
+        let reset = self.reset(seed);
+        if let Some(next) = next {
+            self.prefetch(next);
+        }
+        let (mut obs, info) = match reset {
             Ok(reset) => reset,
             Err(EnvError::Backend(e)) if e.is_lost() => {
                 tracing::warn!("simulation lost while resetting episode {seed}: {e}");
@@ -404,8 +399,69 @@ impl JunctionEnv {
 
     pub fn close(&mut self) -> Result<(), EnvError> {
         self.episode = None;
-        Ok(self.backend.close()?)
+        // The current simulation first: it may have been started by the standby's thread, and
+        // a SUMO dies with the thread that started it.
+        let closed = self.backend.close();
+        if let Some(mut standby) = self.standby.take() {
+            standby.close()?;
+        }
+        Ok(closed?)
     }
+}
+
+/// The SUMO command line of an episode: the scenario's, with an SSM device on the ego and
+/// SUMO's warnings off.
+pub fn episode_args(scenario: &LoadedScenario, sumo_seed: u64) -> Result<SumoArgs, EnvError> {
+    let args = SumoArgs::for_scenario(scenario, sumo_seed).map_err(|e| EnvError::Backend(BackendError::Unavailable(e.to_string())))?;
+    // SUMO's warnings (every collision, every emergency brake) would drown the progress
+    // output, and libsumo prints them straight to stderr: the tables record what matters.
+    Ok(args.with(["--no-warnings", "true", "--device.ssm.explicit", EGO, "--device.ssm.measures", "TTC DRAC PET", "--device.ssm.file", "/dev/null"]))
+}
+
+/// An episode's start on a simulation: what `reset` does before the first observation.
+pub(crate) struct Start {
+    departure_s: f64,
+    /// The first report with the watch on.
+    report: StepReport,
+}
+
+/// Loads the traffic of `seed`, lets it run for the warm-up, inserts the ego at its start and
+/// waits for its departure, takes over its driving (unless SUMO drives) and watches it.
+pub(crate) fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario, sumo_drives: bool, seed: u64) -> Result<Start, EnvError> {
+    let s = &scenario.scenario;
+    backend.load(&episode_args(scenario, sumo_seed(seed))?)?;
+    let step = s.sumo.step_length_s;
+    let mut now = backend.step(s.traffic.warmup_s)?.time;
+    backend.apply(&[Control::AddVehicle {
+        id: EGO.into(),
+        route: s.ego.route.clone(),
+        vtype: s.ego.vtype.clone(),
+        depart_lane: "first".into(),
+        depart_pos: scenario.start_lane_pos_m,
+        depart_speed: s.ego.start_speed_mps,
+    }])?;
+    let deadline = now + MAX_INSERTION_WAIT_S;
+    let departure_s = loop {
+        let report = backend.step(now + step)?;
+        now = report.time;
+        if report.departed.iter().any(|id| id == EGO) {
+            break now;
+        }
+        if now >= deadline {
+            return Err(EnvError::EgoNotInserted { edge: s.ego.route[0].clone(), pos: scenario.start_lane_pos_m });
+        }
+    };
+    if !sumo_drives {
+        backend.apply(&[
+            Control::SetSpeedMode { id: EGO.into(), mode: EGO_SPEED_MODE },
+            Control::SetLaneChangeMode { id: EGO.into(), mode: EGO_LANE_CHANGE_MODE },
+            Control::SetSpeed { id: EGO.into(), speed: Driver::new(&s.actions, s.ego.start_speed_mps).target_speed() },
+        ])?;
+    }
+    backend.watch(EGO, s.observation.perception_radius_m)?;
+    // One SUMO step so that the first observation comes from the watch.
+    let report = backend.step(now + step)?;
+    Ok(Start { departure_s, report })
 }
 
 /// Whether two other vehicles in a collision block the ego's way: one of them is on an edge

@@ -177,3 +177,30 @@ fn a_sumo_that_dies_mid_episode_ends_it_as_sim_error_and_the_next_reset_recovers
     env.reset(4).unwrap();
     assert!(env.step(1).is_ok());
 }
+
+#[test]
+fn prefetching_gives_the_same_episodes_and_survives_a_seed_it_did_not_prepare() {
+    let program = std::path::PathBuf::from(env!("CARGO_BIN_EXE_cosim"));
+    let scenario = Scenario::load(&scenario_path("intersection"), &[]).unwrap();
+    for kind in [BackendKind::Traci, BackendKind::Libsumo] {
+        // The reference without prefetch; for libsumo in a worker, as this process's one
+        // libsumo goes to the prefetching environment.
+        let reference = match kind {
+            BackendKind::Traci => kind.open().unwrap(),
+            BackendKind::Libsumo => Box::new(cosim::backend::worker::WorkerBackend::new(&program, kind)) as Box<dyn cosim::backend::Backend>,
+        };
+        let mut plain = JunctionEnv::new(scenario.clone(), reference);
+        let mut prefetching = JunctionEnv::prefetching(scenario.clone(), kind, &program).unwrap();
+        // 33 was prepared but 40 is asked for: it is started on the spot.
+        let seeds = [31, 32, 33, 40, 41];
+        for (i, seed) in seeds.into_iter().enumerate() {
+            let expected = scripted(&mut plain, seed);
+            let prepared = if seed == 40 { 33 } else { seeds.get(i + 1).copied().unwrap_or(seed) };
+            let got = scripted(&mut prefetching, seed);
+            prefetching.prefetch(prepared);
+            assert_eq!(expected, got, "{kind:?}: seed {seed}");
+        }
+        prefetching.close().unwrap();
+        plain.close().unwrap();
+    }
+}

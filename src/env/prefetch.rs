@@ -1,0 +1,153 @@
+//! The standby simulation of an environment that prefetches: while an episode runs on the
+//! environment's backend, the next episode's start (load, warm-up, the ego's insertion) is
+//! prepared on a second backend by a thread of its own, on another CPU. `reset` then swaps
+//! the two, and the thread goes on with the one just left. Resets cost SUMO more than a
+//! whole episode of decisions (loading the network and 30 s of warm-up against 13 decisions),
+//! so with two CPUs most of that time leaves the episode loop.
+//!
+//! Which simulation runs an episode changes nothing in it: every start loads the simulation
+//! anew with the episode's seed.
+
+use std::path::Path;
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::thread::JoinHandle;
+
+use super::{EnvError, JunctionEnv, Start, start_episode};
+use crate::backend::libsumo::LibsumoBackend;
+use crate::backend::traci::TraciBackend;
+use crate::backend::worker::WorkerBackend;
+use crate::backend::{Backend, BackendError, BackendKind};
+use crate::scenario::LoadedScenario;
+use crate::sumo::process::{cpu_count, current_cpu, pin_current_thread};
+use crate::traci::ConnectOptions;
+
+/// A backend and the CPU its simulation runs on (the thread driving it is pinned there).
+type Placed = (Box<dyn Backend>, Option<usize>);
+
+struct Job {
+    seed: u64,
+    sumo_drives: bool,
+    backend: Placed,
+}
+
+struct Prepared {
+    seed: u64,
+    backend: Placed,
+    start: Result<Start, EnvError>,
+}
+
+pub(crate) struct Standby {
+    jobs: Option<Sender<Job>>,
+    prepared: Receiver<Prepared>,
+    thread: Option<JoinHandle<()>>,
+    /// The standby backend while it has nothing to do.
+    idle: Option<Placed>,
+    /// The seed being prepared, while the thread has the backend.
+    pending: Option<u64>,
+    /// The CPU of the environment's current backend.
+    active_cpu: Option<usize>,
+}
+
+impl Standby {
+    pub(crate) fn new(scenario: LoadedScenario, standby: Box<dyn Backend>, [active_cpu, standby_cpu]: [Option<usize>; 2]) -> Standby {
+        let (jobs, inbox) = channel::<Job>();
+        let (outbox, prepared) = channel::<Prepared>();
+        // One thread for the environment's life: a SUMO started from a thread dies with it.
+        let thread = std::thread::Builder::new()
+            .name("standby".into())
+            .spawn(move || {
+                for Job { seed, sumo_drives, backend: (mut backend, cpu) } in inbox {
+                    if let Some(cpu) = cpu {
+                        let _ = pin_current_thread(cpu);
+                    }
+                    let start = start_episode(backend.as_mut(), &scenario, sumo_drives, seed);
+                    if let Err(e) = &start {
+                        tracing::debug!(seed, "the standby could not prepare the episode: {e}");
+                    }
+                    if outbox.send(Prepared { seed, backend: (backend, cpu), start }).is_err() {
+                        break;
+                    }
+                }
+            })
+            .map_err(|e| tracing::warn!("no standby simulation (cannot start its thread: {e})"))
+            .ok();
+        Standby { jobs: thread.as_ref().map(|_| jobs), prepared, thread, idle: Some((standby, standby_cpu)), pending: None, active_cpu }
+    }
+
+    /// Starts preparing the episode of `seed`, unless the standby is busy.
+    pub(crate) fn prepare(&mut self, seed: u64, sumo_drives: bool) {
+        let (Some(jobs), None) = (self.jobs.as_ref(), self.pending) else { return };
+        let Some(backend) = self.idle.take() else { return };
+        match jobs.send(Job { seed, sumo_drives, backend }) {
+            Ok(()) => {
+                tracing::trace!(seed, "standby: preparing");
+                self.pending = Some(seed);
+            }
+            Err(returned) => self.idle = Some(returned.0.backend),
+        }
+    }
+
+    /// The start of `seed` if that is what was prepared: its backend becomes `active`, and the
+    /// calling thread moves to its CPU. Otherwise `None` (after waiting for the standby to
+    /// finish what it was doing).
+    pub(crate) fn take(&mut self, seed: u64, active: &mut Box<dyn Backend>) -> Option<Result<Start, EnvError>> {
+        self.pending.take()?;
+        let Prepared { seed: prepared_seed, backend: (backend, cpu), start } = self.prepared.recv().ok()?;
+        if prepared_seed != seed {
+            self.idle = Some((backend, cpu));
+            return None;
+        }
+        if let Some(cpu) = cpu {
+            let _ = pin_current_thread(cpu);
+        }
+        let old = std::mem::replace(active, backend);
+        let old_cpu = std::mem::replace(&mut self.active_cpu, cpu);
+        self.idle = Some((old, old_cpu));
+        Some(start)
+    }
+
+    /// Ends the standby's simulation and its thread.
+    pub(crate) fn close(&mut self) -> Result<(), BackendError> {
+        if self.pending.take().is_some()
+            && let Ok(prepared) = self.prepared.recv()
+        {
+            self.idle = Some(prepared.backend);
+        }
+        let closed = match self.idle.as_mut() {
+            Some((backend, _)) => backend.close(),
+            None => Ok(()),
+        };
+        self.jobs = None;
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+        closed
+    }
+}
+
+impl Drop for Standby {
+    fn drop(&mut self) {
+        let _ = self.close();
+    }
+}
+
+impl JunctionEnv {
+    /// An environment on a backend of `kind` that prefetches where the machine has two CPUs or
+    /// more: its simulation on this thread's CPU, the standby's on another. With libsumo the
+    /// standby runs in a worker process started from `program` (the cosim binary), as libsumo
+    /// holds one simulation per process.
+    pub fn prefetching(scenario: LoadedScenario, kind: BackendKind, program: &Path) -> Result<JunctionEnv, BackendError> {
+        let cores = cpu_count();
+        if cores < 2 {
+            return Ok(JunctionEnv::new(scenario, kind.open()?));
+        }
+        let here = current_cpu().filter(|cpu| pin_current_thread(*cpu).is_ok());
+        let there = here.map(|cpu| (cpu + 1) % cores);
+        let traci = |cpu| -> Result<Box<dyn Backend>, BackendError> { Ok(Box::new(TraciBackend::new(ConnectOptions { cpu, ..ConnectOptions::default() })?)) };
+        let (active, standby): (Box<dyn Backend>, Box<dyn Backend>) = match kind {
+            BackendKind::Traci => (traci(here)?, traci(there)?),
+            BackendKind::Libsumo => (Box::new(LibsumoBackend::new()?), Box::new(WorkerBackend::new(program, BackendKind::Libsumo))),
+        };
+        Ok(JunctionEnv::new(scenario, active).with_standby(standby, [here, there]))
+    }
+}
