@@ -23,7 +23,8 @@ use crate::backend::traci::TraciBackend;
 use crate::backend::vector::VecBackend;
 use crate::backend::{Backend, BackendKind, Control};
 use crate::env::observation::Observation;
-use crate::env::{JunctionEnv, Player};
+use crate::env::{EnvError, JunctionEnv, Player};
+use crate::pool::Pool;
 use crate::scenario::LoadedScenario;
 use crate::sumo::{SumoArgs, binary};
 use crate::traci::ConnectOptions;
@@ -213,6 +214,45 @@ fn vector_decisions(vec: &mut VecBackend, scenario: &LoadedScenario, rounds: u64
     Ok(timed)
 }
 
+/// Decisions per second of a vector of environments stepped in step, as A2C and PPO step
+/// them: `rounds` rounds of a random action for every member at once, a member whose
+/// episode ended starting its next one (member `i` of `n` plays seeds `i`, `i + n`, …, each
+/// prefetched) in the same round. `seed` is the next round of seeds.
+fn vector_rate(pool: &mut Pool<JunctionEnv>, rounds: u64, actions: usize, rng: &mut rand_chacha::ChaCha8Rng, seed: &mut u64) -> anyhow::Result<f64> {
+    let n = pool.len() as u64;
+    // Member i's next episode (its seed), and whether it is to start it this round.
+    let mut seeds: Vec<u64> = (0..n).map(|i| *seed + i).collect();
+    let mut over = vec![true; n as usize];
+    let started = Instant::now();
+    for _ in 0..rounds {
+        let jobs = seeds
+            .iter_mut()
+            .zip(&over)
+            .map(|(next, &start)| {
+                let action = rng.random_range(0..actions);
+                let seed = *next;
+                if start {
+                    *next += n;
+                }
+                Some(Box::new(move |env: &mut JunctionEnv| -> Result<bool, EnvError> {
+                    if start {
+                        env.reset(seed)?;
+                        env.prefetch(seed + n);
+                    }
+                    let step = env.step(action)?;
+                    Ok(step.terminated || step.truncated)
+                }) as Box<dyn FnOnce(&mut JunctionEnv) -> Result<bool, EnvError> + Send>)
+            })
+            .collect();
+        for (i, answer) in pool.call(jobs).into_iter().enumerate() {
+            over[i] = answer.expect("a job for every member")??;
+        }
+    }
+    // The next repetition starts where this one ended.
+    *seed = seeds.iter().copied().max().unwrap_or(*seed) + 1;
+    Ok((rounds * n) as f64 / started.elapsed().as_secs_f64())
+}
+
 /// Raw SUMO: `n` simulated seconds after the warm-up with no client, as the difference of
 /// two runs so that loading the network cancels out (each the fastest of three, to keep the
 /// processes' start-up noise out of the difference).
@@ -362,11 +402,11 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
     for kind in [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector")) {
         let mut first = f64::NAN;
         for members in 1..=options_vector_sizes() {
-            progress(&format!("vector {kind:?} N={members}"));
+            progress(&format!("vector of simulations {kind:?} N={members}"));
             let mut vec = VecBackend::new(kind, members, &options.program);
             let mut fig = Figure::new(
-                &format!("vector_{}_n{members}", format!("{kind:?}").to_lowercase()),
-                "decisions/s",
+                &format!("vector_steps_{}_n{members}", format!("{kind:?}").to_lowercase()),
+                "decisions/s (in step, no resets)",
                 repeat(options, || Ok((n * members as u64) as f64 / vector_decisions(&mut vec, scenario, n)?.as_secs_f64()))?,
             );
             if members == 1 {
@@ -376,7 +416,26 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
             figures.push(fig);
         }
     }
-
+    for kind in [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector")) {
+        let mut first = f64::NAN;
+        for members in 1..=options_vector_sizes() {
+            progress(&format!("vector of environments {kind:?} N={members}"));
+            let mut pool = JunctionEnv::pool(scenario, kind, members, &options.program)?;
+            let (mut rng, mut seed) = (rand_chacha::ChaCha8Rng::seed_from_u64(members as u64), 0);
+            // Untimed: the processes start and the first starts are prepared.
+            vector_rate(&mut pool, 30, scenario.scenario.actions.set.len(), &mut rng, &mut seed)?;
+            let mut fig = Figure::new(
+                &format!("vector_{}_n{members}", format!("{kind:?}").to_lowercase()),
+                "decisions/s (in step, resets prefetched)",
+                repeat(options, || vector_rate(&mut pool, n, scenario.scenario.actions.set.len(), &mut rng, &mut seed))?,
+            );
+            if members == 1 {
+                first = fig.median;
+            }
+            fig.note = format!("{:.2} × N=1", fig.median / first);
+            figures.push(fig);
+        }
+    }
     if options.wants("learners") {
         progress("learners");
         learners(scenario, options, &mut figures)?;

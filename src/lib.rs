@@ -20,6 +20,8 @@
 //! - [`metrics`]: episode records and `episodes.parquet`.
 //! - [`render`]: episode pictures with attention lines.
 //! - [`bench`]: the speed figures of `cosim bench`, side by side.
+//! - [`pool`]: persistent threads pinned to CPUs, each owning one member (a backend, an
+//!   environment), for vectors of simulations and of environments.
 //! - [`atomic_file`]: output files written whole or not at all.
 //!
 //! # Data flow
@@ -38,6 +40,7 @@ pub mod env;
 pub mod interrupt;
 pub mod manifest;
 pub mod metrics;
+pub mod pool;
 pub mod render;
 pub mod scenario;
 pub mod sumo;

@@ -17,15 +17,15 @@ use serde::{Deserialize, Serialize};
 use tch::Tensor;
 
 use crate::agent::checkpoint::CheckpointMeta;
+use crate::agent::dqn::Dqn;
 use crate::agent::{AgentConfig, Algo, Learner};
 use crate::atomic_file::write_atomically;
-use crate::backend::worker::WorkerBackend;
-use crate::backend::{Backend, BackendKind};
+use crate::backend::BackendKind;
 use crate::env::observation::Observation;
 use crate::env::outcome::Outcome;
-use crate::agent::dqn::Dqn;
-use crate::env::{JunctionEnv, Player, Step};
+use crate::env::{EnvError, EpisodeSummary, JunctionEnv, Player, ResetInfo, Step};
 use crate::metrics::{EpisodeRecord, RunLabels, read_episodes, write_episodes};
+use crate::pool::Pool;
 use crate::scenario::{LoadedScenario, Scenario};
 
 /// How a run trains; written to `config.toml` with the agent's settings.
@@ -60,17 +60,21 @@ fn tensor(obs: &Observation) -> Tensor {
     Tensor::from_slice(&obs.values).view([obs.rows as i64, obs.features as i64])
 }
 
-/// The backends of a run of several environments: libsumo in worker processes (started from
-/// `program`), TraCI a SUMO process each.
-fn backends(kind: BackendKind, n: usize, program: &Path) -> Result<Vec<Box<dyn Backend>>, anyhow::Error> {
-    (0..n)
-        .map(|_| -> anyhow::Result<Box<dyn Backend>> {
-            Ok(match kind {
-                BackendKind::Libsumo => Box::new(WorkerBackend::new(program, BackendKind::Libsumo)),
-                BackendKind::Traci => kind.open()?,
-            })
-        })
-        .collect()
+/// The environments of a run: DQN's one on this thread (its player is the learner itself),
+/// or A2C's and PPO's several, each on a thread of its own, stepped at once.
+enum Envs {
+    One(Box<JunctionEnv>),
+    Pool(Pool<JunctionEnv>),
+}
+
+/// Work for one environment of a pool.
+type EnvJob<R> = Box<dyn FnOnce(&mut JunctionEnv) -> Result<R, EnvError> + Send>;
+
+/// Runs `jobs` on the pool's environments at once; each answer with the member's failure
+/// folded in.
+fn on_each<R: Send + 'static>(pool: &mut Pool<JunctionEnv>, jobs: Vec<Option<EnvJob<R>>>) -> Vec<Option<anyhow::Result<R>>> {
+    let jobs = jobs.into_iter().map(|job| job.map(|job| Box::new(job) as Box<dyn FnOnce(&mut JunctionEnv) -> Result<R, EnvError> + Send>)).collect();
+    pool.call(jobs).into_iter().map(|answer| answer.map(|a| Ok(a??))).collect()
 }
 
 /// A DQN learner playing: ε-greedy actions, one transition (and gradient step) a decision.
@@ -93,7 +97,7 @@ pub struct Trainer {
     config_hash: String,
     scenario: LoadedScenario,
     learner: Learner,
-    envs: Vec<JunctionEnv>,
+    envs: Envs,
     records: Vec<EpisodeRecord>,
     rolling: VecDeque<Outcome>,
     best_success: f64,
@@ -147,8 +151,8 @@ impl Trainer {
         let n = config.agent.envs(config.run.algo);
         // One environment (DQN) prefetches its next episode on a standby simulation.
         let envs = match n {
-            1 => vec![JunctionEnv::prefetching(scenario.clone(), config.run.backend, program)?],
-            _ => backends(config.run.backend, n, program)?.into_iter().map(|b| JunctionEnv::new(scenario.clone(), b)).collect(),
+            1 => Envs::One(Box::new(JunctionEnv::prefetching(scenario.clone(), config.run.backend, program)?)),
+            _ => Envs::Pool(JunctionEnv::pool(&scenario, config.run.backend, n, program)?),
         };
         let o = &scenario.scenario.observation;
         let shape = [o.vehicles as i64, o.features.len() as i64];
@@ -218,8 +222,14 @@ impl Trainer {
             tracing::warn!("interrupted: {} episodes finished are kept; `cosim train --resume {}` continues", self.records.len(), self.out.display());
         }
         self.checkpoint()?;
-        for env in &mut self.envs {
-            env.close()?;
+        match &mut self.envs {
+            Envs::One(env) => env.close()?,
+            Envs::Pool(pool) => {
+                let jobs = (0..pool.len()).map(|_| Some(Box::new(|env: &mut JunctionEnv| env.close()) as EnvJob<()>)).collect();
+                for closed in on_each(pool, jobs).into_iter().flatten() {
+                    closed?;
+                }
+            }
         }
         Ok(())
     }
@@ -231,34 +241,76 @@ impl Trainer {
             let clock = Instant::now();
             let Learner::Dqn(dqn) = &mut self.learner else { unreachable!("a DQN run") };
             let next = (episode + 1 < self.config.run.episodes).then(|| train_seed(self.config.run.seed, episode + 1));
-            let sumo_seed = self.envs[0]
-                .play_then(seed, next, &mut Exploring(dqn))
-                .with_context(|| format!("training episode {episode} (seed {seed})"))?;
-            self.finish_episode(0, seed, sumo_seed, clock)?;
+            let Envs::One(env) = &mut self.envs else { unreachable!("a DQN run has one environment") };
+            let sumo_seed =
+                env.play_then(seed, next, &mut Exploring(dqn)).with_context(|| format!("training episode {episode} (seed {seed})"))?;
+            let summary = env.summary().cloned().unwrap_or_default();
+            self.finish_episode(&summary, seed, sumo_seed, clock)?;
             self.report(bar, started, steps_before);
         }
         Ok(())
     }
 
+    fn pool(&mut self) -> &mut Pool<JunctionEnv> {
+        match &mut self.envs {
+            Envs::Pool(pool) => pool,
+            Envs::One(_) => unreachable!("an on-policy run has a pool of environments"),
+        }
+    }
+
+    /// Starts episode `episodes[i]` in environment `i` where one is given, all at once, and
+    /// has each prefetch its next one (environment `i` of `n` plays episodes `i`, `i + n`, …);
+    /// the other environments keep running.
+    fn reset_some(&mut self, episodes: &[Option<u64>]) -> Vec<Option<anyhow::Result<(Observation, ResetInfo)>>> {
+        let (run_seed, n) = (self.config.run.seed, episodes.len() as u64);
+        let jobs = episodes
+            .iter()
+            .map(|episode| {
+                episode.map(|episode| {
+                    Box::new(move |env: &mut JunctionEnv| {
+                        let reset = env.reset(train_seed(run_seed, episode));
+                        env.prefetch(train_seed(run_seed, episode + n));
+                        reset
+                    }) as EnvJob<_>
+                })
+            })
+            .collect();
+        on_each(self.pool(), jobs)
+    }
+
     fn run_on_policy(&mut self, bar: &ProgressBar, started: Instant, steps_before: u64) -> anyhow::Result<()> {
-        let n = self.envs.len();
-        let mut next_episode = self.records.len() as u64;
+        let n = self.pool().len();
+        let first = self.records.len() as u64;
+        // Per environment: its episode, seed, SUMO seed, start and current observation.
         let mut running: Vec<(u64, u64, u64, Instant, Observation)> = Vec::with_capacity(n);
-        for i in 0..n {
-            let (episode, seed) = (next_episode, train_seed(self.config.run.seed, next_episode));
-            next_episode += 1;
-            let (obs, info) = self.envs[i].reset(seed).with_context(|| format!("training episode {episode}"))?;
-            running.push((episode, seed, info.sumo_seed, Instant::now(), obs));
+        let episodes: Vec<u64> = (first..first + n as u64).collect();
+        let resets = self.reset_some(&episodes.iter().copied().map(Some).collect::<Vec<_>>());
+        for (episode, reset) in episodes.into_iter().zip(resets) {
+            let (obs, info) = reset.expect("a reset for every environment").with_context(|| format!("training episode {episode}"))?;
+            running.push((episode, train_seed(self.config.run.seed, episode), info.sumo_seed, Instant::now(), obs));
         }
         while (self.records.len() as u64) < self.config.run.episodes && !crate::interrupt::requested() {
             let batch = Tensor::stack(&running.iter().map(|r| tensor(&r.4)).collect::<Vec<_>>(), 0);
             let Learner::OnPolicy(learner) = &mut self.learner else { unreachable!("an on-policy run") };
             let actions = learner.act(&batch, true);
+            let jobs = actions
+                .iter()
+                .map(|&action| {
+                    Some(Box::new(move |env: &mut JunctionEnv| {
+                        let step = env.step(action as usize)?;
+                        Ok((step, env.summary().cloned().unwrap_or_default()))
+                    }) as EnvJob<_>)
+                })
+                .collect();
             let mut steps: Vec<Step> = Vec::with_capacity(n);
-            for (env, action) in self.envs.iter_mut().zip(&actions) {
-                steps.push(env.step(*action as usize)?);
+            let mut summaries = Vec::with_capacity(n);
+            for answer in on_each(self.pool(), jobs) {
+                let (step, summary) = answer.expect("a step for every environment")?;
+                steps.push(step);
+                summaries.push(summary);
             }
-            let (mut finals, mut next) = (Vec::with_capacity(n), Vec::with_capacity(n));
+            let mut finals = Vec::with_capacity(n);
+            let mut starts = vec![None; n];
             for i in 0..n {
                 let done = steps[i].terminated || steps[i].truncated;
                 finals.push(done.then(|| tensor(&steps[i].obs)));
@@ -267,18 +319,24 @@ impl Trainer {
                     // Several environments may end episodes in the same step: keep only as
                     // many as the run asks for.
                     if (self.records.len() as u64) < self.config.run.episodes {
-                        self.finish_episode(i, seed, sumo_seed, clock)?;
+                        self.finish_episode(&summaries[i], seed, sumo_seed, clock)?;
                         self.report(bar, started, steps_before);
                     }
-                    let (episode, seed) = (next_episode, train_seed(self.config.run.seed, next_episode));
-                    next_episode += 1;
-                    let (obs, info) = self.envs[i].reset(seed).with_context(|| format!("training episode {episode}"))?;
-                    running[i] = (episode, seed, info.sumo_seed, Instant::now(), obs);
+                    let episode = running[i].0 + n as u64;
+                    (running[i].0, running[i].1) = (episode, train_seed(self.config.run.seed, episode));
+                    starts[i] = Some(episode);
                 } else {
                     running[i].4 = steps[i].obs.clone();
                 }
-                next.push(tensor(&running[i].4));
             }
+            if starts.iter().any(Option::is_some) {
+                for (i, reset) in self.reset_some(&starts).into_iter().enumerate() {
+                    let Some(reset) = reset else { continue };
+                    let (obs, info) = reset.with_context(|| format!("training episode {}", running[i].0))?;
+                    (running[i].2, running[i].3, running[i].4) = (info.sumo_seed, Instant::now(), obs);
+                }
+            }
+            let next: Vec<Tensor> = running.iter().map(|r| tensor(&r.4)).collect();
             let rewards: Vec<f64> = steps.iter().map(|s| s.reward).collect();
             let terminated: Vec<bool> = steps.iter().map(|s| s.terminated).collect();
             let truncated: Vec<bool> = steps.iter().map(|s| s.truncated).collect();
@@ -288,13 +346,12 @@ impl Trainer {
         Ok(())
     }
 
-    /// Records the episode that just ended in environment `env`. Episodes are numbered in the
+    /// Records the episode that just ended (its `summary`). Episodes are numbered in the
     /// order they end (with several environments that is not the order they started in;
     /// each keeps the seed it started with).
-    fn finish_episode(&mut self, env: usize, seed: u64, sumo_seed: u64, clock: Instant) -> anyhow::Result<()> {
+    fn finish_episode(&mut self, summary: &EpisodeSummary, seed: u64, sumo_seed: u64, clock: Instant) -> anyhow::Result<()> {
         let episode = self.records.len() as u64;
-        let summary = self.envs[env].summary().cloned().unwrap_or_default();
-        let record = EpisodeRecord::new(&self.labels, seed, sumo_seed, 0, episode, self.learner.env_steps(), clock.elapsed().as_secs_f64(), &summary);
+        let record = EpisodeRecord::new(&self.labels, seed, sumo_seed, 0, episode, self.learner.env_steps(), clock.elapsed().as_secs_f64(), summary);
         let outcome = record.outcome;
         self.monitor(&record)?;
         self.records.push(record);

@@ -12,6 +12,7 @@ pub mod observation;
 pub mod outcome;
 mod prefetch;
 pub mod reward;
+mod vector;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
