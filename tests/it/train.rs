@@ -116,3 +116,26 @@ fn ctrl_c_stops_training_after_the_episode_and_keeps_everything_finished() {
     assert!(std::fs::read_to_string(out.join("checkpoints/last.toml")).unwrap().contains(&format!("episodes = {rows}")));
     assert!(std::fs::read_to_string(out.join("manifest.toml")).unwrap().contains("traci_api = 22"));
 }
+
+#[test]
+fn the_same_seed_trains_the_same_episodes_with_prefetch_and_environments_in_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = root().join("scenarios/intersection.toml");
+    // DQN: one environment prefetching on a standby; PPO: four at once, each with its own.
+    for (algo, backend) in [("dqn", "libsumo"), ("ppo", "traci"), ("ppo", "libsumo")] {
+        let runs: Vec<_> = (0..2)
+            .map(|k| {
+                let out = dir.path().join(format!("{algo}-{backend}-{k}"));
+                cosim(&["train", "--algo", algo, "--backend", backend, "--episodes", "8", "--seed", "3"], &[("--scenario", &file), ("--out", &out)]);
+                let mut records = read_episodes(&out.join("episodes.parquet")).unwrap();
+                for r in &mut records {
+                    (r.wall_time_s, r.run_id) = (0.0, String::new());
+                }
+                records
+            })
+            .collect();
+        assert_eq!(runs[0], runs[1], "{algo} on {backend}");
+        let seeds: std::collections::BTreeSet<u64> = runs[0].iter().map(|r| r.seed).collect();
+        assert_eq!(seeds.len(), 8, "{algo} on {backend}: every episode a seed of its own");
+    }
+}
