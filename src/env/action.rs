@@ -50,11 +50,14 @@ impl Driver {
         match action {
             Action::Idle => Vec::new(),
             Action::Faster | Action::Slower => {
+                let before = self.target;
                 self.target = match action {
                     Action::Faster => (self.target + 1).min(self.top_index()),
                     _ => self.target.saturating_sub(1),
                 };
-                vec![Control::SetSpeed { id, speed: self.target_speed() }]
+                // SUMO keeps a commanded speed until the next command: at either end of the
+                // range there is nothing to send (and one round trip less).
+                if self.target == before { Vec::new() } else { vec![Control::SetSpeed { id, speed: self.target_speed() }] }
             }
             Action::LaneLeft | Action::LaneRight => {
                 let lanes = lane_count(net, &ego.lane);

@@ -92,7 +92,9 @@ impl Standby {
     /// finish what it was doing).
     pub(crate) fn take(&mut self, seed: u64, active: &mut Box<dyn Backend>) -> Option<Result<Start, EnvError>> {
         self.pending.take()?;
+        let waiting = std::time::Instant::now();
         let Prepared { seed: prepared_seed, backend: (backend, cpu), start } = self.prepared.recv().ok()?;
+        tracing::trace!(seed, waited_us = waiting.elapsed().as_micros() as u64, "standby: ready");
         if prepared_seed != seed {
             self.idle = Some((backend, cpu));
             return None;

@@ -204,3 +204,32 @@ fn prefetching_gives_the_same_episodes_and_survives_a_seed_it_did_not_prepare() 
         plain.close().unwrap();
     }
 }
+
+#[test]
+fn a_speed_command_is_sent_only_when_the_target_changes() {
+    use cosim::backend::Control;
+    use cosim::env::action::Driver;
+    let scenario = Scenario::load(&scenario_path("intersection"), &[]).unwrap();
+    let actions = &scenario.scenario.actions;
+    let ego = cosim::backend::VehicleState {
+        id: "ego".into(),
+        x: 0.0,
+        y: 0.0,
+        speed: 9.0,
+        angle: 0.0,
+        lane: "south_in_0".into(),
+        lane_index: 0,
+        lane_position: 10.0,
+        length: 5.0,
+        width: 1.8,
+        distance: 0.0,
+    };
+    let mut driver = Driver::new(actions, 9.0);
+    let mut act = |a| driver.act(a, &ego, &scenario.net, 1.0);
+    assert_eq!(act(Action::Faster), vec![], "already at the top target");
+    assert_eq!(act(Action::Idle), vec![]);
+    assert_eq!(act(Action::Slower), vec![Control::SetSpeed { id: "ego".into(), speed: 4.5 }]);
+    assert_eq!(act(Action::Slower), vec![Control::SetSpeed { id: "ego".into(), speed: 0.0 }]);
+    assert_eq!(act(Action::Slower), vec![], "already at the bottom target");
+    assert_eq!(act(Action::Faster), vec![Control::SetSpeed { id: "ego".into(), speed: 4.5 }]);
+}
