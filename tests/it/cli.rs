@@ -143,3 +143,12 @@ fn view_without_a_display_says_so_and_points_at_render() {
         .stderr(predicate::str::contains("needs a display"))
         .stderr(predicate::str::contains("cosim render"));
 }
+
+#[test]
+fn an_error_quoting_its_cause_is_printed_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = cosim().current_dir(dir.path()).args(["bench", "--quick"]).assert().failure();
+    let stderr = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(stderr.contains("cannot read scenarios/intersection.toml"), "{stderr}");
+    assert_eq!(stderr.matches("No such file or directory").count(), 1, "{stderr}");
+}
