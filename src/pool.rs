@@ -6,7 +6,7 @@
 use std::sync::mpsc::{Sender, channel};
 use std::thread::JoinHandle;
 
-use crate::sumo::process::{cpu_count, pin_current_thread};
+use crate::sumo::process::{cpu_count, pin_current_thread, unpin_current_thread};
 
 /// Work for one member.
 pub type Job<T> = Box<dyn FnOnce(&mut T) + Send>;
@@ -57,6 +57,11 @@ impl<T: 'static> Pool<T> {
             })
             .collect();
         drop(ready);
+        // The calling thread hands out the jobs and waits for the answers. With one member it
+        // stays beside it (across CPUs a wakeup costs more than a round trip to SUMO); with
+        // more it may run anywhere, which measured best (pinned beside member 0, it held up
+        // that member's every step).
+        let _ = if n == 1 { pin_current_thread(0) } else { unpin_current_thread() };
         let pool = Pool { members };
         // A member that could not be made fails the pool (dropping it ends the others).
         for result in made {
