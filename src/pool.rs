@@ -1,12 +1,39 @@
-//! A pool of persistent threads, each pinned to a CPU and owning one member (a backend, an
-//! environment) made on that thread: a call hands every member a job at once and returns
-//! when all have answered. Members are made on their own threads because a process a thread
-//! starts (SUMO, a worker) dies with that thread; the threads live as long as the pool.
+//! A pool of members (backends, environments) stepped at once: member 0 lives on the thread
+//! that makes the pool, which is pinned to CPU 0 and runs member 0's jobs itself; every other
+//! member lives on a persistent thread of its own, pinned to a CPU, and is made there. A call
+//! hands every member a job at once and returns when all have answered.
+//!
+//! Members are made on the thread that drives them because a process a thread starts (SUMO,
+//! a worker) dies with that thread; the pool's threads live as long as the pool, and the
+//! thread that makes it must outlive it too. Running member 0 on the calling thread saves a
+//! hand-over across CPUs each call, which on these VMs costs more than a round trip to SUMO.
 
-use std::sync::mpsc::{Sender, channel};
+use std::sync::mpsc::{Receiver, RecvError, Sender, TryRecvError, channel};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
-use crate::sumo::process::{cpu_count, pin_current_thread, unpin_current_thread};
+use crate::sumo::process::{cpu_count, pin_current_thread};
+
+/// How long a waiting thread polls before it sleeps: the answer to a step usually comes
+/// within it, and waking a sleeping thread on another CPU takes tens of microseconds here.
+const SPIN: Duration = Duration::from_micros(300);
+
+/// The next message on `rx`, polled for [`SPIN`] before sleeping on it.
+fn receive<M>(rx: &Receiver<M>) -> Result<M, RecvError> {
+    let deadline = Instant::now() + SPIN;
+    loop {
+        for _ in 0..64 {
+            match rx.try_recv() {
+                Ok(message) => return Ok(message),
+                Err(TryRecvError::Disconnected) => return Err(RecvError),
+                Err(TryRecvError::Empty) => std::hint::spin_loop(),
+            }
+        }
+        if Instant::now() >= deadline {
+            return rx.recv();
+        }
+    }
+}
 
 /// Work for one member.
 pub type Job<T> = Box<dyn FnOnce(&mut T) + Send>;
@@ -17,6 +44,9 @@ struct Member<T> {
 }
 
 pub struct Pool<T> {
+    /// Member 0, on the calling thread.
+    local: Option<T>,
+    /// Members 1, 2, …
     members: Vec<Member<T>>,
 }
 
@@ -26,14 +56,13 @@ pub struct Pool<T> {
 pub struct MemberGone(pub usize);
 
 impl<T: 'static> Pool<T> {
-    /// `n` members made by `make(index, cpu)` on their own threads, member `i` on CPU
-    /// `i mod cores` (processes it starts inherit the CPU); the first member that cannot be
-    /// made fails the pool.
+    /// `n` members made by `make(index, cpu)`, member `i` on CPU `i mod cores` (processes it
+    /// starts inherit the CPU); the first member that cannot be made fails the pool.
     pub fn new<E: Send + 'static>(n: usize, make: impl Fn(usize, Option<usize>) -> Result<T, E> + Send + Sync + 'static) -> Result<Pool<T>, E> {
         let cores = cpu_count();
         let make = std::sync::Arc::new(make);
         let (ready, made) = channel::<Result<(), E>>();
-        let members = (0..n)
+        let members = (1..n)
             .map(|i| {
                 let (jobs, inbox) = channel::<Job<T>>();
                 let (make, ready) = (std::sync::Arc::clone(&make), ready.clone());
@@ -47,7 +76,7 @@ impl<T: 'static> Pool<T> {
                         };
                         let _ = ready.send(Ok(()));
                         drop(ready);
-                        for job in inbox {
+                        while let Ok(job) = receive(&inbox) {
                             job(&mut member);
                         }
                     })
@@ -57,13 +86,12 @@ impl<T: 'static> Pool<T> {
             })
             .collect();
         drop(ready);
-        // The calling thread hands out the jobs and waits for the answers. With one member it
-        // stays beside it (across CPUs a wakeup costs more than a round trip to SUMO); with
-        // more it may run anywhere, which measured best (pinned beside member 0, it held up
-        // that member's every step).
-        let _ = if n == 1 { pin_current_thread(0) } else { unpin_current_thread() };
-        let pool = Pool { members };
-        // A member that could not be made fails the pool (dropping it ends the others).
+        // A member that cannot be made fails the pool (dropping it ends the others).
+        let mut pool = Pool { local: None, members };
+        if n > 0 {
+            let cpu = Some(0).filter(|cpu| pin_current_thread(*cpu).is_ok());
+            pool.local = Some(make(0, cpu)?);
+        }
         for result in made {
             result?;
         }
@@ -71,41 +99,42 @@ impl<T: 'static> Pool<T> {
     }
 
     pub fn len(&self) -> usize {
-        self.members.len()
+        usize::from(self.local.is_some()) + self.members.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.members.is_empty()
+        self.len() == 0
     }
 
     /// Runs `jobs[i]` on member `i` (none where it is `None`), all at once; their results in
     /// order.
-    pub fn call<R: Send + 'static>(&mut self, jobs: Vec<Option<Box<dyn FnOnce(&mut T) -> R + Send>>>) -> Vec<Option<Result<R, MemberGone>>> {
-        assert_eq!(jobs.len(), self.members.len(), "one job (or none) per member");
+    pub fn call<R: Send + 'static>(&mut self, mut jobs: Vec<Option<Box<dyn FnOnce(&mut T) -> R + Send>>>) -> Vec<Option<Result<R, MemberGone>>> {
+        assert_eq!(jobs.len(), self.len(), "one job (or none) per member");
         let (results, answers) = channel::<(usize, R)>();
-        let sent: Vec<bool> = self
-            .members
-            .iter()
-            .zip(jobs)
-            .enumerate()
-            .map(|(i, (member, job))| {
-                let Some(job) = job else { return false };
-                let results = results.clone();
-                let job: Job<T> = Box::new(move |t| {
-                    let _ = results.send((i, job(t)));
-                });
-                // A thread that is gone drops the job, and with it the way to answer.
-                if let Some(jobs) = member.jobs.as_ref() {
-                    let _ = jobs.send(job);
-                }
-                true
-            })
-            .collect();
+        let first = if jobs.is_empty() { None } else { jobs.remove(0) };
+        let mut out: Vec<Option<Result<R, MemberGone>>> = Vec::with_capacity(self.len());
+        out.push(None);
+        for (i, (member, job)) in self.members.iter().zip(jobs).enumerate().map(|(k, pair)| (k + 1, pair)) {
+            let Some(job) = job else {
+                out.push(None);
+                continue;
+            };
+            let results = results.clone();
+            let job: Job<T> = Box::new(move |t| {
+                let _ = results.send((i, job(t)));
+            });
+            // A thread that is gone drops the job, and with it the way to answer.
+            if let Some(jobs) = member.jobs.as_ref() {
+                let _ = jobs.send(job);
+            }
+            out.push(Some(Err(MemberGone(i))));
+        }
         drop(results);
-        let mut out: Vec<Option<Result<R, MemberGone>>> =
-            sent.iter().enumerate().map(|(i, sent)| sent.then_some(Err(MemberGone(i)))).collect();
+        if let (Some(job), Some(local)) = (first, self.local.as_mut()) {
+            out[0] = Some(Ok(job(local)));
+        }
         // Every job's sender is dropped when it ran (or its thread is gone): this ends.
-        for (i, result) in answers {
+        while let Ok((i, result)) = receive(&answers) {
             out[i] = Some(Ok(result));
         }
         out

@@ -46,22 +46,11 @@ pub fn pin_current_thread(cpu: usize) -> std::io::Result<()> {
     set_affinity(cpu)
 }
 
-/// Lets the calling thread run on every CPU again.
-pub fn unpin_current_thread() -> std::io::Result<()> {
-    set_affinity_to(0..cpu_count())
-}
-
 fn set_affinity(cpu: usize) -> std::io::Result<()> {
-    set_affinity_to(cpu..cpu + 1)
-}
-
-fn set_affinity_to(cpus: std::ops::Range<usize>) -> std::io::Result<()> {
     // SAFETY: the set is zeroed and sized as the kernel expects; pid 0 is the calling thread.
     unsafe {
         let mut set: libc::cpu_set_t = std::mem::zeroed();
-        for cpu in cpus {
-            libc::CPU_SET(cpu, &mut set);
-        }
+        libc::CPU_SET(cpu, &mut set);
         if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
             return Err(std::io::Error::last_os_error());
         }
