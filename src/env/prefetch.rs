@@ -60,7 +60,9 @@ impl Standby {
                     if let Some(cpu) = cpu {
                         let _ = pin_current_thread(cpu);
                     }
+                    let preparing = std::time::Instant::now();
                     let start = start_episode(backend.as_mut(), &scenario, sumo_drives, seed);
+                    tracing::trace!(seed, ?cpu, took_us = preparing.elapsed().as_micros() as u64, "standby: prepared");
                     if let Err(e) = &start {
                         tracing::debug!(seed, "the standby could not prepare the episode: {e}");
                     }
