@@ -14,13 +14,18 @@ use std::time::{Duration, Instant};
 
 use crate::sumo::process::{cpu_count, pin_current_thread};
 
-/// How long a waiting thread polls before it sleeps: the answer to a step usually comes
-/// within it, and waking a sleeping thread on another CPU takes tens of microseconds here.
+/// How long a waiting thread polls before it sleeps, where every member has a CPU of its own:
+/// the answer to a step usually comes within it, and waking a sleeping thread on another CPU
+/// takes tens of microseconds here. Where members share CPUs, polling would only delay the
+/// others, so they sleep at once.
 const SPIN: Duration = Duration::from_micros(300);
 
-/// The next message on `rx`, polled for [`SPIN`] before sleeping on it.
-fn receive<M>(rx: &Receiver<M>) -> Result<M, RecvError> {
-    let deadline = Instant::now() + SPIN;
+/// The next message on `rx`, polled for `spin` before sleeping on it.
+fn receive<M>(rx: &Receiver<M>, spin: Duration) -> Result<M, RecvError> {
+    if spin.is_zero() {
+        return rx.recv();
+    }
+    let deadline = Instant::now() + spin;
     loop {
         for _ in 0..64 {
             match rx.try_recv() {
@@ -46,6 +51,8 @@ struct Member<T> {
 pub struct Pool<T> {
     /// Member 0, on the calling thread.
     local: Option<T>,
+    /// How long a waiting thread polls (see [`SPIN`]).
+    spin: Duration,
     /// Members 1, 2, …
     members: Vec<Member<T>>,
 }
@@ -60,6 +67,7 @@ impl<T: 'static> Pool<T> {
     /// starts inherit the CPU); the first member that cannot be made fails the pool.
     pub fn new<E: Send + 'static>(n: usize, make: impl Fn(usize, Option<usize>) -> Result<T, E> + Send + Sync + 'static) -> Result<Pool<T>, E> {
         let cores = cpu_count();
+        let spin = if n <= cores { SPIN } else { Duration::ZERO };
         let make = std::sync::Arc::new(make);
         let (ready, made) = channel::<Result<(), E>>();
         let members = (1..n)
@@ -76,7 +84,7 @@ impl<T: 'static> Pool<T> {
                         };
                         let _ = ready.send(Ok(()));
                         drop(ready);
-                        while let Ok(job) = receive(&inbox) {
+                        while let Ok(job) = receive(&inbox, spin) {
                             job(&mut member);
                         }
                     })
@@ -87,7 +95,7 @@ impl<T: 'static> Pool<T> {
             .collect();
         drop(ready);
         // A member that cannot be made fails the pool (dropping it ends the others).
-        let mut pool = Pool { local: None, members };
+        let mut pool = Pool { local: None, spin, members };
         if n > 0 {
             let cpu = Some(0).filter(|cpu| pin_current_thread(*cpu).is_ok());
             pool.local = Some(make(0, cpu)?);
@@ -134,7 +142,7 @@ impl<T: 'static> Pool<T> {
             out[0] = Some(Ok(job(local)));
         }
         // Every job's sender is dropped when it ran (or its thread is gone): this ends.
-        while let Ok((i, result)) = receive(&answers) {
+        while let Ok((i, result)) = receive(&answers, self.spin) {
             out[i] = Some(Ok(result));
         }
         out
