@@ -193,3 +193,17 @@ fn a_refused_control_is_reported_and_the_simulation_goes_on() {
         assert!((backend.step(2.0).unwrap().time - 2.0).abs() < 1e-9, "{kind:?}: the simulation goes on");
     }
 }
+
+#[test]
+fn a_pool_reports_a_member_whose_job_panicked_and_the_others_go_on() {
+    use cosim::pool::{MemberGone, Pool};
+    let mut pool = Pool::new(3, |i, _| Ok::<usize, String>(i * 10)).unwrap();
+    assert_eq!(pool.len(), 3);
+    let answers = pool.each(|i, m| if i == 1 { panic!("member 1 fails") } else { *m + 1 });
+    assert_eq!(answers, vec![Ok(1), Err(MemberGone(1)), Ok(21)]);
+    assert_eq!(pool.each(|_, m| *m), vec![Ok(0), Err(MemberGone(1)), Ok(20)], "member 1 is gone for good");
+    let some = pool.call(vec![None, None, Some(Box::new(|m: &mut usize| *m * 2) as Box<dyn FnOnce(&mut usize) -> usize + Send>)]);
+    assert_eq!(some, vec![None, None, Some(Ok(40))]);
+    let failed = Pool::new(2, |i, _| if i == 1 { Err(format!("member {i} cannot be made")) } else { Ok(i) });
+    assert_eq!(failed.err(), Some("member 1 cannot be made".to_owned()));
+}
