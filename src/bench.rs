@@ -4,8 +4,9 @@
 //! updates and the whole training loop.
 //!
 //! A decision everywhere is the environment's: the ego's speed command, an advance of 1 s
-//! (10 SUMO steps at 0.1 s) with the ego's surroundings (a context subscription for the
-//! target time alone) and the step's events, on the scenario's demand after its warm-up.
+//! (10 SUMO steps at 0.1 s) with the step's events, and the ego's surroundings (a context
+//! subscription made after the advance for that moment alone), on the scenario's demand after
+//! its warm-up. `--only` picks groups of figures ([`GROUPS`]).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -300,7 +301,7 @@ fn parallel_ceiling(scenario: &LoadedScenario, members: usize, n: u64) -> anyhow
     Ok(members as f64 * alone.as_secs_f64() / together.as_secs_f64())
 }
 
-/// SUMO's Python client (`traci`, or `libsumo`) on the same windowed decision loop, with the
+/// SUMO's Python client (`traci`, or `libsumo`) on the same decision loop, with the
 /// times it measured itself (with `traci`, the SUMO process's CPU time too).
 fn python_decisions(options: &BenchOptions, scenario: &LoadedScenario, n: u64, libsumo: bool) -> anyhow::Result<Timing> {
     let dir = tempfile::tempdir()?;
