@@ -233,3 +233,33 @@ fn a_speed_command_is_sent_only_when_the_target_changes() {
     assert_eq!(act(Action::Slower), vec![], "already at the bottom target");
     assert_eq!(act(Action::Faster), vec![Control::SetSpeed { id: "ego".into(), speed: 4.5 }]);
 }
+
+#[test]
+fn a_prefetching_env_whose_simulations_are_killed_loses_at_most_the_next_episode() {
+    let program = std::path::PathBuf::from(env!("CARGO_BIN_EXE_cosim"));
+    let scenario = Scenario::load(&scenario_path("intersection"), &[]).unwrap();
+    let mut env = JunctionEnv::prefetching(scenario, BackendKind::Traci, &program).unwrap();
+    struct Idle;
+    impl cosim::env::Player for Idle {
+        fn choose(&mut self, _: &cosim::env::observation::Observation) -> usize {
+            1
+        }
+    }
+    env.play_then(51, Some(52), &mut Idle).unwrap();
+    // Both SUMOs go, the one that played and the one that prepared episode 52.
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    let sumo = crate::support::children_named("sumo");
+    assert_eq!(sumo.len(), 2, "a simulation and its standby: {sumo:?}");
+    for pid in sumo {
+        std::process::Command::new("kill").args(["-9", &pid.to_string()]).status().unwrap();
+    }
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    env.play_then(52, Some(53), &mut Idle).unwrap();
+    assert_eq!(env.summary().and_then(|s| s.outcome), Some(Outcome::SimError), "the prepared episode was on a dead SUMO");
+    for seed in 53..56 {
+        env.play_then(seed, Some(seed + 1), &mut Idle).unwrap();
+        let outcome = env.summary().and_then(|s| s.outcome);
+        assert!(outcome.is_some_and(|o| o != Outcome::SimError), "episode {seed}: {outcome:?}");
+    }
+    env.close().unwrap();
+}
