@@ -6,9 +6,13 @@
 
 Episodes as cosim runs them: load the simulation (SUMO arguments from ARGS_FILE), warm up
 30 s, insert the ego 60 m south of the junction, subscribe to the step's events (the five
-simulation variables cosim's backends subscribe to); then up to 13 decisions of one second
-each: setSpeed, simulationStep to the next second, and the vehicles within 180 m of the ego
-(a context subscription with the 9 variables cosim's backends report) with the step's events.
+simulation variables cosim's backends report); then up to 13 decisions of one second each:
+setSpeed, simulationStep to the next second, and the vehicles within 180 m of the ego (a
+context subscription with the 9 variables cosim's backends report) with the step's events.
+(cosim's TraCI backend reads the events with getters batched into one message after the
+step, which costs SUMO less than a subscription evaluated after every internal step; one
+message per call, Python's traci has no such batch, and five getters would cost it five
+round trips.)
 
 Prints the seconds spent in decisions only (loading and warm-up are not timed), for DECISIONS
 decisions in all, and with TraCI the SUMO process's CPU seconds in those decisions (read from

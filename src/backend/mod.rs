@@ -14,8 +14,10 @@ pub mod traci;
 pub mod vector;
 pub mod worker;
 
-/// What both backends subscribe to, so that they do the same work in SUMO: the variables of
-/// every reported vehicle, and the step's events.
+/// What both backends read after each advance, so that they report the same: the variables of
+/// every watched vehicle (a context subscription), and the step's events (libsumo subscribes
+/// to them, as it evaluates subscriptions once an advance; TraCI, which would evaluate them
+/// after every internal step, reads them with getters).
 pub(crate) const VEHICLE_VARS: [u8; 9] =
     [VAR_POSITION, VAR_SPEED, VAR_ANGLE, VAR_LANE_ID, VAR_LANE_INDEX, VAR_LANEPOSITION, VAR_LENGTH, VAR_WIDTH, VAR_DISTANCE];
 pub(crate) const EVENT_VARS: [u8; 5] = [

@@ -1,18 +1,19 @@
 //! The TraCI backend: a SUMO process driven by cosim's async TraCI client behind a
-//! current-thread runtime. An advance is up to three messages: the controls, batched; the
-//! simulationStep alone, whose reply carries the step's events (a simulation subscription);
-//! and the watched vehicle's surroundings, read with a context subscription for that moment
-//! alone (begin = end = now), whose immediate answer is the result (with the step's
-//! collisions in the same message when there were any).
+//! current-thread runtime. An advance is two or three messages: the controls, batched (when
+//! there are any); the simulationStep alone (SUMO drops the replies of anything sent with it);
+//! and one message with the step's events and collisions (getters) and the watched vehicle's
+//! surroundings (a context subscription for that moment alone, whose immediate answer is the
+//! result).
 //!
-//! SUMO evaluates every subscription after every internal step, and once more as it is made
-//! (measured on 1.28: ~12 µs an evaluation for ~10 vehicles). Subscribing after the advance
-//! costs one evaluation; ahead of it, for the target time, it would cost two, and a standing
-//! subscription ten.
+//! SUMO's TraCI server evaluates every subscription after every internal step, and once more
+//! as it is made. Read after the advance, the events cost one evaluation where a standing
+//! subscription cost ten (measured on 1.28: ≈ 25 µs of SUMO's CPU a decision), and the context
+//! one where subscribing ahead for the target time cost two (≈ 12 µs each for ~10 vehicles).
+//! The event getters report what happened over all internal steps of the advance.
 
 use std::path::PathBuf;
 
-use super::{Backend, BackendError, Collision, Control, EVENT_VARS, StepReport, VEHICLE_VARS, VehicleState};
+use super::{Backend, BackendError, Collision, Control, StepReport, VEHICLE_VARS, VehicleState};
 use crate::sumo::{SumoArgs, binary};
 use crate::traci::codec::{SubscriptionResult, Value, VarResult};
 use crate::traci::constants::*;
@@ -29,6 +30,8 @@ pub struct TraciBackend {
     pending: Batch,
     /// With sumo-gui: the delay between steps (ms); the view follows the watched vehicle.
     gui_delay_ms: Option<f64>,
+    /// The simulation's step length, seconds.
+    step_length_s: f64,
 }
 
 fn lost(e: impl std::fmt::Display) -> BackendError {
@@ -49,7 +52,16 @@ impl TraciBackend {
             .build()
             .map_err(|e| BackendError::Unavailable(format!("cannot start a tokio runtime: {e}")))?;
         let program = binary::find("sumo").map_err(|e| BackendError::Unavailable(e.to_string()))?;
-        Ok(TraciBackend { runtime, options, program, client: None, watched: None, pending: Batch::new(), gui_delay_ms: None })
+        Ok(TraciBackend {
+            runtime,
+            options,
+            program,
+            client: None,
+            watched: None,
+            pending: Batch::new(),
+            gui_delay_ms: None,
+            step_length_s: crate::sumo::args::DEFAULT_STEP_LENGTH_S,
+        })
     }
 
     /// A backend on sumo-gui (for a person to watch): it starts running at once, waits
@@ -72,8 +84,7 @@ impl TraciBackend {
         let mut backend = TraciBackend::new(ConnectOptions::default())?;
         let client = backend.runtime.block_on(Client::connect(addr, &backend.options)).map_err(lost)?;
         let client = backend.client.insert(client);
-        let events = Subscription::variables(Domain::SIMULATION, "", &EVENT_VARS);
-        backend.runtime.block_on(client.subscribe(&events)).map_err(classify)?;
+        backend.step_length_s = backend.runtime.block_on(client.get(simulation::delta_t())).map_err(classify)?;
         Ok(backend)
     }
 }
@@ -108,9 +119,7 @@ impl Backend for TraciBackend {
             let launched = runtime.block_on(Client::launch(&self.program, args, &self.options)).map_err(lost)?;
             self.client = Some(launched);
         }
-        let client = self.client.as_mut().expect("loaded above");
-        let events = Subscription::variables(Domain::SIMULATION, "", &EVENT_VARS);
-        runtime.block_on(client.subscribe(&events)).map_err(classify)?;
+        self.step_length_s = args.step_length_s;
         Ok(())
     }
 
@@ -163,48 +172,51 @@ impl Backend for TraciBackend {
             // Every command's status: the first refusal is reported (the rest still ran).
             replies.all_ok().map_err(classify)?;
         }
-        let mut report = StepReport::default();
-        for result in runtime.block_on(client.step(target_time)).map_err(classify)? {
-            if let SubscriptionResult::Variable(v) = result
-                && v.response == Domain::SIMULATION.subscribe_response()
-            {
-                read_events(&v.values, &mut report);
-            }
-        }
-        // A watched vehicle that arrived during the advance has no surroundings any more.
-        let watched = self.watched.as_ref().filter(|(id, _)| !report.arrived.contains(id));
+        runtime.block_on(client.step(target_time)).map_err(classify)?;
         let mut after = Batch::new();
-        let collisions = (!report.colliding.is_empty()).then(|| after.get(simulation::collisions()));
-        let context = watched.map(|(id, radius)| {
-            let now = report.time;
-            after.subscribe(&Subscription::context(Domain::VEHICLE, id, Domain::VEHICLE, *radius, &VEHICLE_VARS).between(now, now))
+        let (time, departed, arrived) = (after.get(simulation::time()), after.get(simulation::departed_ids()), after.get(simulation::arrived_ids()));
+        let (colliding, teleporting) = (after.get(simulation::colliding_ids()), after.get(simulation::teleport_starting_ids()));
+        let collisions = after.get(simulation::collisions());
+        // For this moment alone: half a step on, so that rounding cannot end it before it began.
+        let moment = target_time + self.step_length_s / 2.0;
+        let context = self.watched.as_ref().map(|(id, radius)| {
+            after.subscribe(&Subscription::context(Domain::VEHICLE, id, Domain::VEHICLE, *radius, &VEHICLE_VARS).between(moment, moment))
         });
-        if after.is_empty() {
-            return Ok(report);
-        }
         let replies = runtime.block_on(client.execute(after)).map_err(lost)?;
-        if let Some(slot) = collisions {
+        let mut report = StepReport {
+            time: replies.take(&time).map_err(classify)?,
+            departed: replies.take(&departed).map_err(classify)?,
+            arrived: replies.take(&arrived).map_err(classify)?,
+            colliding: replies.take(&colliding).map_err(classify)?,
+            teleporting: replies.take(&teleporting).map_err(classify)?,
+            ..StepReport::default()
+        };
+        if !report.colliding.is_empty() {
             report.collisions = replies
-                .take(&slot)
+                .take(&collisions)
                 .map_err(classify)?
                 .into_iter()
                 .map(|c| Collision { collider: c.collider, victim: c.victim, kind: c.kind, lane: c.lane })
                 .collect();
         }
-        if let (Some(slots), Some((id, _))) = (context, watched) {
-            for slot in &slots {
-                replies.take(slot).map_err(classify)?;
-            }
-            for result in replies.into_subscriptions() {
-                if let SubscriptionResult::Context(c) = result
-                    && c.object == *id
-                {
-                    report.watched = c.objects.into_iter().map(|(id, values)| vehicle_state(id, &values)).collect::<Result<_, _>>()?;
-                    // The watched vehicle first, the others in SUMO's order.
-                    if let Some(i) = report.watched.iter().position(|v| v.id == *id) {
-                        let own = report.watched.remove(i);
-                        report.watched.insert(0, own);
-                    }
+        let (Some(slots), Some((id, _))) = (context, self.watched.as_ref()) else { return Ok(report) };
+        // A watched vehicle that arrived during the advance has no surroundings any more (and
+        // SUMO refuses the subscription).
+        if report.arrived.contains(id) {
+            return Ok(report);
+        }
+        for slot in &slots {
+            replies.take(slot).map_err(classify)?;
+        }
+        for result in replies.into_subscriptions() {
+            if let SubscriptionResult::Context(c) = result
+                && c.object == *id
+            {
+                report.watched = c.objects.into_iter().map(|(id, values)| vehicle_state(id, &values)).collect::<Result<_, _>>()?;
+                // The watched vehicle first, the others in SUMO's order.
+                if let Some(i) = report.watched.iter().position(|v| v.id == *id) {
+                    let own = report.watched.remove(i);
+                    report.watched.insert(0, own);
                 }
             }
         }
@@ -249,27 +261,6 @@ impl Backend for TraciBackend {
         match self.client.take() {
             Some(client) => self.runtime.block_on(client.close()).map_err(classify),
             None => Ok(()),
-        }
-    }
-}
-
-fn ids(value: &Value) -> Vec<String> {
-    match value {
-        Value::StringList(ids) => ids.clone(),
-        _ => Vec::new(),
-    }
-}
-
-fn read_events(values: &[VarResult], report: &mut StepReport) {
-    for (var, value) in values {
-        let Ok(value) = value else { continue };
-        match *var {
-            VAR_TIME => report.time = if let Value::Double(t) = value { *t } else { report.time },
-            VAR_DEPARTED_VEHICLES_IDS => report.departed = ids(value),
-            VAR_ARRIVED_VEHICLES_IDS => report.arrived = ids(value),
-            VAR_COLLIDING_VEHICLES_IDS => report.colliding = ids(value),
-            VAR_TELEPORT_STARTING_VEHICLES_IDS => report.teleporting = ids(value),
-            _ => {}
         }
     }
 }
