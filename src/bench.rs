@@ -379,7 +379,7 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
     for kind in [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("env")) {
         for prefetch in [false, true] {
             progress(&format!("env loop {kind:?}{}", if prefetch { " with prefetch" } else { "" }));
-            let name = format!("env_loop_{}{}", format!("{kind:?}").to_lowercase(), if prefetch { "_prefetch" } else { "" });
+            let name = format!("env_loop_{}{}", kind_name(kind), if prefetch { "_prefetch" } else { "" });
             let mut env = match prefetch {
                 true => JunctionEnv::prefetching(scenario.clone(), kind, &options.program)?,
                 false => JunctionEnv::new(scenario.clone(), kind.open()?),
@@ -401,41 +401,22 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
         }
     }
     for kind in [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector")) {
-        let mut first = f64::NAN;
-        for members in 1..=options_vector_sizes() {
+        figures.extend(scaling(&format!("vector_steps_{}", kind_name(kind)), "decisions/s (in step, no resets)", |members| {
             progress(&format!("vector of simulations {kind:?} N={members}"));
             let mut vec = VecBackend::new(kind, members, &options.program);
-            let mut fig = Figure::new(
-                &format!("vector_steps_{}_n{members}", format!("{kind:?}").to_lowercase()),
-                "decisions/s (in step, no resets)",
-                repeat(options, || Ok((n * members as u64) as f64 / vector_decisions(&mut vec, scenario, n)?.as_secs_f64()))?,
-            );
-            if members == 1 {
-                first = fig.median;
-            }
-            fig.note = format!("{:.2} × N=1", fig.median / first);
-            figures.push(fig);
-        }
+            repeat(options, || Ok((n * members as u64) as f64 / vector_decisions(&mut vec, scenario, n)?.as_secs_f64()))
+        })?);
     }
     for kind in [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector")) {
-        let mut first = f64::NAN;
-        for members in 1..=options_vector_sizes() {
+        let actions = scenario.scenario.actions.set.len();
+        figures.extend(scaling(&format!("vector_{}", kind_name(kind)), "decisions/s (in step, resets prefetched)", |members| {
             progress(&format!("vector of environments {kind:?} N={members}"));
             let mut pool = JunctionEnv::pool(scenario, kind, members, &options.program)?;
             let (mut rng, mut seed) = (rand_chacha::ChaCha8Rng::seed_from_u64(members as u64), 0);
             // Untimed: the processes start and the first starts are prepared.
-            vector_rate(&mut pool, 30, scenario.scenario.actions.set.len(), &mut rng, &mut seed)?;
-            let mut fig = Figure::new(
-                &format!("vector_{}_n{members}", format!("{kind:?}").to_lowercase()),
-                "decisions/s (in step, resets prefetched)",
-                repeat(options, || vector_rate(&mut pool, n, scenario.scenario.actions.set.len(), &mut rng, &mut seed))?,
-            );
-            if members == 1 {
-                first = fig.median;
-            }
-            fig.note = format!("{:.2} × N=1", fig.median / first);
-            figures.push(fig);
-        }
+            vector_rate(&mut pool, 30, actions, &mut rng, &mut seed)?;
+            repeat(options, || vector_rate(&mut pool, n, actions, &mut rng, &mut seed))
+        })?);
     }
     if options.wants("learners") {
         progress("learners");
@@ -541,6 +522,23 @@ fn env_rate(env: &mut JunctionEnv, n: u64, seed: &mut u64) -> anyhow::Result<f64
         decisions += u64::from(env.summary().map_or(0, |s| s.steps));
     }
     Ok(decisions as f64 / started.elapsed().as_secs_f64())
+}
+
+fn kind_name(kind: BackendKind) -> String {
+    format!("{kind:?}").to_lowercase()
+}
+
+/// Figures `{prefix}_n{N}` for vectors of N = 1, 2, … members (`measure(N)` makes one and
+/// measures it), each with its ratio to N = 1.
+fn scaling(prefix: &str, unit: &str, mut measure: impl FnMut(usize) -> anyhow::Result<Vec<f64>>) -> anyhow::Result<Vec<Figure>> {
+    let mut figures: Vec<Figure> = Vec::new();
+    for members in 1..=options_vector_sizes() {
+        let mut fig = Figure::new(&format!("{prefix}_n{members}"), unit, measure(members)?);
+        let first = figures.first().map_or(fig.median, |f| f.median);
+        fig.note = format!("{:.2} × N=1", fig.median / first);
+        figures.push(fig);
+    }
+    Ok(figures)
 }
 
 fn options_vector_sizes() -> usize {

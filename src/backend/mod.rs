@@ -143,4 +143,14 @@ impl BackendKind {
             BackendKind::Traci => Box::new(traci::TraciBackend::new(crate::traci::ConnectOptions::co_located())?),
         })
     }
+
+    /// A backend of this kind whose simulation runs in a process of its own on `cpu` (when
+    /// given; the thread that first loads it should be there too): a SUMO server for TraCI, a
+    /// worker started from `program` (the cosim binary) for libsumo. One of several at once.
+    pub fn open_apart(self, cpu: Option<usize>, program: &std::path::Path) -> Result<Box<dyn Backend>, BackendError> {
+        Ok(match self {
+            BackendKind::Libsumo => Box::new(worker::WorkerBackend::new(program, BackendKind::Libsumo)),
+            BackendKind::Traci => Box::new(traci::TraciBackend::new(crate::traci::ConnectOptions { cpu, ..Default::default() })?),
+        })
+    }
 }

@@ -6,12 +6,10 @@
 
 use std::path::Path;
 
-use super::traci::TraciBackend;
-use super::worker::{Request, Response, WorkerBackend, serve};
+use super::worker::{Request, Response, serve};
 use super::{Backend, BackendError, BackendKind, Control, StepReport};
 use crate::pool::Pool;
 use crate::sumo::SumoArgs;
-use crate::traci::ConnectOptions;
 
 type Member = Result<Box<dyn Backend>, BackendError>;
 
@@ -24,12 +22,7 @@ impl VecBackend {
     /// `program` (the cosim binary).
     pub fn new(kind: BackendKind, n: usize, program: &Path) -> VecBackend {
         let program = program.to_owned();
-        VecBackend::with(n, move |_, cpu| -> Member {
-            Ok(match kind {
-                BackendKind::Libsumo => Box::new(WorkerBackend::new(&program, BackendKind::Libsumo)),
-                BackendKind::Traci => Box::new(TraciBackend::new(ConnectOptions { cpu, ..ConnectOptions::default() })?),
-            })
-        })
+        VecBackend::with(n, move |_, cpu| kind.open_apart(cpu, &program))
     }
 
     /// `n` members made by `make(index, cpu)` on their own threads (see [`Pool::new`]).

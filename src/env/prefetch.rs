@@ -13,13 +13,9 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 use std::thread::JoinHandle;
 
 use super::{EnvError, JunctionEnv, Start, start_episode};
-use crate::backend::libsumo::LibsumoBackend;
-use crate::backend::traci::TraciBackend;
-use crate::backend::worker::WorkerBackend;
 use crate::backend::{Backend, BackendError, BackendKind};
 use crate::scenario::LoadedScenario;
 use crate::sumo::process::{cpu_count, current_cpu, pin_current_thread};
-use crate::traci::ConnectOptions;
 
 /// A backend and the CPU its simulation runs on (the thread driving it is pinned there).
 type Placed = (Box<dyn Backend>, Option<usize>);
@@ -147,11 +143,12 @@ impl JunctionEnv {
         }
         let here = current_cpu().filter(|cpu| pin_current_thread(*cpu).is_ok());
         let there = here.map(|cpu| (cpu + 1) % cores);
-        let traci = |cpu| -> Result<Box<dyn Backend>, BackendError> { Ok(Box::new(TraciBackend::new(ConnectOptions { cpu, ..ConnectOptions::default() })?)) };
-        let (active, standby): (Box<dyn Backend>, Box<dyn Backend>) = match kind {
-            BackendKind::Traci => (traci(here)?, traci(there)?),
-            BackendKind::Libsumo => (Box::new(LibsumoBackend::new()?), Box::new(WorkerBackend::new(program, BackendKind::Libsumo))),
+        // libsumo's own simulation stays in this process (its decisions cost no pipe).
+        let active = match kind {
+            BackendKind::Traci => kind.open_apart(here, program)?,
+            BackendKind::Libsumo => kind.open()?,
         };
+        let standby = kind.open_apart(there, program)?;
         Ok(JunctionEnv::new(scenario, active).with_standby(standby, [here, there]))
     }
 }

@@ -7,12 +7,9 @@
 use std::path::Path;
 
 use super::JunctionEnv;
-use crate::backend::traci::TraciBackend;
-use crate::backend::worker::WorkerBackend;
-use crate::backend::{Backend, BackendError, BackendKind};
+use crate::backend::{BackendError, BackendKind};
 use crate::pool::Pool;
 use crate::scenario::LoadedScenario;
-use crate::traci::ConnectOptions;
 
 impl JunctionEnv {
     /// `n` environments of `scenario` on threads of their own: with libsumo in worker
@@ -21,18 +18,12 @@ impl JunctionEnv {
         let (scenario, program) = (scenario.clone(), program.to_owned());
         let cores = crate::sumo::process::cpu_count();
         Pool::new(n, move |i, cpu| -> Result<JunctionEnv, BackendError> {
-            let open_on = |cpu: Option<usize>| -> Result<Box<dyn Backend>, BackendError> {
-                Ok(match kind {
-                    BackendKind::Libsumo => Box::new(WorkerBackend::new(&program, BackendKind::Libsumo)),
-                    BackendKind::Traci => Box::new(TraciBackend::new(ConnectOptions { cpu, ..ConnectOptions::default() })?),
-                })
-            };
-            let env = JunctionEnv::new(scenario.clone(), open_on(cpu)?);
+            let env = JunctionEnv::new(scenario.clone(), kind.open_apart(cpu, &program)?);
             // The standby on a CPU no member uses, where there is one (a member then moves
             // between its two CPUs as it takes a start over); else on the member's own, so
             // that every CPU keeps the same share of the work.
             let standby_cpu = if n < cores { Some((i + n) % cores) } else { cpu };
-            Ok(if cores >= 2 { env.with_standby(open_on(standby_cpu)?, [cpu, standby_cpu]) } else { env })
+            Ok(if cores >= 2 { env.with_standby(kind.open_apart(standby_cpu, &program)?, [cpu, standby_cpu]) } else { env })
         })
     }
 }
