@@ -9,6 +9,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::backend::VehicleState;
+use crate::metrics::plots::{PlotError, save_png, save_svg};
 use crate::env::observation::Kinematics;
 use crate::sumo::net::Net;
 
@@ -139,31 +140,24 @@ impl<'a> Scene<'a> {
         crate::metrics::plots::load_font().map_err(|e| e.to_string())?;
         match output {
             Output::Gif(path) => {
-                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                    std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
-                }
-                let root = BitMapBackend::gif(path, FRAME, frame_delay_ms).map_err(|e| e.to_string())?.into_drawing_area();
-                for frame in frames {
-                    self.draw(&root, frame)?;
-                    root.present().map_err(|e| e.to_string())?;
-                }
+                crate::atomic_file::write_via_scratch(path, "gif", |scratch| {
+                    let failed = |message| PlotError::Draw { path: path.clone(), message };
+                    let root = BitMapBackend::gif(scratch, FRAME, frame_delay_ms).map_err(|e| failed(e.to_string()))?.into_drawing_area();
+                    for frame in frames {
+                        self.draw(&root, frame).map_err(failed)?;
+                        root.present().map_err(|e| failed(e.to_string()))?;
+                    }
+                    Ok(())
+                })
+                .map_err(|e: PlotError| e.to_string())?;
                 Ok(vec![path.clone()])
             }
             Output::Frames(dir) => {
-                std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
                 let mut files = Vec::new();
                 for (i, frame) in frames.iter().enumerate() {
                     let (png, svg) = (dir.join(format!("frame-{i:03}.png")), dir.join(format!("frame-{i:03}.svg")));
-                    {
-                        let root = BitMapBackend::new(&png, FRAME).into_drawing_area();
-                        self.draw(&root, frame)?;
-                        root.present().map_err(|e| e.to_string())?;
-                    }
-                    {
-                        let root = SVGBackend::new(&svg, FRAME).into_drawing_area();
-                        self.draw(&root, frame)?;
-                        root.present().map_err(|e| e.to_string())?;
-                    }
+                    save_png(&png, FRAME, |area| self.draw(&area, frame)).map_err(|e| e.to_string())?;
+                    save_svg(&svg, FRAME, |area| self.draw(&area, frame)).map_err(|e| e.to_string())?;
                     files.extend([png, svg]);
                 }
                 Ok(files)
@@ -171,3 +165,4 @@ impl<'a> Scene<'a> {
         }
     }
 }
+

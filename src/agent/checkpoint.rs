@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::atomic_file::write_atomically;
+use crate::atomic_file::{write_atomically, write_via_scratch};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -39,6 +39,8 @@ pub enum CheckpointError {
     Mismatch { path: PathBuf, found: String, expected: String },
     #[error("cannot read the weights {}: {source}", path.display())]
     Weights { path: PathBuf, source: tch::TchError },
+    #[error("cannot save the weights {}: {source}", path.display())]
+    SaveWeights { path: PathBuf, source: tch::TchError },
     #[error(transparent)]
     Write(#[from] crate::atomic_file::WriteError),
 }
@@ -50,12 +52,10 @@ pub fn sidecar(weights: &Path) -> PathBuf {
 
 /// Saves `vs` to `weights` and `meta` beside it, each written whole or not at all.
 pub fn save(vs: &tch::nn::VarStore, weights: &Path, meta: &CheckpointMeta) -> Result<(), CheckpointError> {
-    let dir = weights.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|source| crate::atomic_file::WriteError { path: dir.to_owned(), source })?;
-    // tch picks the format by extension: the temporary name must end in .safetensors too.
-    let tmp = weights.with_extension("partial.safetensors");
-    vs.save(&tmp).map_err(|source| CheckpointError::Weights { path: tmp.clone(), source })?;
-    std::fs::rename(&tmp, weights).map_err(|source| crate::atomic_file::WriteError { path: weights.to_owned(), source })?;
+    // tch picks the format by extension: the scratch file's name ends in .safetensors too.
+    write_via_scratch(weights, "safetensors", |scratch| {
+        vs.save(scratch).map_err(|source| CheckpointError::SaveWeights { path: weights.to_owned(), source })
+    })?;
     let text = toml::to_string(meta).expect("a checkpoint sidecar serialises");
     write_atomically(&sidecar(weights), |w| w.write_all(text.as_bytes()))?;
     Ok(())

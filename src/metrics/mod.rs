@@ -100,6 +100,8 @@ impl EpisodeRecord {
 pub enum MetricsError {
     #[error("building the episodes table: {0}")]
     Table(#[from] PolarsError),
+    #[error("cannot read {}: {source}", path.display())]
+    Read { path: std::path::PathBuf, source: std::io::Error },
     #[error(transparent)]
     Write(#[from] WriteError),
 }
@@ -179,7 +181,7 @@ impl Rates {
 /// Reads an `episodes.parquet` written by [`write_episodes`] back into records.
 pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRecord>, MetricsError> {
     let file = std::fs::File::open(path)
-        .map_err(|source| MetricsError::Write(WriteError { path: path.to_owned(), source }))?;
+        .map_err(|source| MetricsError::Read { path: path.to_owned(), source })?;
     records_of(&ParquetReader::new(file).finish()?)
 }
 

@@ -8,6 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::EpisodeRecord;
@@ -21,6 +22,8 @@ pub enum PlotError {
     Font(String),
     #[error("drawing {}: {message}", path.display())]
     Draw { path: PathBuf, message: String },
+    #[error(transparent)]
+    Write(#[from] crate::atomic_file::WriteError),
 }
 
 const FONT: &str = "sans-serif";
@@ -98,7 +101,7 @@ fn draw_err(path: &Path) -> impl Fn(String) -> PlotError + '_ {
     move |message| PlotError::Draw { path: path.to_owned(), message }
 }
 
-fn training_panels<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, scenario: &str, records: &[&EpisodeRecord]) -> Result<(), String> {
+fn training_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, scenario: &str, records: &[&EpisodeRecord]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let root = root.titled(&format!("{scenario}: training (rolling {WINDOW}-episode window, mean over runs, 95% band)"), (FONT, 22)).map_err(|e| e.to_string())?;
     let pct = |o: fn(Outcome) -> bool| move |r: &EpisodeRecord| if o(r.outcome) { 100.0 } else { 0.0 };
@@ -153,7 +156,7 @@ fn training_panels<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Sh
     root.present().map_err(|e| e.to_string())
 }
 
-fn test_bars<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, rows: &[SummaryRow]) -> Result<(), String> {
+fn test_bars<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[SummaryRow]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let root = root.titled("test rates: mean over trials, std as error bars", (FONT, 22)).map_err(|e| e.to_string())?;
     let scenarios: Vec<&str> = rows.iter().map(|r| r.scenario.as_str()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
@@ -214,22 +217,39 @@ fn test_bars<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, 
 /// training episodes, `test-rates.{png,svg}` when there are test rows. Returns the files.
 pub fn draw_all(dir: &Path, records: &[EpisodeRecord], rows: &[SummaryRow]) -> Result<Vec<PathBuf>, PlotError> {
     load_font()?;
-    std::fs::create_dir_all(dir).map_err(|e| draw_err(dir)(e.to_string()))?;
     let mut files = Vec::new();
     let train: Vec<&EpisodeRecord> = records.iter().filter(|r| r.phase == "train").collect();
     let scenarios: std::collections::BTreeSet<&str> = train.iter().map(|r| r.scenario.as_str()).collect();
     for scenario in scenarios {
         let here: Vec<&EpisodeRecord> = train.iter().copied().filter(|r| r.scenario == scenario).collect();
         let (png, svg) = (dir.join(format!("training-{scenario}.png")), dir.join(format!("training-{scenario}.svg")));
-        training_panels(BitMapBackend::new(&png, (1400, 1000)).into_drawing_area(), scenario, &here).map_err(draw_err(&png))?;
-        training_panels(SVGBackend::new(&svg, (1400, 1000)).into_drawing_area(), scenario, &here).map_err(draw_err(&svg))?;
+        save_png(&png, (1400, 1000), |area| training_panels(area, scenario, &here))?;
+        save_svg(&svg, (1400, 1000), |area| training_panels(area, scenario, &here))?;
         files.extend([png, svg]);
     }
     if !rows.is_empty() {
         let (png, svg) = (dir.join("test-rates.png"), dir.join("test-rates.svg"));
-        test_bars(BitMapBackend::new(&png, (1400, 600)).into_drawing_area(), rows).map_err(draw_err(&png))?;
-        test_bars(SVGBackend::new(&svg, (1400, 600)).into_drawing_area(), rows).map_err(draw_err(&svg))?;
+        save_png(&png, (1400, 600), |area| test_bars(area, rows))?;
+        save_svg(&svg, (1400, 600), |area| test_bars(area, rows))?;
         files.extend([png, svg]);
     }
     Ok(files)
+}
+
+/// Draws a `size` picture with `draw` and writes it to `path` as PNG, through the one writer.
+pub fn save_png(path: &Path, size: (u32, u32), draw: impl FnOnce(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>) -> Result<(), PlotError> {
+    crate::atomic_file::write_via_scratch(path, "png", |scratch| {
+        let area = BitMapBackend::new(scratch, size).into_drawing_area();
+        draw(area.clone()).and_then(|()| area.present().map_err(|e| e.to_string())).map_err(draw_err(path))
+    })
+}
+
+/// Draws a `size` picture with `draw` and writes it to `path` as SVG, through the one writer.
+pub fn save_svg(path: &Path, size: (u32, u32), draw: impl FnOnce(DrawingArea<SVGBackend, Shift>) -> Result<(), String>) -> Result<(), PlotError> {
+    let mut text = String::new();
+    {
+        let area = SVGBackend::with_string(&mut text, size).into_drawing_area();
+        draw(area.clone()).and_then(|()| area.present().map_err(|e| e.to_string())).map_err(draw_err(path))?;
+    }
+    Ok(crate::atomic_file::write_atomically(path, |w| w.write_all(text.as_bytes()))?)
 }

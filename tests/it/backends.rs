@@ -138,9 +138,12 @@ fn a_killed_member_is_lost_then_restarted_while_the_others_go_on() {
 
 #[test]
 fn a_killed_or_interrupted_cosim_leaves_no_sumo_behind() {
+    let dir = tempfile::tempdir().unwrap();
     for signal in ["-9", "-INT"] {
         let mut child = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
-            .args(["-q", "trace", "--backend", "traci", "--steps", "100000000", "--out", "/dev/null", "--sumocfg"])
+            .args(["-q", "trace", "--backend", "traci", "--steps", "100000000", "--out"])
+            .arg(dir.path().join("trace.csv"))
+            .arg("--sumocfg")
             .arg(root().join("sumo_nets/intersection.sumocfg"))
             .spawn()
             .unwrap();

@@ -10,6 +10,7 @@ mod eval;
 mod learners;
 mod nets;
 mod observation;
+mod output_files;
 mod render;
 mod report;
 mod scenarios;
