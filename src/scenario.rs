@@ -3,14 +3,14 @@
 //! `scenarios/*.toml` (every number is in the file; paths are relative to it) and validated
 //! against the network before anything runs.
 
-use std::collections::{BTreeSet, HashSet};
+use std::collections::{BTreeMap, BTreeSet, HashSet};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
 use crate::config::{self, ConfigError, Loaded, Override};
 use crate::sumo::args::MANAGED_OPTIONS;
-use crate::sumo::net::Net;
+use crate::sumo::net::{Net, RoutePath};
 use crate::sumo::xml;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -77,6 +77,16 @@ pub struct Episode {
     pub time_limit_s: f64,
     /// Seconds between decisions; a whole number of SUMO steps. The action is held between.
     pub decision_period_s: f64,
+    /// Whether reaching the goal ends the episode (the study's intersection). When false (the
+    /// study's roundabout) the episode runs to the time limit, each decision on the goal pays
+    /// the arrival reward, and success is judged at the final decision: a collision after
+    /// arrival is a collision.
+    #[serde(default = "yes")]
+    pub end_on_success: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -106,6 +116,8 @@ pub enum SpeedMeasure {
     Speed,
     /// The target-speed index divided by the highest index.
     TargetIndex,
+    /// 1 when the target-speed index is the highest one, else 0 (the study's intersection).
+    TopTarget,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -118,7 +130,8 @@ pub struct Reward {
     pub high_speed_by: SpeedMeasure,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub high_speed_range_mps: Option<[f64; 2]>,
-    /// Reward of each decision that commands a lane change.
+    /// Reward of each decision whose action is LANE_LEFT or LANE_RIGHT, whether or not a lane
+    /// was there to change to (as the study paid it).
     pub lane_change: f64,
     /// Reward of the decision in which the ego reaches its goal.
     pub arrived: f64,
@@ -153,7 +166,8 @@ pub enum Frame {
 pub enum Order {
     /// Other vehicles nearest first.
     Sorted,
-    /// Other vehicles in a random order each decision.
+    /// The rows after the ego's (the empty ones with them) in a random order each decision, as
+    /// highway-env shuffles them.
     Shuffled,
 }
 
@@ -174,7 +188,15 @@ pub struct Observation {
     pub clip: bool,
     pub frame: Frame,
     pub order: Order,
+    /// Whether vehicles more than [`BEHIND_CUT_M`] behind the ego along its heading are
+    /// observed (highway-env's `see_behind`; the study ran with false).
+    #[serde(default)]
+    pub see_behind: bool,
 }
+
+/// Without `see_behind`, vehicles farther than this behind the ego (centre to centre, along
+/// its heading) are left out: highway-env's two vehicle lengths.
+pub const BEHIND_CUT_M: f64 = 10.0;
 
 /// A scenario read from its file, validated, with every path resolved.
 #[derive(Debug, Clone)]
@@ -185,7 +207,37 @@ pub struct LoadedScenario {
     pub net: Net,
     /// The ego's lane position (metres) on the first lane of its route at the start.
     pub start_lane_pos_m: f64,
+    /// The ego's path from its start to its goal.
+    pub ego_path: RoutePath,
+    /// The ego vType's acceleration and deceleration (SUMO's defaults where it sets none), m/s².
+    pub ego_accel_mps2: f64,
+    pub ego_decel_mps2: f64,
 }
+
+impl LoadedScenario {
+    /// Seconds from the start to the goal on a free road holding target speed `target_mps`
+    /// from the first decision on: from the start speed to the target within the ego's
+    /// acceleration limits, then at the target. `None` for a target of 0 (never there).
+    pub fn free_road_time_s(&self, target_mps: f64) -> Option<f64> {
+        let (v0, length) = (self.scenario.ego.start_speed_mps, self.ego_path.length_m);
+        if target_mps <= 0.0 {
+            return None;
+        }
+        let rate = if target_mps >= v0 { self.ego_accel_mps2 } else { self.ego_decel_mps2 };
+        let ramp_s = (target_mps - v0).abs() / rate;
+        let ramp_m = (v0 + target_mps) / 2.0 * ramp_s;
+        if ramp_m >= length {
+            // There before the target is reached: solve length = v0·t ± rate·t²/2.
+            let a = if target_mps >= v0 { rate } else { -rate };
+            return Some((-v0 + (v0 * v0 + 2.0 * a * length).sqrt()) / a);
+        }
+        Some(ramp_s + (length - ramp_m) / target_mps)
+    }
+}
+
+/// SUMO's default acceleration and deceleration of a passenger car, m/s².
+const SUMO_DEFAULT_ACCEL_MPS2: f64 = 2.6;
+const SUMO_DEFAULT_DECEL_MPS2: f64 = 4.5;
 
 impl Scenario {
     /// Reads, overrides and validates a scenario file.
@@ -318,15 +370,19 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
                 ),
             )
         })?;
-    let vtypes = vtype_ids(f.additional.iter().chain(&f.routes))
-        .map_err(|e| loaded.invalid("sumo.additional", e.to_string()))?;
-    if !vtypes.contains(&ego.vtype) {
-        let listed: Vec<&str> = vtypes.iter().map(String::as_str).collect();
-        bad(
+    let vtypes = vtypes(f.additional.iter().chain(&f.routes)).map_err(|e| loaded.invalid("sumo.additional", e.to_string()))?;
+    let Some(ego_type) = vtypes.get(&ego.vtype) else {
+        let listed: Vec<&str> = vtypes.keys().map(String::as_str).collect();
+        return Err(loaded.invalid(
             "ego.vtype",
             format!("{:?} is not defined in sumo.additional or sumo.routes; they define: {}", ego.vtype, listed.join(", ")),
-        )?;
-    }
+        ));
+    };
+    let limit = |key: &str, default: f64| ego_type.get(key).and_then(|v| v.parse::<f64>().ok()).filter(|v| *v > 0.0).unwrap_or(default);
+    let (ego_accel_mps2, ego_decel_mps2) = (limit("accel", SUMO_DEFAULT_ACCEL_MPS2), limit("decel", SUMO_DEFAULT_DECEL_MPS2));
+    let ego_path = net.route_path(&ego.route, start_lane_pos_m, ego.goal_distance_m).ok_or_else(|| {
+        loaded.invalid("ego.route", format!("its edges are connected, but no lane of one leads to the next in {}", net.path.display()))
+    })?;
 
     // [actions]
     let a = &s.actions;
@@ -388,22 +444,20 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
     positive("observation.position_range_m", o.position_range_m)?;
     positive("observation.velocity_range_mps", o.velocity_range_mps)?;
 
-    Ok(LoadedScenario { scenario: s.clone(), path: loaded.path.clone(), net, start_lane_pos_m })
+    Ok(LoadedScenario { scenario: s.clone(), path: loaded.path.clone(), net, start_lane_pos_m, ego_path, ego_accel_mps2, ego_decel_mps2 })
 }
 
-/// Every vType id defined in `files`.
-fn vtype_ids<'a>(files: impl Iterator<Item = &'a PathBuf>) -> Result<BTreeSet<String>, xml::XmlError> {
-    let mut ids = BTreeSet::new();
+/// Every vType (and vTypeDistribution) defined in `files`, by id, with its attributes.
+fn vtypes<'a>(files: impl Iterator<Item = &'a PathBuf>) -> Result<BTreeMap<String, BTreeMap<String, String>>, xml::XmlError> {
+    let mut types = BTreeMap::new();
     for file in files {
-        xml::read_elements(
-            file,
-            |el| {
-                if (el.name == "vType" || el.name == "vTypeDistribution")
-                    && let Some(id) = el.attr("id") {
-                        ids.insert(id.to_owned());
-                    }
+        xml::read_elements(file, |el| {
+            if (el.name == "vType" || el.name == "vTypeDistribution")
+                && let Some(id) = el.attr("id")
+            {
+                types.insert(id.to_owned(), el.attrs.clone().into_iter().collect());
             }
-        )?;
+        })?;
     }
-    Ok(ids)
+    Ok(types)
 }

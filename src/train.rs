@@ -77,8 +77,9 @@ fn on_each<R: Send + 'static>(pool: &mut Pool<JunctionEnv>, jobs: Vec<Option<Env
     pool.call(jobs).into_iter().map(|answer| answer.map(|a| Ok(a??))).collect()
 }
 
-/// A DQN learner playing: ε-greedy actions, one transition (and gradient step) a decision.
-struct Exploring<'a>(&'a mut Dqn);
+/// A DQN learner playing: ε-greedy actions, one transition (and gradient step) a decision,
+/// terminal as the agent's configuration says.
+struct Exploring<'a>(&'a mut Dqn, &'a AgentConfig);
 
 impl Player for Exploring<'_> {
     fn choose(&mut self, obs: &Observation) -> usize {
@@ -86,7 +87,7 @@ impl Player for Exploring<'_> {
     }
 
     fn learn(&mut self, obs: &Observation, action: usize, step: &Step) {
-        self.0.observe(&tensor(obs), action as i64, step.reward, &tensor(&step.obs), step.terminated);
+        self.0.observe(&tensor(obs), action as i64, step.reward, &tensor(&step.obs), self.1.terminal(step));
     }
 }
 
@@ -243,7 +244,7 @@ impl Trainer {
             let next = (episode + 1 < self.config.run.episodes).then(|| train_seed(self.config.run.seed, episode + 1));
             let Envs::One(env) = &mut self.envs else { unreachable!("a DQN run has one environment") };
             let sumo_seed =
-                env.play_then(seed, next, &mut Exploring(dqn)).with_context(|| format!("training episode {episode} (seed {seed})"))?;
+                env.play_then(seed, next, &mut Exploring(dqn, &self.config.agent)).with_context(|| format!("training episode {episode} (seed {seed})"))?;
             let summary = env.summary().cloned().unwrap_or_default();
             self.finish_episode(&summary, seed, sumo_seed, clock)?;
             self.report(bar, started, steps_before);
@@ -338,7 +339,7 @@ impl Trainer {
             }
             let next: Vec<Tensor> = running.iter().map(|r| tensor(&r.4)).collect();
             let rewards: Vec<f64> = steps.iter().map(|s| s.reward).collect();
-            let terminated: Vec<bool> = steps.iter().map(|s| s.terminated).collect();
+            let terminated: Vec<bool> = steps.iter().map(|s| self.config.agent.terminal(s)).collect();
             let truncated: Vec<bool> = steps.iter().map(|s| s.truncated).collect();
             let Learner::OnPolicy(learner) = &mut self.learner else { unreachable!("an on-policy run") };
             learner.observe(&rewards, &terminated, &truncated, &Tensor::stack(&next, 0), &finals);

@@ -17,6 +17,8 @@ use serde::{Deserialize, Serialize};
 
 use actor_critic::{OnPolicy, OnPolicyConfig};
 use checkpoint::{CheckpointError, CheckpointMeta};
+use crate::env::Step;
+use crate::env::outcome::Outcome;
 use dqn::{Dqn, DqnConfig, QNetKind};
 
 /// The learning algorithms (`--algo`).
@@ -63,6 +65,9 @@ impl Algo {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AgentConfig {
+    /// Whether the learners bootstrap through the time limit (gymnasium-correct). The study's
+    /// learners (rl-agents, stable-baselines 2) took it as terminal: false by default.
+    pub bootstrap_time_limit: bool,
     pub dqn: DqnConfig,
     pub a2c: OnPolicyConfig,
     pub ppo: OnPolicyConfig,
@@ -70,11 +75,18 @@ pub struct AgentConfig {
 
 impl Default for AgentConfig {
     fn default() -> Self {
-        AgentConfig { dqn: DqnConfig::default(), a2c: OnPolicyConfig::a2c(), ppo: OnPolicyConfig::ppo() }
+        AgentConfig { bootstrap_time_limit: false, dqn: DqnConfig::default(), a2c: OnPolicyConfig::a2c(), ppo: OnPolicyConfig::ppo() }
     }
 }
 
 impl AgentConfig {
+    /// Whether the learners take `step` as the end of the episode's value (no bootstrap): a
+    /// collision or a success that ended it, and the time limit unless `bootstrap_time_limit`.
+    /// A lost simulation is never terminal.
+    pub fn terminal(&self, step: &Step) -> bool {
+        step.terminated || (step.truncated && !self.bootstrap_time_limit && step.info.outcome != Some(Outcome::SimError))
+    }
+
     /// How many environments the algorithm steps at once.
     pub fn envs(&self, algo: Algo) -> usize {
         match algo {

@@ -74,6 +74,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 s.observation.features.len(),
             )),
         );
+        report("ego path", Ok(ego_path(&loaded)));
         if !traci_probed {
             traci_probed = true;
             report("traci", probe_traci(&loaded, args.seed));
@@ -154,4 +155,27 @@ fn scenario_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
         .collect();
     files.sort();
     Ok(files)
+}
+
+/// The ego's task in figures: its path from start to goal, the way to its first junction, and
+/// the free-road time to the goal at each target speed.
+pub fn ego_path(loaded: &crate::scenario::LoadedScenario) -> String {
+    let times: Vec<String> = loaded
+        .scenario
+        .actions
+        .target_speeds_mps
+        .iter()
+        .map(|&v| match loaded.free_road_time_s(v) {
+            Some(t) => format!("{v} m/s {t:.1} s"),
+            None => format!("{v} m/s never"),
+        })
+        .collect();
+    format!(
+        "{}: {:.1} m from start to goal, {:.1} m to the first junction; free-road time to the goal (limit {} s): {}",
+        loaded.scenario.name,
+        loaded.ego_path.length_m,
+        loaded.ego_path.approach_m,
+        loaded.scenario.episode.time_limit_s,
+        times.join(", ")
+    )
 }

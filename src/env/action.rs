@@ -5,6 +5,7 @@
 
 use crate::backend::{Control, VehicleState};
 use crate::scenario::{Action, Actions};
+pub use crate::sumo::net::edge_of;
 use crate::sumo::net::Net;
 
 /// The ego's id in every episode.
@@ -75,11 +76,5 @@ impl Driver {
 
 /// How many lanes the edge of `lane` has.
 pub fn lane_count(net: &Net, lane: &str) -> usize {
-    let edge = lane.rsplit_once('_').map_or(lane, |(edge, _)| edge);
-    net.edges.get(edge).map_or(1, |e| e.lanes.len())
-}
-
-/// The edge a lane belongs to.
-pub fn edge_of(lane: &str) -> &str {
-    lane.rsplit_once('_').map_or(lane, |(edge, _)| edge)
+    net.edges.get(edge_of(lane)).map_or(1, |e| e.lanes.len())
 }

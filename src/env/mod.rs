@@ -84,9 +84,10 @@ pub struct StepInfo {
 pub struct Step {
     pub obs: Observation,
     pub reward: f64,
-    /// Collision or success: the episode ended by itself (no bootstrap).
+    /// A collision, or a success that ends the episode: it ended by itself (no bootstrap).
     pub terminated: bool,
-    /// The time limit (or a lost simulation) cut the episode short (bootstrap).
+    /// The time limit (or a lost simulation) cut the episode short, whatever outcome it
+    /// settled (bootstrap only with `agent.bootstrap_time_limit`).
     pub truncated: bool,
     pub info: StepInfo,
 }
@@ -221,7 +222,8 @@ impl JunctionEnv {
         let period = s.episode.decision_period_s;
         let controls =
             if self.sumo_drives { Vec::new() } else { episode.driver.act(action, &episode.ego, &self.scenario.net, period) };
-        let lane_change = matches!(controls.first(), Some(Control::ChangeLane { .. }));
+        // The study paid the lane-change term for the action, whether or not a lane was there.
+        let lane_change = matches!(action, Action::LaneLeft | Action::LaneRight);
         let target = episode.now_s + period;
         let report = match self.backend.apply(&controls).and_then(|()| self.backend.step(target)) {
             Ok(report) => report,
@@ -254,9 +256,11 @@ impl JunctionEnv {
                 top_index: episode.driver.top_index(),
             },
         );
+        // Success ends the episode where the scenario says so, and otherwise is judged at the
+        // final decision; an ego that left the network at its route's end has passed its goal.
         let outcome = if crashed {
             Some(Outcome::Collision)
-        } else if at_goal {
+        } else if at_goal && (s.episode.end_on_success || out_of_time || ego_now.is_none()) {
             Some(Outcome::Success)
         } else if out_of_time || ego_now.is_none() {
             Some(if episode.blocked { Outcome::Blocked } else { Outcome::Frozen })
@@ -294,13 +298,14 @@ impl JunctionEnv {
             collision: collision.clone(),
             ego_speed_mps: ego.speed,
         };
-        let step = Step {
-            obs,
-            reward: terms.total,
-            terminated: matches!(outcome, Some(Outcome::Collision | Outcome::Success)),
-            truncated: matches!(outcome, Some(Outcome::Frozen | Outcome::Blocked)),
-            info,
+        // A collision ends the episode by itself, and so does a success that ends it (or that
+        // the ego drove out of the network); the time limit truncates, whatever it settles.
+        let terminated = match outcome {
+            Some(Outcome::Collision) => true,
+            Some(Outcome::Success) => s.episode.end_on_success || ego_now.is_none(),
+            _ => false,
         };
+        let step = Step { obs, reward: terms.total, terminated, truncated: outcome.is_some() && !terminated, info };
         if let Some(outcome) = outcome {
             let ego_present = ego_now.is_some();
             let episode = self.episode.as_mut().expect("running");

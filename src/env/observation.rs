@@ -6,7 +6,7 @@
 use rand::seq::SliceRandom;
 
 use crate::backend::VehicleState;
-use crate::scenario::{Feature, Frame, Observation as Config, Order};
+use crate::scenario::{BEHIND_CUT_M, Feature, Frame, Observation as Config, Order};
 
 /// One observation: `rows × features` numbers, row-major, and the id behind each row.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,8 +47,9 @@ impl Kinematics {
 }
 
 /// Builds the observation from the ego and the vehicles around it (`others` may include the
-/// ego and vehicles beyond the radius: they are left out here). `rng` shuffles the order when
-/// the scenario asks for it.
+/// ego and vehicles beyond the radius: they are left out here, as are vehicles more than
+/// [`BEHIND_CUT_M`] behind the ego unless `see_behind`). `rng` shuffles rows 1.. (empty rows
+/// included) when the scenario asks for it.
 pub fn observe(config: &Config, ego: &VehicleState, others: &[VehicleState], rng: &mut impl rand::Rng) -> Observation {
     let (rows, features) = (config.vehicles, config.features.len());
     let mut obs = Observation { rows, features, values: vec![0.0; rows * features], ids: vec![None; rows] };
@@ -61,16 +62,20 @@ pub fn observe(config: &Config, ego: &VehicleState, others: &[VehicleState], rng
             (((k.x - me.x).powi(2) + (k.y - me.y).powi(2)).sqrt(), v, k)
         })
         .filter(|(d, _, _)| *d <= config.perception_radius_m)
+        .filter(|(_, _, k)| config.see_behind || (k.x - me.x) * me.cos_h + (k.y - me.y) * me.sin_h >= -BEHIND_CUT_M)
         .collect();
     near.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.id.cmp(&b.1.id)));
     near.truncate(rows.saturating_sub(1));
+    // Which row each vehicle takes: in order, or a permutation of all rows after the ego's
+    // (the empty rows shuffled in with the others).
+    let mut slots: Vec<usize> = (1..rows).collect();
     if config.order == Order::Shuffled {
-        near.shuffle(rng);
+        slots.shuffle(rng);
     }
     write_row(&mut obs, 0, config, &ego.id, me, None);
     let origin = (config.frame == Frame::Relative).then_some(me);
-    for (i, (_, v, k)) in near.into_iter().enumerate() {
-        write_row(&mut obs, i + 1, config, &v.id, k, origin);
+    for ((_, v, k), row) in near.into_iter().zip(slots) {
+        write_row(&mut obs, row, config, &v.id, k, origin);
     }
     obs
 }

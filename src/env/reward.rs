@@ -20,6 +20,7 @@ pub struct RewardTerms {
 pub struct Decision {
     pub crashed: bool,
     pub arrived: bool,
+    /// The action was LANE_LEFT or LANE_RIGHT (possible or not).
     pub lane_change: bool,
     pub speed_mps: f64,
     pub target_index: usize,
@@ -35,6 +36,7 @@ pub fn reward(config: &Reward, d: &Decision) -> RewardTerms {
         SpeedMeasure::TargetIndex => {
             if d.top_index == 0 { 0.0 } else { d.target_index as f64 / d.top_index as f64 }
         }
+        SpeedMeasure::TopTarget => f64::from(u8::from(d.target_index == d.top_index)),
     };
     let mut terms = RewardTerms {
         collision: if d.crashed { config.collision } else { 0.0 },

@@ -9,6 +9,11 @@ use crate::scenario::LoadedScenario;
 /// SUMO's step length when nothing else says (DESIGN.md §3), seconds.
 pub const DEFAULT_STEP_LENGTH_S: f64 = 0.1;
 
+/// How long vehicles that collided stop where they are (`--collision.stoptime`), seconds:
+/// longer than any episode, so that a wreck stays a wreck (SUMO 1.28 has no `stop` action; the
+/// stop applies before `warn`, which alone would let them drive on through each other).
+pub const COLLISION_STOP_TIME_S: f64 = 1000.0;
+
 /// Options cosim always sets itself; a scenario's `sumo.extra_args` may not repeat them.
 pub const MANAGED_OPTIONS: &[&str] = &[
     "--configuration-file",
@@ -21,6 +26,7 @@ pub const MANAGED_OPTIONS: &[&str] = &[
     "--scale",
     "--no-step-log",
     "--collision.action",
+    "--collision.stoptime",
     "--collision.check-junctions",
     "--collision.mingap-factor",
     "--time-to-teleport",
@@ -103,6 +109,7 @@ impl SumoArgs {
                 ("--scale", self.scale.to_string()),
                 ("--no-step-log", "true".to_owned()),
                 ("--collision.action", "warn".to_owned()),
+                ("--collision.stoptime", COLLISION_STOP_TIME_S.to_string()),
                 ("--collision.check-junctions", "true".to_owned()),
                 ("--collision.mingap-factor", "0".to_owned()),
                 ("--time-to-teleport", "-1".to_owned()),

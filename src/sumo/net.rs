@@ -52,12 +52,32 @@ pub struct Net {
     pub edges: BTreeMap<String, Edge>,
     /// `(from edge, to edge)` for every connection between normal edges.
     pub connections: BTreeSet<(String, String)>,
+    /// Every connection lane to lane, internal lanes included, by the lane it leaves.
+    pub lane_links: BTreeMap<String, Vec<LaneLink>>,
+}
+
+/// A connection from one lane: where it leads and the internal lane it runs through first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaneLink {
+    pub to_lane: String,
+    pub via: Option<String>,
+}
+
+/// The ego's path along a route, as the lanes go (internal junction lanes included).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoutePath {
+    /// From the start to the goal, metres.
+    pub length_m: f64,
+    /// From the start to the end of the first edge (the first junction, where the first
+    /// conflicts are), metres.
+    pub approach_m: f64,
 }
 
 impl Net {
     pub fn load(path: &Path) -> Result<Net, NetError> {
         let mut edges = BTreeMap::new();
         let mut connections = BTreeSet::new();
+        let mut lane_links: BTreeMap<String, Vec<LaneLink>> = BTreeMap::new();
         let mut current: Option<Edge> = None;
         let mut bad: Option<String> = None;
         let mut saw_net = false;
@@ -82,10 +102,17 @@ impl Net {
                     (None, Ok(_)) => {}
                 },
                 "connection" => {
-                    if let (Some(from), Some(to)) = (el.attr("from"), el.attr("to"))
-                        && !from.starts_with(':') {
+                    if let (Some(from), Some(to)) = (el.attr("from"), el.attr("to")) {
+                        if !from.starts_with(':') {
                             connections.insert((from.to_owned(), to.to_owned()));
                         }
+                        if let (Some(from_lane), Some(to_lane)) = (el.attr("fromLane"), el.attr("toLane")) {
+                            lane_links.entry(format!("{from}_{from_lane}")).or_default().push(LaneLink {
+                                to_lane: format!("{to}_{to_lane}"),
+                                via: el.attr("via").map(str::to_owned),
+                            });
+                        }
+                    }
                 }
                 _ => {}
             },
@@ -103,7 +130,7 @@ impl Net {
         if !saw_net {
             return Err(invalid("no <net> element: not a SUMO network file".into()));
         }
-        Ok(Net { path: path.to_owned(), edges, connections })
+        Ok(Net { path: path.to_owned(), edges, connections, lane_links })
     }
 
     /// A normal (non-internal) edge by id.
@@ -118,6 +145,49 @@ impl Net {
     pub fn connected(&self, from: &str, to: &str) -> bool {
         self.connections.contains(&(from.to_owned(), to.to_owned()))
     }
+
+    /// A lane by id (internal lanes included).
+    pub fn lane(&self, id: &str) -> Option<&Lane> {
+        let (edge, _) = id.rsplit_once('_')?;
+        self.edges.get(edge)?.lanes.iter().find(|l| l.id == id)
+    }
+
+    /// The path along `route` from `start_pos_m` on its first edge's first lane to
+    /// `goal_distance_m` along its last edge, through the junctions' internal lanes: from
+    /// each lane the connection to the next edge from that lane where there is one (else from
+    /// another lane of the edge, as a lane change would). `None` where the route breaks.
+    pub fn route_path(&self, route: &[String], start_pos_m: f64, goal_distance_m: f64) -> Option<RoutePath> {
+        let first = self.edge(route.first()?)?.lanes.first()?;
+        let approach_m = first.length - start_pos_m;
+        let (mut lane, mut length_m) = (first, -start_pos_m);
+        for next in &route[1..] {
+            length_m += lane.length;
+            let edge_lanes = &self.edges.get(edge_of(&lane.id))?.lanes;
+            let candidates = std::iter::once(lane).chain(edge_lanes.iter().filter(|l| l.id != lane.id));
+            let (through, to) = candidates.filter_map(|from| self.crossing(&from.id, next)).next()?;
+            length_m += through;
+            lane = self.lane(&to)?;
+        }
+        Some(RoutePath { length_m: length_m + goal_distance_m, approach_m })
+    }
+
+    /// The internal lanes' length from `lane` into edge `to`, and the lane reached there.
+    fn crossing(&self, lane: &str, to: &str) -> Option<(f64, String)> {
+        let link = self.lane_links.get(lane)?.iter().find(|l| edge_of(&l.to_lane) == to)?;
+        let mut length = 0.0;
+        let mut via = link.via.clone();
+        // An internal lane may lead through another (junctions with internal stop points).
+        while let Some(internal) = via {
+            length += self.lane(&internal)?.length;
+            via = self.lane_links.get(&internal).and_then(|links| links.iter().find(|l| edge_of(&l.to_lane) == to)).and_then(|l| l.via.clone());
+        }
+        Some((length, link.to_lane.clone()))
+    }
+}
+
+/// The edge a lane belongs to.
+pub fn edge_of(lane: &str) -> &str {
+    lane.rsplit_once('_').map_or(lane, |(edge, _)| edge)
 }
 
 fn lane(el: &xml::Element) -> Result<Lane, String> {

@@ -36,13 +36,60 @@ fn outcome(steps: &[Step]) -> Outcome {
 
 #[test]
 fn faster_on_an_empty_road_succeeds() {
-    for name in ["intersection", "roundabout"] {
-        let mut env = make_env(name, &["traffic.density=0.0001"], BackendKind::Traci);
-        let steps = episode(&mut env, 1, Action::Faster);
-        assert_eq!(outcome(&steps), Outcome::Success, "{name}: {:?}", steps.last().unwrap().info);
-        assert!(steps.last().unwrap().terminated && !steps.last().unwrap().truncated);
-        assert!(steps.len() <= 13, "{name}: {} decisions", steps.len());
+    let mut env = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    let steps = episode(&mut env, 1, Action::Faster);
+    assert_eq!(outcome(&steps), Outcome::Success, "{:?}", steps.last().unwrap().info);
+    // The intersection's success ends the episode.
+    assert!(steps.last().unwrap().terminated && !steps.last().unwrap().truncated);
+    assert!(steps.len() < 13, "{} decisions", steps.len());
+}
+
+#[test]
+fn the_roundabout_episode_runs_on_after_arrival_and_pays_each_decision_on_the_goal() {
+    let mut env = make_env("roundabout", &["traffic.density=0.0001"], BackendKind::Traci);
+    let steps = episode(&mut env, 1, Action::Faster);
+    assert_eq!(outcome(&steps), Outcome::Success, "{:?}", steps.last().unwrap().info);
+    assert_eq!(steps.len(), 13, "the episode runs to the time limit");
+    let last = steps.last().unwrap();
+    assert!(last.truncated && !last.terminated, "success judged at the final decision, by the time limit");
+    let on_goal: Vec<usize> = steps.iter().enumerate().filter(|(_, s)| s.info.terms.arrived > 0.0).map(|(i, _)| i).collect();
+    assert!(on_goal.len() >= 2, "several decisions on the goal: {on_goal:?}");
+    assert_eq!(*on_goal.last().unwrap(), 12, "the ego stays on its goal to the end");
+    for &i in &on_goal {
+        // The arrival reward replaces the step's other terms: 1 mapped from [−1.05, 1] is 1.
+        assert!((steps[i].reward - 1.0).abs() < 1e-12, "decision {i}: {}", steps[i].reward);
+        assert!(steps[i].info.outcome.is_none() || i == 12, "decision {i} ended the episode");
     }
+    assert!(steps[..on_goal[0]].iter().all(|s| s.reward < 1.0), "before arrival the step reward is below 1");
+}
+
+#[test]
+fn the_lane_change_term_is_paid_for_the_action_whether_or_not_a_lane_is_there() {
+    // The roundabout's approach has one lane: LANE_LEFT cannot change anything there.
+    let mut env = make_env("roundabout", &["traffic.density=0.0001"], BackendKind::Traci);
+    env.reset(5).unwrap();
+    let lane_left = env.scenario().scenario.actions.set.iter().position(|a| *a == Action::LaneLeft).unwrap();
+    let lane = env.ego().unwrap().lane.clone();
+    let step = env.step(lane_left).unwrap();
+    assert_eq!(step.info.terms.lane_change, -0.05, "on {lane}");
+    assert!((step.reward - (0.25 - 0.05 + 1.05) / 2.05).abs() < 1e-12, "{}", step.reward);
+}
+
+#[test]
+fn the_time_limit_is_terminal_for_the_learners_unless_they_bootstrap_through_it() {
+    let mut env = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    let steps = episode(&mut env, 2, Action::Slower);
+    let last = steps.last().unwrap();
+    assert_eq!(last.info.outcome, Some(Outcome::Frozen));
+    let study = cosim::agent::AgentConfig::default();
+    assert!(!study.bootstrap_time_limit, "the study's learners took the time limit as terminal");
+    assert!(study.terminal(last), "the time limit ends the value by default");
+    assert!(steps[..steps.len() - 1].iter().all(|s| !study.terminal(s)));
+    let gymnasium = cosim::agent::AgentConfig { bootstrap_time_limit: true, ..study };
+    assert!(!gymnasium.terminal(last), "bootstrapped through the time limit");
+    let arrived = episode(&mut env, 1, Action::Faster);
+    assert_eq!(arrived.last().unwrap().info.outcome, Some(Outcome::Success));
+    assert!(gymnasium.terminal(arrived.last().unwrap()), "a success that ends the episode is terminal either way");
 }
 
 #[test]
@@ -97,6 +144,12 @@ fn a_collision_of_others_in_the_egos_way_makes_a_frozen_episode_blocked() {
     let steps = episode(&mut env, 1, Action::Slower);
     assert_eq!(outcome(&steps), Outcome::Blocked, "{:?}", steps.iter().map(|s| s.info.time_s).collect::<Vec<_>>());
     assert!(steps.last().unwrap().truncated);
+    // The wreck stays where it happened, in the junction, to the episode's end.
+    let vehicles = env.vehicles().unwrap();
+    for id in ["reckless", "main"] {
+        let v = vehicles.iter().find(|v| v.id == id).unwrap_or_else(|| panic!("{id} drove off after the crash: {vehicles:?}"));
+        assert!(v.speed < 0.01 && v.x.hypot(v.y) < 15.0, "{id} is not stopped in the junction: {v:?}");
+    }
     // Without the crash the same episode is merely frozen.
     let mut calm = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
     assert_eq!(outcome(&episode(&mut calm, 1, Action::Slower)), Outcome::Frozen);
@@ -105,18 +158,27 @@ fn a_collision_of_others_in_the_egos_way_makes_a_frozen_episode_blocked() {
 #[test]
 fn the_reward_of_a_scripted_episode_is_the_sum_of_its_terms() {
     let mut env = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
-    let steps = episode(&mut env, 4, Action::Idle);
+    // IDLE keeps the top target speed (9 m/s) of the start; SLOWER once, then FASTER back.
+    env.reset(4).unwrap();
+    let mut steps = Vec::new();
+    for k in 0..13 {
+        let step = env.step(match k { 1 => 0, 2 => 2, _ => 1 }).unwrap();
+        let done = step.terminated || step.truncated;
+        steps.push(step);
+        if done {
+            break;
+        }
+    }
     assert_eq!(outcome(&steps), Outcome::Success);
     for (i, s) in steps.iter().enumerate() {
-        // The study's intersection reward: +1 × clip((v − 7) / 2) per decision, the arrival
-        // reward of 1 instead in the decision that reaches the goal.
-        let expected = if i + 1 == steps.len() { 1.0 } else { ((s.info.ego_speed_mps - 7.0) / 2.0).clamp(0.0, 1.0) };
-        assert!((s.reward - expected).abs() < 1e-12, "step {i}: {} vs {expected} at {} m/s", s.reward, s.info.ego_speed_mps);
+        // The study's intersection reward: +1 in each decision at the top target speed (binary),
+        // the arrival reward of 1 instead in the decision that reaches the goal.
+        let expected = if i + 1 == steps.len() || i != 1 { 1.0 } else { 0.0 };
+        assert_eq!(s.reward, expected, "step {i} at {} m/s", s.info.ego_speed_mps);
         assert_eq!(s.info.terms.collision, 0.0);
     }
     let total: f64 = steps.iter().map(|s| s.reward).sum();
     assert!((env.summary().unwrap().reward - total).abs() < 1e-12);
-    assert!(total > 3.0, "an ego holding 9 m/s earns the speed term: {total}");
 }
 
 fn scripted(env: &mut JunctionEnv, seed: u64) -> (Vec<Step>, Outcome) {

@@ -44,7 +44,8 @@ fn front_bumper_becomes_the_centre_and_headings_point_the_right_way() {
 
 #[test]
 fn rows_are_normalised_clipped_ordered_and_padded() {
-    let config = load("intersection").scenario.observation;
+    let mut config = load("intersection").scenario.observation;
+    config.order = Order::Sorted;
     let ego = vehicle("ego", 0.0, -60.0, 9.0, 0.0);
     let others = [
         vehicle("far", 150.0, -60.0, 20.0, 90.0),   // 150 m east: beyond ±100 m, clipped
@@ -71,6 +72,7 @@ fn rows_are_normalised_clipped_ordered_and_padded() {
 fn relative_frame_and_shuffled_order() {
     let mut config = load("roundabout").scenario.observation;
     config.frame = Frame::Relative;
+    config.order = Order::Sorted;
     let ego = vehicle("ego", 0.0, -60.0, 8.0, 0.0);
     let others: Vec<_> = (1..=6).map(|i| vehicle(&format!("v{i}"), 0.0, -60.0 + 10.0 * i as f64, 8.0, 0.0)).collect();
     let obs = observe(&config, &ego, &others, &mut rng());
@@ -79,19 +81,55 @@ fn relative_frame_and_shuffled_order() {
     assert!((obs.row(1)[2] as f64 - 0.1).abs() < 1e-6, "{:?}", obs.row(1));
     assert_eq!(obs.row(1)[4], 0.0, "same velocity: relative vy 0");
     config.order = Order::Shuffled;
-    let shuffled = observe(&config, &ego, &others, &mut rng());
-    assert_eq!(shuffled.ids[0].as_deref(), Some("ego"), "the ego stays first");
-    let mut sorted_ids = shuffled.ids[1..7].to_vec();
-    assert_ne!(shuffled.ids[1..7], obs.ids[1..7], "shuffled");
-    sorted_ids.sort();
-    let mut expected = obs.ids[1..7].to_vec();
-    expected.sort();
-    assert_eq!(sorted_ids, expected, "the same vehicles");
+    let mut rows_taken = std::collections::BTreeSet::new();
+    for seed in 0..20 {
+        let shuffled = observe(&config, &ego, &others, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
+        assert_eq!(shuffled.ids[0].as_deref(), Some("ego"), "the ego stays first");
+        let mut ids: Vec<_> = shuffled.ids[1..].iter().flatten().cloned().collect();
+        ids.sort();
+        assert_eq!(ids, (1..=6).map(|i| format!("v{i}")).collect::<Vec<_>>(), "the same vehicles");
+        for (row, id) in shuffled.ids.iter().enumerate().skip(1) {
+            match id {
+                Some(id) => {
+                    rows_taken.insert(row);
+                    let sorted_row = obs.ids.iter().position(|o| o.as_ref() == Some(id)).unwrap();
+                    assert_eq!(shuffled.row(row), obs.row(sorted_row), "{id}'s row moves whole");
+                }
+                None => assert!(shuffled.row(row).iter().all(|v| *v == 0.0), "an empty row stays all zero"),
+            }
+        }
+    }
+    // The empty rows are shuffled in with the others (highway-env shuffles rows 1..V): the six
+    // vehicles land in rows well past the sixth.
+    assert!(rows_taken.iter().any(|&r| r > 6) && rows_taken.len() > 6, "{rows_taken:?}");
+}
+
+#[test]
+fn vehicles_far_behind_the_ego_are_left_out_unless_it_sees_behind() {
+    let mut config = load("intersection").scenario.observation;
+    config.order = Order::Sorted;
+    // The ego heads north; "behind" is along its heading, centre to centre.
+    let ego = vehicle("ego", 0.0, -60.0, 9.0, 0.0);
+    let others = [
+        vehicle("ahead", 0.0, -30.0, 9.0, 0.0),
+        vehicle("beside", 20.0, -60.0, 9.0, 270.0),
+        vehicle("close_behind", 0.0, -68.0, 9.0, 0.0),
+        vehicle("far_behind", 0.0, -75.0, 9.0, 0.0),
+    ];
+    let seen = |config: &cosim::scenario::Observation| {
+        let mut ids: Vec<String> = observe(config, &ego, &others, &mut rng()).ids.into_iter().flatten().collect();
+        ids.sort();
+        ids
+    };
+    assert_eq!(seen(&config), ["ahead", "beside", "close_behind", "ego"]);
+    config.see_behind = true;
+    assert_eq!(seen(&config), ["ahead", "beside", "close_behind", "ego", "far_behind"]);
 }
 
 #[test]
 fn only_the_nearest_fill_the_rows() {
-    let config = load("intersection").scenario.observation;
+    let mut config = load("intersection").scenario.observation;
+    config.order = Order::Sorted;
     let ego = vehicle("ego", 0.0, 0.0, 0.0, 0.0);
     let others: Vec<_> = (1..=30).map(|i| vehicle(&format!("v{i:02}"), i as f64 * 3.0, 0.0, 0.0, 90.0)).collect();
     let obs = observe(&config, &ego, &others, &mut rng());
@@ -112,10 +150,14 @@ fn the_studys_reward_terms() {
         target_index,
         top_index: 2,
     };
-    // Intersection: −5 collision, +1 × clip((v − 7)/2), 1 on arrival.
-    assert!((reward(&i, &d(false, false, false, 8.0, 1)).total - 0.5).abs() < EPS);
+    // Intersection: −5 collision, +1 when the target speed is the top one, 1 on arrival.
+    assert_eq!(reward(&i, &d(false, false, false, 8.9, 1)).total, 0.0, "binary: not the top target");
+    assert_eq!(reward(&i, &d(false, false, false, 3.0, 2)).total, 1.0, "binary: the top target, whatever the speed");
     assert!((reward(&i, &d(true, false, false, 9.0, 2)).total - (-4.0)).abs() < EPS);
     assert!((reward(&i, &d(false, true, false, 3.0, 0)).total - 1.0).abs() < EPS);
+    // The linear option: the speed mapped from [7, 9] m/s.
+    let linear = cosim::scenario::Reward { high_speed_by: cosim::scenario::SpeedMeasure::Speed, high_speed_range_mps: Some([7.0, 9.0]), ..i.clone() };
+    assert!((reward(&linear, &d(false, false, false, 8.0, 1)).total - 0.5).abs() < EPS);
     // Roundabout: −1 collision, +0.5 × index/2, −0.05 per lane change, mapped from [−1.05, 1].
     let map = |x: f64| (x + 1.05) / 2.05;
     assert!((reward(&r, &d(false, false, true, 8.0, 1)).total - map(0.25 - 0.05)).abs() < EPS);

@@ -13,8 +13,8 @@ fn shipped_scenarios_validate_with_the_studys_numbers() {
     assert_eq!(s.actions.set, [Action::Slower, Action::Idle, Action::Faster]);
     assert_eq!(s.actions.target_speeds_mps, [0.0, 4.5, 9.0]);
     assert_eq!((s.reward.collision, s.reward.high_speed, s.reward.arrived), (-5.0, 1.0, 1.0));
-    assert_eq!(s.reward.high_speed_by, SpeedMeasure::Speed);
-    assert_eq!((s.episode.time_limit_s, s.episode.decision_period_s), (13.0, 1.0));
+    assert_eq!(s.reward.high_speed_by, SpeedMeasure::TopTarget);
+    assert_eq!((s.episode.time_limit_s, s.episode.decision_period_s, s.episode.end_on_success), (13.0, 1.0, true));
     assert_eq!(s.steps_per_decision(), 10);
     assert_eq!((s.ego.start_distance_m, s.ego.goal_distance_m), (60.0, 25.0));
     // The south approach lane ends 7.2 m before the centre, 1.6 m right of the axis: the
@@ -31,23 +31,24 @@ fn shipped_scenarios_validate_with_the_studys_numbers() {
     assert_eq!((s.reward.collision, s.reward.high_speed, s.reward.lane_change), (-1.0, 0.5, -0.05));
     assert_eq!(s.reward.normalize_from, Some([-1.05, 1.0]));
     assert_eq!(s.ego.route.last().map(String::as_str), Some("north_out"));
+    assert_eq!((s.episode.time_limit_s, s.episode.end_on_success), (13.0, false));
     assert_eq!((s.ego.start_distance_m, s.ego.goal_distance_m), (125.0, 10.0));
 
     for o in [&i.scenario.observation, &r.scenario.observation] {
         assert_eq!((o.vehicles, o.features.len()), (15, 7));
         assert_eq!((o.perception_radius_m, o.position_range_m, o.velocity_range_mps), (180.0, 100.0, 20.0));
-        assert_eq!((o.frame, o.order, o.clip), (Frame::Absolute, Order::Sorted, true));
+        assert_eq!((o.frame, o.order, o.clip, o.see_behind), (Frame::Absolute, Order::Shuffled, true, false));
     }
 }
 
 #[test]
 fn overrides_change_values_before_validation() {
     let path = crate::support::scenario_path("intersection");
-    let overrides = ["traffic.density=1.5", "observation.order=shuffled", "actions.target_speeds_mps=[0, 5, 10]"]
+    let overrides = ["traffic.density=1.5", "observation.order=sorted", "actions.target_speeds_mps=[0, 5, 10]"]
         .map(|o| o.parse().unwrap());
     let s = cosim::scenario::Scenario::load(&path, &overrides).unwrap().scenario;
     assert_eq!(s.traffic.density, 1.5);
-    assert_eq!(s.observation.order, Order::Shuffled);
+    assert_eq!(s.observation.order, Order::Sorted);
     assert_eq!(s.actions.target_speeds_mps, [0.0, 5.0, 10.0]);
 }
 
@@ -69,7 +70,7 @@ fn unknown_key_is_refused_with_the_accepted_keys() {
 fn wrong_type_is_refused() {
     let (_dir, path) = variant("intersection", |t| t.replace("vehicles = 15", "vehicles = \"many\""));
     let err = load_error(&path, &[]);
-    assert_mentions(&err, &["intersection.toml", "line 43", "vehicles", "expected usize"]);
+    assert_mentions(&err, &["intersection.toml", "line 44", "vehicles", "expected usize"]);
 }
 
 #[test]
