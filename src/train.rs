@@ -67,6 +67,23 @@ enum Envs {
     Pool(Pool<JunctionEnv>),
 }
 
+/// What an environment of a pool is playing: its episode, the episode's seed and SUMO seed,
+/// when it started and the current observation.
+struct Slot {
+    episode: u64,
+    seed: u64,
+    sumo_seed: u64,
+    clock: Instant,
+    obs: Observation,
+}
+
+/// How a reset went: started, or an episode that ended before its first decision, with its
+/// summary.
+enum Reset {
+    Started(Observation, ResetInfo),
+    Unstarted(EpisodeSummary),
+}
+
 /// Work for one environment of a pool.
 type EnvJob<R> = Box<dyn FnOnce(&mut JunctionEnv) -> Result<R, EnvError> + Send>;
 
@@ -214,11 +231,18 @@ impl Trainer {
         bar.set_position(self.records.len() as u64);
         let started = Instant::now();
         let steps_before = self.learner.env_steps();
-        match &self.learner {
-            Learner::Dqn(_) => self.run_dqn(&bar, started, steps_before)?,
-            Learner::OnPolicy(_) => self.run_on_policy(&bar, started, steps_before)?,
-        }
+        let trained = match &self.learner {
+            Learner::Dqn(_) => self.run_dqn(&bar, started, steps_before),
+            Learner::OnPolicy(_) => self.run_on_policy(&bar, started, steps_before),
+        };
         bar.finish_and_clear();
+        if let Err(e) = trained {
+            // Whatever stopped the run, every finished episode is written first.
+            if let Err(flush) = self.checkpoint() {
+                tracing::error!("writing the finished episodes after the error failed too: {flush:#}");
+            }
+            return Err(e);
+        }
         if crate::interrupt::requested() {
             tracing::warn!("interrupted: {} episodes finished are kept; `cosim train --resume {}` continues", self.records.len(), self.out.display());
         }
@@ -262,14 +286,21 @@ impl Trainer {
     /// Starts episode `episodes[i]` in environment `i` where one is given, all at once, and
     /// has each prefetch its next one (environment `i` of `n` plays episodes `i`, `i + n`, …);
     /// the other environments keep running.
-    fn reset_some(&mut self, episodes: &[Option<u64>]) -> Vec<Option<anyhow::Result<(Observation, ResetInfo)>>> {
+    fn reset_some(&mut self, episodes: &[Option<u64>]) -> Vec<Option<anyhow::Result<Reset>>> {
         let (run_seed, n) = (self.config.run.seed, episodes.len() as u64);
         let jobs = episodes
             .iter()
             .map(|episode| {
                 episode.map(|episode| {
                     Box::new(move |env: &mut JunctionEnv| {
-                        let reset = env.reset(train_seed(run_seed, episode));
+                        let reset = match env.reset(train_seed(run_seed, episode)) {
+                            Ok((obs, info)) => Ok(Reset::Started(obs, info)),
+                            Err(e) if e.ends_before_start() => {
+                                tracing::warn!("training episode {episode} ended before its start: {e}");
+                                Ok(Reset::Unstarted(env.summary().cloned().unwrap_or_default()))
+                            }
+                            Err(e) => Err(e),
+                        };
                         env.prefetch(train_seed(run_seed, episode + n));
                         reset
                     }) as EnvJob<_>
@@ -279,19 +310,40 @@ impl Trainer {
         on_each(self.pool(), jobs)
     }
 
+    /// Starts episode `starts[i]` in environment `i` where one is given. An episode that ends
+    /// before its start (no_start, or a simulation lost while resetting) is recorded and that
+    /// environment's next one (`+ n`) started instead, until each has started or the run has
+    /// all its episodes.
+    fn start_episodes(&mut self, slots: &mut [Option<Slot>], mut starts: Vec<Option<u64>>, progress: (&ProgressBar, Instant, u64)) -> anyhow::Result<()> {
+        let n = slots.len() as u64;
+        while starts.iter().any(Option::is_some) && (self.records.len() as u64) < self.config.run.episodes {
+            let resets = self.reset_some(&starts);
+            for (i, reset) in resets.into_iter().enumerate() {
+                let (Some(reset), Some(episode)) = (reset, starts[i].take()) else { continue };
+                let seed = train_seed(self.config.run.seed, episode);
+                match reset.with_context(|| format!("training episode {episode}"))? {
+                    Reset::Started(obs, info) => slots[i] = Some(Slot { episode, seed, sumo_seed: info.sumo_seed, clock: Instant::now(), obs }),
+                    Reset::Unstarted(summary) => {
+                        if (self.records.len() as u64) < self.config.run.episodes {
+                            self.finish_episode(&summary, seed, crate::env::sumo_seed(seed), Instant::now())?;
+                            self.report(progress.0, progress.1, progress.2);
+                        }
+                        starts[i] = Some(episode + n);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     fn run_on_policy(&mut self, bar: &ProgressBar, started: Instant, steps_before: u64) -> anyhow::Result<()> {
         let n = self.pool().len();
         let first = self.records.len() as u64;
-        // Per environment: its episode, seed, SUMO seed, start and current observation.
-        let mut running: Vec<(u64, u64, u64, Instant, Observation)> = Vec::with_capacity(n);
-        let episodes: Vec<u64> = (first..first + n as u64).collect();
-        let resets = self.reset_some(&episodes.iter().copied().map(Some).collect::<Vec<_>>());
-        for (episode, reset) in episodes.into_iter().zip(resets) {
-            let (obs, info) = reset.expect("a reset for every environment").with_context(|| format!("training episode {episode}"))?;
-            running.push((episode, train_seed(self.config.run.seed, episode), info.sumo_seed, Instant::now(), obs));
-        }
+        let mut slots: Vec<Option<Slot>> = (0..n).map(|_| None).collect();
+        self.start_episodes(&mut slots, (first..first + n as u64).map(Some).collect(), (bar, started, steps_before))?;
         while (self.records.len() as u64) < self.config.run.episodes && !crate::interrupt::requested() {
-            let batch = Tensor::stack(&running.iter().map(|r| tensor(&r.4)).collect::<Vec<_>>(), 0);
+            let running: Vec<&Slot> = slots.iter().map(|s| s.as_ref().expect("every environment has started an episode")).collect();
+            let batch = Tensor::stack(&running.iter().map(|r| tensor(&r.obs)).collect::<Vec<_>>(), 0);
             let Learner::OnPolicy(learner) = &mut self.learner else { unreachable!("an on-policy run") };
             let actions = learner.act(&batch, true);
             let jobs = actions
@@ -315,29 +367,25 @@ impl Trainer {
             for i in 0..n {
                 let done = steps[i].terminated || steps[i].truncated;
                 finals.push(done.then(|| tensor(&steps[i].obs)));
+                let slot = slots[i].as_mut().expect("running");
                 if done {
-                    let (_, seed, sumo_seed, clock, _) = running[i];
+                    let (seed, sumo_seed, clock) = (slot.seed, slot.sumo_seed, slot.clock);
+                    starts[i] = Some(slot.episode + n as u64);
                     // Several environments may end episodes in the same step: keep only as
                     // many as the run asks for.
                     if (self.records.len() as u64) < self.config.run.episodes {
                         self.finish_episode(&summaries[i], seed, sumo_seed, clock)?;
                         self.report(bar, started, steps_before);
                     }
-                    let episode = running[i].0 + n as u64;
-                    (running[i].0, running[i].1) = (episode, train_seed(self.config.run.seed, episode));
-                    starts[i] = Some(episode);
                 } else {
-                    running[i].4 = steps[i].obs.clone();
+                    slot.obs = steps[i].obs.clone();
                 }
             }
-            if starts.iter().any(Option::is_some) {
-                for (i, reset) in self.reset_some(&starts).into_iter().enumerate() {
-                    let Some(reset) = reset else { continue };
-                    let (obs, info) = reset.with_context(|| format!("training episode {}", running[i].0))?;
-                    (running[i].2, running[i].3, running[i].4) = (info.sumo_seed, Instant::now(), obs);
-                }
+            self.start_episodes(&mut slots, starts, (bar, started, steps_before))?;
+            if (self.records.len() as u64) >= self.config.run.episodes {
+                break;
             }
-            let next: Vec<Tensor> = running.iter().map(|r| tensor(&r.4)).collect();
+            let next: Vec<Tensor> = slots.iter().map(|s| tensor(&s.as_ref().expect("running").obs)).collect();
             let rewards: Vec<f64> = steps.iter().map(|s| s.reward).collect();
             let terminated: Vec<bool> = steps.iter().map(|s| self.config.agent.terminal(s)).collect();
             let truncated: Vec<bool> = steps.iter().map(|s| s.truncated).collect();
@@ -390,7 +438,7 @@ impl Trainer {
     }
 
     fn rate(&self, outcome: Outcome) -> f64 {
-        let valid: Vec<_> = self.rolling.iter().filter(|o| **o != Outcome::SimError).collect();
+        let valid: Vec<_> = self.rolling.iter().filter(|o| o.counts_in_rates()).collect();
         let hits = valid.iter().filter(|o| match outcome {
             Outcome::Frozen => matches!(o, Outcome::Frozen | Outcome::Blocked),
             other => ***o == other,

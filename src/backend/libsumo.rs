@@ -264,6 +264,9 @@ fn apply(py: Python<'_>, vehicle: &Bound<'_, PyAny>, control: &Control) -> PyRes
         Control::ChangeLane { id, lane, duration } => {
             vehicle.call_method1("changeLane", (id, *lane, *duration))?;
         }
+        Control::Remove { id } => {
+            vehicle.call_method1("remove", (id, crate::traci::constants::REMOVE_VAPORIZED))?;
+        }
     }
     Ok(())
 }

@@ -85,6 +85,8 @@ pub enum Control {
     SetLaneChangeMode { id: String, mode: i32 },
     /// Changes to lane `lane` of the current edge and stays there for `duration` seconds.
     ChangeLane { id: String, lane: i8, duration: f64 },
+    /// Takes a vehicle out of the simulation (SUMO's reason: vaporized).
+    Remove { id: String },
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error, Serialize, Deserialize)]

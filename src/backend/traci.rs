@@ -158,6 +158,9 @@ impl Backend for TraciBackend {
                 Control::ChangeLane { id, lane, duration } => {
                     self.pending.set(vehicle::change_lane(id, *lane, *duration));
                 }
+                Control::Remove { id } => {
+                    self.pending.set(vehicle::remove(id, crate::traci::constants::REMOVE_VAPORIZED as i8));
+                }
             }
         }
         Ok(())

@@ -165,40 +165,45 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut records: Vec<EpisodeRecord> = Vec::new();
     let mut global_step = 0;
     crate::manifest::write(&args.out)?;
-    'trials: for trial in 0..args.trials {
-        for episode in 0..args.episodes {
-            if crate::interrupt::requested() {
-                tracing::warn!("interrupted: the {} finished episodes are written", records.len());
-                break 'trials;
+    let played = (|| -> anyhow::Result<()> {
+        'trials: for trial in 0..args.trials {
+            for episode in 0..args.episodes {
+                if crate::interrupt::requested() {
+                    tracing::warn!("interrupted: the {} finished episodes are written", records.len());
+                    break 'trials;
+                }
+                let seed = test_seed(args.seed, trial, args.episodes, episode);
+                let started = Instant::now();
+                let mut player = Playing {
+                    policy: &mut policy,
+                    actions: &actions,
+                    rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
+                    decisions: &mut global_step,
+                };
+                let next = match (episode + 1 < args.episodes, trial + 1 < args.trials) {
+                    (true, _) => Some(test_seed(args.seed, trial, args.episodes, episode + 1)),
+                    (false, true) => Some(test_seed(args.seed, trial + 1, args.episodes, 0)),
+                    (false, false) => None,
+                };
+                let sumo_seed = env
+                    .play_then(seed, next, &mut player)
+                    .with_context(|| format!("episode {episode} of trial {trial} (seed {seed})"))?;
+                let summary = env.summary().cloned().unwrap_or_default();
+                let wall = started.elapsed().as_secs_f64();
+                records.push(EpisodeRecord::new(&labels, seed, sumo_seed, trial, episode, global_step, wall, &summary));
+                if records.len().is_multiple_of(FLUSH_EVERY) {
+                    write_episodes(&path, &records)?;
+                }
+                bar.inc(1);
             }
-            let seed = test_seed(args.seed, trial, args.episodes, episode);
-            let started = Instant::now();
-            let mut player = Playing {
-                policy: &mut policy,
-                actions: &actions,
-                rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
-                decisions: &mut global_step,
-            };
-            let next = match (episode + 1 < args.episodes, trial + 1 < args.trials) {
-                (true, _) => Some(test_seed(args.seed, trial, args.episodes, episode + 1)),
-                (false, true) => Some(test_seed(args.seed, trial + 1, args.episodes, 0)),
-                (false, false) => None,
-            };
-            let sumo_seed = env
-                .play_then(seed, next, &mut player)
-                .with_context(|| format!("episode {episode} of trial {trial} (seed {seed})"))?;
-            let summary = env.summary().cloned().unwrap_or_default();
-            let wall = started.elapsed().as_secs_f64();
-            records.push(EpisodeRecord::new(&labels, seed, sumo_seed, trial, episode, global_step, wall, &summary));
-            if records.len().is_multiple_of(FLUSH_EVERY) {
-                write_episodes(&path, &records)?;
-            }
-            bar.inc(1);
         }
-    }
-    bar.finish_and_clear();
-    env.close()?;
+        bar.finish_and_clear();
+        Ok(())
+    })();
+    // Whatever stopped the run, every finished episode is written first.
     write_episodes(&path, &records)?;
+    played?;
+    env.close()?;
     print_summary(&args, policy.name(), &name, &records);
     println!("episodes written to {}", path.display());
     Ok(())
@@ -230,5 +235,6 @@ fn print_summary(args: &Args, policy: &str, scenario: &str, records: &[EpisodeRe
     println!("  success   {:>16}", stat(|r| r.success));
     println!("  freezing  {:>16}   (blocked {:.2} of all)", stat(|r| r.freezing), all.blocked);
     println!("  reward    {:>16}", stat(|r| r.mean_reward));
+    println!("  no_start  {:>16}", all.no_starts);
     println!("  sim_error {:>16}", all.sim_errors);
 }

@@ -34,6 +34,9 @@ pub const EGO_SPEED_MODE: i32 = 0b10_0110;
 pub const EGO_LANE_CHANGE_MODE: i32 = 0b01;
 /// How long the ego may wait for its start to be free before reset gives up, seconds.
 pub const MAX_INSERTION_WAIT_S: f64 = 60.0;
+/// Vehicles on the ego's first edge within this distance (lane positions) of its start are
+/// removed as it is inserted, as highway-env clears 20 m around its ego.
+pub const START_CLEARANCE_M: f64 = 20.0;
 
 #[derive(Debug, thiserror::Error)]
 pub enum EnvError {
@@ -45,9 +48,30 @@ pub enum EnvError {
     NotRunning,
     #[error(
         "the ego could not be inserted at {pos:.1} m on {edge:?} within {MAX_INSERTION_WAIT_S} s of \
-         simulated time (its start stayed occupied); lower traffic.density or move ego.start_distance_m"
+         simulated time (its start stayed occupied after the vehicles near it were removed)"
     )]
     EgoNotInserted { edge: String, pos: f64 },
+}
+
+impl EnvError {
+    /// Whether a reset that failed so ended its episode before its first decision, as an
+    /// episode of its own (no_start, or sim_error for a lost simulation) that runs record and
+    /// go on from; other errors are mistakes of the caller or the set-up.
+    pub fn ends_before_start(&self) -> bool {
+        match self {
+            EnvError::EgoNotInserted { .. } => true,
+            EnvError::Backend(e) => e.is_lost(),
+            _ => false,
+        }
+    }
+
+    fn unstarted_outcome(&self) -> Option<Outcome> {
+        match self {
+            EnvError::EgoNotInserted { .. } => Some(Outcome::NoStart),
+            EnvError::Backend(e) if e.is_lost() => Some(Outcome::SimError),
+            _ => None,
+        }
+    }
 }
 
 /// Whatever plays whole episodes ([`JunctionEnv::play`]): a fixed policy, or a learner.
@@ -128,6 +152,8 @@ pub struct JunctionEnv {
     sumo_drives: bool,
     /// A second simulation where the next episode's start is prepared meanwhile.
     standby: Option<Standby>,
+    /// The summary of an episode whose reset failed before its first decision.
+    unstarted: Option<EpisodeSummary>,
 }
 
 /// The SUMO seed of an episode, from the run's seed: portable (ChaCha8), so the same seed
@@ -139,7 +165,7 @@ pub fn sumo_seed(seed: u64) -> u64 {
 
 impl JunctionEnv {
     pub fn new(scenario: LoadedScenario, backend: Box<dyn Backend>) -> JunctionEnv {
-        JunctionEnv { scenario, backend, rng: ChaCha8Rng::seed_from_u64(0), episode: None, sumo_drives: false, standby: None }
+        JunctionEnv { scenario, backend, rng: ChaCha8Rng::seed_from_u64(0), episode: None, sumo_drives: false, standby: None, unstarted: None }
     }
 
     /// Adds a standby simulation: [`JunctionEnv::prefetch`] then prepares the next episode's
@@ -179,8 +205,19 @@ impl JunctionEnv {
 
     /// Starts an episode: the traffic of `seed`, the ego at its start, the first observation.
     /// With a standby simulation, the start prepared there is taken when it is this seed's.
+    /// A reset that fails so that the episode ends before it starts
+    /// ([`EnvError::ends_before_start`]) leaves that episode's summary in [`Self::summary`].
     pub fn reset(&mut self, seed: u64) -> Result<(Observation, ResetInfo), EnvError> {
+        let reset = self.start(seed);
+        if let Err(e) = &reset {
+            self.unstarted = e.unstarted_outcome().map(|outcome| EpisodeSummary { outcome: Some(outcome), ..EpisodeSummary::default() });
+        }
+        reset
+    }
+
+    fn start(&mut self, seed: u64) -> Result<(Observation, ResetInfo), EnvError> {
         self.episode = None;
+        self.unstarted = None;
         self.rng = ChaCha8Rng::seed_from_u64(seed);
         let sumo_seed = sumo_seed(seed);
         let prepared = match self.standby.as_mut() {
@@ -333,8 +370,8 @@ impl JunctionEnv {
         }
         let (mut obs, info) = match reset {
             Ok(reset) => reset,
-            Err(EnvError::Backend(e)) if e.is_lost() => {
-                tracing::warn!("simulation lost while resetting episode {seed}: {e}");
+            Err(e) if e.ends_before_start() => {
+                tracing::warn!("episode {seed} ended before its start: {e}");
                 return Ok(sumo_seed(seed));
             }
             Err(e) => return Err(e),
@@ -355,9 +392,10 @@ impl JunctionEnv {
         Ok(self.backend.vehicles()?)
     }
 
-    /// The summary of the current (or just ended) episode.
+    /// The summary of the current (or just ended) episode, also of one that ended before it
+    /// started.
     pub fn summary(&self) -> Option<&EpisodeSummary> {
-        self.episode.as_ref().map(|e| &e.summary)
+        self.episode.as_ref().map(|e| &e.summary).or(self.unstarted.as_ref())
     }
 
     /// The ego's state after the last decision.
@@ -438,14 +476,22 @@ pub(crate) fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario
     backend.load(&episode_args(scenario, sumo_seed(seed))?)?;
     let step = s.sumo.step_length_s;
     let mut now = backend.step(s.traffic.warmup_s)?.time;
-    backend.apply(&[Control::AddVehicle {
+    let start_edge = s.ego.route[0].as_str();
+    let mut controls: Vec<Control> = backend
+        .vehicles()?
+        .into_iter()
+        .filter(|v| edge_of(&v.lane) == start_edge && (v.lane_position - scenario.start_lane_pos_m).abs() < START_CLEARANCE_M)
+        .map(|v| Control::Remove { id: v.id })
+        .collect();
+    controls.push(Control::AddVehicle {
         id: EGO.into(),
         route: s.ego.route.clone(),
         vtype: s.ego.vtype.clone(),
         depart_lane: "first".into(),
         depart_pos: scenario.start_lane_pos_m,
         depart_speed: s.ego.start_speed_mps,
-    }])?;
+    });
+    backend.apply(&controls)?;
     let deadline = now + MAX_INSERTION_WAIT_S;
     let departure_s = loop {
         let report = backend.step(now + step)?;

@@ -16,6 +16,9 @@ pub enum Outcome {
     /// left, or on a junction before its last edge (truncated; counted as frozen in the
     /// study's freezing rate).
     Blocked,
+    /// The ego could not be inserted: its start stayed occupied even after the vehicles near
+    /// it were cleared. Recorded, excluded from rates; the run goes on.
+    NoStart,
     /// SUMO died or the connection broke: recorded, excluded from rates.
     SimError,
 }
@@ -27,9 +30,17 @@ impl Outcome {
             Outcome::Success => "success",
             Outcome::Frozen => "frozen",
             Outcome::Blocked => "blocked",
+            Outcome::NoStart => "no_start",
             Outcome::SimError => "sim_error",
         }
     }
 
-    pub const ALL: [Outcome; 5] = [Outcome::Collision, Outcome::Success, Outcome::Frozen, Outcome::Blocked, Outcome::SimError];
+    /// Whether an episode of this outcome counts in the rates (a policy played it): not when
+    /// it could not start or its simulation was lost.
+    pub fn counts_in_rates(self) -> bool {
+        !matches!(self, Outcome::NoStart | Outcome::SimError)
+    }
+
+    pub const ALL: [Outcome; 6] =
+        [Outcome::Collision, Outcome::Success, Outcome::Frozen, Outcome::Blocked, Outcome::NoStart, Outcome::SimError];
 }

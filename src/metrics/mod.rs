@@ -147,12 +147,13 @@ pub fn write_episodes(path: &Path, records: &[EpisodeRecord]) -> Result<(), Metr
     Ok(())
 }
 
-/// Outcome rates of a set of episodes, sim_error excluded from the denominator.
+/// Outcome rates of a set of episodes, no_start and sim_error excluded from the denominator.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Rates {
     pub episodes: usize,
+    pub no_starts: usize,
     pub sim_errors: usize,
-    /// Percent of the episodes that are not sim_error.
+    /// Percent of the episodes that count in rates (not no_start, not sim_error).
     pub collision: f64,
     pub success: f64,
     /// Frozen including blocked: the study's freezing rate.
@@ -163,12 +164,13 @@ pub struct Rates {
 
 impl Rates {
     pub fn of(records: &[EpisodeRecord]) -> Rates {
-        let valid: Vec<_> = records.iter().filter(|r| r.outcome != Outcome::SimError).collect();
+        let valid: Vec<_> = records.iter().filter(|r| r.outcome.counts_in_rates()).collect();
         let n = valid.len().max(1) as f64;
         let pct = |f: &dyn Fn(Outcome) -> bool| 100.0 * valid.iter().filter(|r| f(r.outcome)).count() as f64 / n;
         Rates {
             episodes: records.len(),
-            sim_errors: records.len() - valid.len(),
+            no_starts: records.iter().filter(|r| r.outcome == Outcome::NoStart).count(),
+            sim_errors: records.iter().filter(|r| r.outcome == Outcome::SimError).count(),
             collision: pct(&|o| o == Outcome::Collision),
             success: pct(&|o| o == Outcome::Success),
             freezing: pct(&|o| matches!(o, Outcome::Frozen | Outcome::Blocked)),

@@ -111,7 +111,7 @@ fn training_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, scenario: &
         ("freezing rate (%)", Box::new(pct(|o| matches!(o, Outcome::Frozen | Outcome::Blocked)))),
         ("total reward", Box::new(|r: &EpisodeRecord| r.reward)),
     ];
-    let valid: Vec<&EpisodeRecord> = records.iter().copied().filter(|r| r.outcome != Outcome::SimError).collect();
+    let valid: Vec<&EpisodeRecord> = records.iter().copied().filter(|r| r.outcome.counts_in_rates()).collect();
     for (area, (label, f)) in root.split_evenly((2, 2)).into_iter().zip(panels) {
         let cs = curves(&valid, f.as_ref());
         let episodes = cs.iter().map(|c| c.mean.len()).max().unwrap_or(1).max(2);

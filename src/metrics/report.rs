@@ -26,6 +26,7 @@ pub struct SummaryRow {
     pub success: (f64, f64),
     pub freezing: (f64, f64),
     pub blocked_count: usize,
+    pub no_start_count: usize,
     pub sim_error_count: usize,
     pub reward: (f64, f64),
     pub min_ttc_median_s: f64,
@@ -67,7 +68,8 @@ pub fn load_test_episodes(tables: &[PathBuf]) -> Result<Vec<EpisodeRecord>, Metr
     records_of(&frame)
 }
 
-/// A trial's rates (percent of its episodes that are not sim_error) and mean reward.
+/// A trial's rates (percent of its episodes that count in rates: not no_start, not
+/// sim_error) and mean reward.
 struct Trial {
     run: String,
     collision: f64,
@@ -84,7 +86,7 @@ fn trials(records: &[&EpisodeRecord]) -> Vec<Trial> {
     groups
         .into_iter()
         .filter_map(|((run, _), episodes)| {
-            let valid: Vec<_> = episodes.into_iter().filter(|r| r.outcome != Outcome::SimError).collect();
+            let valid: Vec<_> = episodes.into_iter().filter(|r| r.outcome.counts_in_rates()).collect();
             if valid.is_empty() {
                 return None;
             }
@@ -139,6 +141,7 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
                 success: stat(|t| t.success),
                 freezing: stat(|t| t.freezing),
                 blocked_count: episodes.iter().filter(|r| r.outcome == Outcome::Blocked).count(),
+                no_start_count: episodes.iter().filter(|r| r.outcome == Outcome::NoStart).count(),
                 sim_error_count: episodes.iter().filter(|r| r.outcome == Outcome::SimError).count(),
                 reward: stat(|t| t.reward),
                 min_ttc_median_s: median(episodes.iter().filter_map(|r| r.min_ttc_s)),
@@ -149,7 +152,7 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
         .collect()
 }
 
-/// The summary as a table with DESIGN.md §5.1's columns.
+/// The summary as a table with DESIGN.md §5.1's columns, then `no_start_count`.
 pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
     let f = |g: fn(&SummaryRow) -> f64| rows.iter().map(g).collect::<Vec<_>>();
     let n = |g: fn(&SummaryRow) -> usize| rows.iter().map(|r| g(r) as u64).collect::<Vec<_>>();
@@ -176,13 +179,14 @@ pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
         "collision_vs_dqn_ci_low" => vs(|w| w.ci_low),
         "collision_vs_dqn_ci_high" => vs(|w| w.ci_high),
         "collision_vs_dqn_p" => vs(|w| w.p),
+        "no_start_count" => n(|r| r.no_start_count),
     )
 }
 
 /// The summary as Markdown in the study's table shape: per scenario, one line per metric,
 /// one column per algorithm, "mean (std)" in percent; then the comparisons with DQN.
 pub fn summary_markdown(rows: &[SummaryRow]) -> String {
-    let mut out = String::from("# Test results\n\nRates in % of the test episodes that are not sim_error, as mean (std) over trials.\n");
+    let mut out = String::from("# Test results\n\nRates in % of the test episodes that started and whose simulation was not lost (not no_start, not sim_error), as mean (std) over trials.\n");
     let scenarios: std::collections::BTreeSet<&str> = rows.iter().map(|r| r.scenario.as_str()).collect();
     let cell = |(m, s): (f64, f64)| format!("{m:.2} ({s:.2})");
     for scenario in scenarios {
@@ -194,7 +198,7 @@ pub fn summary_markdown(rows: &[SummaryRow]) -> String {
         out += &line("success", &|r| cell(r.success));
         out += &line("freezing", &|r| cell(r.freezing));
         out += &line("reward", &|r| format!("{:.3} ({:.3})", r.reward.0, r.reward.1));
-        out += &line("blocked / sim_error", &|r| format!("{} / {}", r.blocked_count, r.sim_error_count));
+        out += &line("blocked / no_start / sim_error", &|r| format!("{} / {} / {}", r.blocked_count, r.no_start_count, r.sim_error_count));
         out += &line("runs / trials / episodes", &|r| format!("{} / {} / {}", r.n_runs, r.n_trials, r.n_episodes));
         let seconds = |v: f64| if v.is_finite() { format!("{v:.2}") } else { "–".into() };
         out += &line("median min TTC / PET (s)", &|r| format!("{} / {}", seconds(r.min_ttc_median_s), seconds(r.min_pet_median_s)));

@@ -31,7 +31,7 @@ print(",".join(t.column_names))
 print(t.num_rows)
 print(sorted(set(t.column("trial").to_pylist())))
 print(set(t.column("phase").to_pylist()), set(t.column("algo").to_pylist()))
-print(all(o in ("collision", "success", "frozen", "blocked", "sim_error") for o in t.column("outcome").to_pylist()))
+print(all(o in ("collision", "success", "frozen", "blocked", "no_start", "sim_error") for o in t.column("outcome").to_pylist()))
 print(t.schema.field("reward").type, t.schema.field("steps").type, t.schema.field("seed").type)
 print(len(set(t.column("seed").to_pylist())))
 "#;
@@ -50,4 +50,52 @@ print(len(set(t.column("seed").to_pylist())))
     assert_eq!(lines[4], "True");
     assert_eq!(lines[5], "double uint32 uint64");
     assert_eq!(lines[6], "12", "every test episode has its own seed");
+}
+
+/// A route file whose 60 m long `blocker` stands still from the start of the run with its
+/// front 25 m ahead of the ego's start (beyond the 20 m cleared around it), so that its body
+/// covers the start for good.
+fn blocked_start(dir: &std::path::Path) -> String {
+    let scenario = crate::support::load("intersection");
+    let front = scenario.start_lane_pos_m + 25.0;
+    let routes = dir.join("blocker.rou.xml");
+    std::fs::write(
+        &routes,
+        format!(
+            r#"<routes>
+    <vType id="long_t" length="60" sigma="0"/>
+    <vehicle id="blocker" type="long_t" depart="0" departPos="{front}" departSpeed="0">
+        <route edges="south_in west_out"/>
+        <stop lane="south_in_0" endPos="{front}" duration="100000"/>
+    </vehicle>
+</routes>"#
+        ),
+    )
+    .unwrap();
+    format!("sumo.routes=[\"{}\"]", routes.display())
+}
+
+#[test]
+fn a_start_that_stays_occupied_is_a_no_start_episode_and_the_run_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let set_routes = blocked_start(dir.path());
+    // The environment: the reset fails with a clear error, and the episode's outcome is no_start.
+    let mut env = crate::env::make_env("intersection", &[&set_routes], cosim::backend::BackendKind::Traci);
+    let err = env.reset(1).unwrap_err();
+    assert!(err.ends_before_start(), "{err}");
+    assert!(err.to_string().contains("could not be inserted"), "{err}");
+    assert_eq!(env.summary().and_then(|s| s.outcome), Some(cosim::env::outcome::Outcome::NoStart));
+    // A run records such episodes, excludes them from the rates and finishes.
+    let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .args(["eval", "--policy", "idle", "--episodes", "2", "--seed", "5", "--set", &set_routes, "--scenario"])
+        .arg(root().join("scenarios/intersection.toml"))
+        .arg("--out")
+        .arg(dir.path().join("eval"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.lines().any(|l| l.trim_start().starts_with("no_start") && l.trim_end().ends_with('2')), "{stdout}");
+    let records = cosim::metrics::read_episodes(&dir.path().join("eval/episodes.parquet")).unwrap();
+    assert_eq!(records.iter().map(|r| r.outcome.as_str()).collect::<Vec<_>>(), ["no_start", "no_start"]);
 }

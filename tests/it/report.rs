@@ -125,7 +125,7 @@ fn report_writes_its_tables_from_run_folders() {
         text.lines().next().unwrap(),
         "scenario,algo,n_runs,n_trials,n_episodes,collision_mean,collision_std,success_mean,success_std,freezing_mean,\
 freezing_std,blocked_count,sim_error_count,reward_mean,reward_std,min_ttc_median_s,min_pet_median_s,collision_vs_dqn_diff,\
-collision_vs_dqn_ci_low,collision_vs_dqn_ci_high,collision_vs_dqn_p"
+collision_vs_dqn_ci_low,collision_vs_dqn_ci_high,collision_vs_dqn_p,no_start_count"
     );
     assert_eq!(text.lines().nth(1), Some("2"));
     // The pictures: PNG and SVG, at their sizes.
