@@ -1,6 +1,7 @@
 //! The environment ↔ learner loop: episodes of `JunctionEnv` (one, or several for A2C and
 //! PPO) fed to a [`Learner`], every episode recorded, checkpoints written as the run goes
-//! (`last`, `best` by rolling success rate, and every K episodes), resumable from its folder.
+//! (`last`, `best` by the rolling mean total reward, and every K episodes), resumable from
+//! its folder.
 //!
 //! A run folder: `scenario.toml` (the resolved scenario, absolute paths), `config.toml`
 //! (the run and agent settings), `manifest.toml` (versions, git revision, command line),
@@ -47,8 +48,10 @@ pub struct TrainConfig {
     pub agent: AgentConfig,
 }
 
-/// The window of the rolling rates (and of `best`).
+/// The window of the rolling rates shown while training.
 pub const ROLLING: usize = 100;
+/// The window of the rolling mean total reward that chooses `best` (rl-agents' rule).
+pub const BEST_WINDOW: usize = 50;
 
 /// The seed of training episode `episode`: counts up from the run seed, disjoint from the
 /// test seeds (`cli::eval::test_seed`, from 2^40 up) for run seeds below 2^20.
@@ -118,7 +121,11 @@ pub struct Trainer {
     envs: Envs,
     records: Vec<EpisodeRecord>,
     rolling: VecDeque<Outcome>,
-    best_success: f64,
+    /// The total rewards of the last [`BEST_WINDOW`] episodes that count in rates.
+    rewards: VecDeque<f64>,
+    best_reward: f64,
+    /// Episodes the first environment has finished (A2C's budget, as the study counted it).
+    first_env_episodes: u64,
     labels: RunLabels,
     started_unix: f64,
 }
@@ -160,6 +167,12 @@ impl Trainer {
             trainer.records.clear();
         }
         trainer.rolling = trainer.records.iter().rev().take(ROLLING).rev().map(|r| r.outcome).collect();
+        let counted: Vec<f64> = trainer.records.iter().filter(|r| r.outcome.counts_in_rates()).map(|r| r.reward).collect();
+        trainer.rewards = counted[counted.len().saturating_sub(BEST_WINDOW)..].iter().copied().collect();
+        // Environment i of n plays the episodes i, i + n, ... counted from the run's first seed.
+        let n = trainer.config.agent.envs(trainer.config.run.algo) as u64;
+        let first_seed = train_seed(trainer.config.run.seed, 0);
+        trainer.first_env_episodes = trainer.records.iter().filter(|r| r.seed.wrapping_sub(first_seed) % n == 0).count() as u64;
         Ok(trainer)
     }
 
@@ -168,9 +181,9 @@ impl Trainer {
         let config_hash = format!("{:016x}", text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)));
         let n = config.agent.envs(config.run.algo);
         // One environment (DQN) prefetches its next episode on a standby simulation.
-        let envs = match n {
-            1 => Envs::One(Box::new(JunctionEnv::prefetching(scenario.clone(), config.run.backend, program)?)),
-            _ => Envs::Pool(JunctionEnv::pool(&scenario, config.run.backend, n, program)?),
+        let envs = match config.run.algo {
+            Algo::A2c | Algo::Ppo => Envs::Pool(JunctionEnv::pool(&scenario, config.run.backend, n, program)?),
+            _ => Envs::One(Box::new(JunctionEnv::prefetching(scenario.clone(), config.run.backend, program)?)),
         };
         let o = &scenario.scenario.observation;
         let shape = [o.vehicles as i64, o.features.len() as i64];
@@ -197,7 +210,9 @@ impl Trainer {
             envs,
             records,
             rolling: VecDeque::new(),
-            best_success: -1.0,
+            rewards: VecDeque::new(),
+            best_reward: f64::NEG_INFINITY,
+            first_env_episodes: 0,
             labels,
             started_unix: std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64()),
         })
@@ -247,6 +262,12 @@ impl Trainer {
             tracing::warn!("interrupted: {} episodes finished are kept; `cosim train --resume {}` continues", self.records.len(), self.out.display());
         }
         self.checkpoint()?;
+        if !self.checkpoint_path("best").is_file() {
+            // Too short a run for a full window of a network that learned: the last is all
+            // there is, and later steps (cosim run, sweeps) test `best`.
+            tracing::warn!("no checkpoint qualified as best (a full {BEST_WINDOW}-episode window after learning began): best is the last");
+            self.save("best")?;
+        }
         match &mut self.envs {
             Envs::One(env) => env.close()?,
             Envs::Pool(pool) => {
@@ -316,7 +337,7 @@ impl Trainer {
     /// all its episodes.
     fn start_episodes(&mut self, slots: &mut [Option<Slot>], mut starts: Vec<Option<u64>>, progress: (&ProgressBar, Instant, u64)) -> anyhow::Result<()> {
         let n = slots.len() as u64;
-        while starts.iter().any(Option::is_some) && (self.records.len() as u64) < self.config.run.episodes {
+        while starts.iter().any(Option::is_some) && self.budget_left() {
             let resets = self.reset_some(&starts);
             for (i, reset) in resets.into_iter().enumerate() {
                 let (Some(reset), Some(episode)) = (reset, starts[i].take()) else { continue };
@@ -324,8 +345,9 @@ impl Trainer {
                 match reset.with_context(|| format!("training episode {episode}"))? {
                     Reset::Started(obs, info) => slots[i] = Some(Slot { episode, seed, sumo_seed: info.sumo_seed, clock: Instant::now(), obs }),
                     Reset::Unstarted(summary) => {
-                        if (self.records.len() as u64) < self.config.run.episodes {
+                        if self.budget_left() {
                             self.finish_episode(&summary, seed, crate::env::sumo_seed(seed), Instant::now())?;
+                            self.first_env_episodes += u64::from(i == 0);
                             self.report(progress.0, progress.1, progress.2);
                         }
                         starts[i] = Some(episode + n);
@@ -341,7 +363,7 @@ impl Trainer {
         let first = self.records.len() as u64;
         let mut slots: Vec<Option<Slot>> = (0..n).map(|_| None).collect();
         self.start_episodes(&mut slots, (first..first + n as u64).map(Some).collect(), (bar, started, steps_before))?;
-        while (self.records.len() as u64) < self.config.run.episodes && !crate::interrupt::requested() {
+        while self.budget_left() && !crate::interrupt::requested() {
             let running: Vec<&Slot> = slots.iter().map(|s| s.as_ref().expect("every environment has started an episode")).collect();
             let batch = Tensor::stack(&running.iter().map(|r| tensor(&r.obs)).collect::<Vec<_>>(), 0);
             let Learner::OnPolicy(learner) = &mut self.learner else { unreachable!("an on-policy run") };
@@ -373,8 +395,9 @@ impl Trainer {
                     starts[i] = Some(slot.episode + n as u64);
                     // Several environments may end episodes in the same step: keep only as
                     // many as the run asks for.
-                    if (self.records.len() as u64) < self.config.run.episodes {
+                    if self.budget_left() {
                         self.finish_episode(&summaries[i], seed, sumo_seed, clock)?;
+                        self.first_env_episodes += u64::from(i == 0);
                         self.report(bar, started, steps_before);
                     }
                 } else {
@@ -382,7 +405,7 @@ impl Trainer {
                 }
             }
             self.start_episodes(&mut slots, starts, (bar, started, steps_before))?;
-            if (self.records.len() as u64) >= self.config.run.episodes {
+            if !self.budget_left() {
                 break;
             }
             let next: Vec<Tensor> = slots.iter().map(|s| tensor(&s.as_ref().expect("running").obs)).collect();
@@ -409,10 +432,19 @@ impl Trainer {
             self.rolling.pop_front();
         }
         let done = self.records.len() as u64;
-        let success = self.rate(Outcome::Success);
-        if self.rolling.len() >= ROLLING.min((self.config.run.episodes as usize / 2).max(1)) && success > self.best_success {
-            self.best_success = success;
-            self.save("best")?;
+        if outcome.counts_in_rates() {
+            self.rewards.push_back(summary.reward);
+            if self.rewards.len() > BEST_WINDOW {
+                self.rewards.pop_front();
+            }
+            // `best`: the highest rolling mean total reward over a full window, of a network
+            // that has learned (never the untrained one).
+            let mean = self.rewards.iter().sum::<f64>() / self.rewards.len() as f64;
+            let full = self.rewards.len() >= BEST_WINDOW.min((self.config.run.episodes as usize / 2).max(1));
+            if full && self.learner.has_learned() && mean > self.best_reward {
+                self.best_reward = mean;
+                self.save("best")?;
+            }
         }
         if done.is_multiple_of(self.config.run.checkpoint_every.max(1)) {
             self.save(&format!("episode-{done}"))?;
@@ -456,7 +488,22 @@ impl Trainer {
             self.rate(Outcome::Collision),
             self.rate(Outcome::Success)
         ));
-        bar.set_position(self.records.len() as u64);
+        bar.set_position(self.budget_used());
+    }
+
+    /// The episodes counted against the run's budget: the first environment's where the
+    /// learner counts so (A2C, as the study did), else every episode.
+    fn budget_used(&self) -> u64 {
+        let first_env_only = match self.config.run.algo {
+            Algo::A2c => self.config.agent.a2c.budget_first_env,
+            Algo::Ppo => self.config.agent.ppo.budget_first_env,
+            _ => false,
+        };
+        if first_env_only { self.first_env_episodes } else { self.records.len() as u64 }
+    }
+
+    fn budget_left(&self) -> bool {
+        self.budget_used() < self.config.run.episodes
     }
 
     fn save(&self, name: &str) -> anyhow::Result<()> {

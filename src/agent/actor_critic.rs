@@ -37,8 +37,17 @@ pub struct OnPolicyConfig {
     pub gae_lambda: f64,
     /// PPO's clip range; `None` for A2C's plain policy gradient.
     pub clip_range: Option<f64>,
-    /// Decay learning rate and clip range linearly to 0 over training (PPO).
+    /// Decay learning rate and clip range linearly to 0 (PPO) ...
     pub linear_decay: bool,
+    /// ... over this many environment steps: the study's 8·10⁶ for PPO (so over 60 000
+    /// episodes they stay near their initial values); 0 = over the run's planned steps.
+    #[serde(default)]
+    pub decay_horizon_steps: u64,
+    /// The run's episode budget counts the first environment's episodes only, as the study's
+    /// A2C callback did (its 60 000 episodes were ≈ 240 000 over four environments); false
+    /// counts every environment's.
+    #[serde(default)]
+    pub budget_first_env: bool,
     pub entropy_coef: f64,
     pub value_coef: f64,
     pub max_grad_norm: f64,
@@ -61,6 +70,8 @@ impl OnPolicyConfig {
             gae_lambda: 1.0,
             clip_range: None,
             linear_decay: false,
+            decay_horizon_steps: 0,
+            budget_first_env: true,
             entropy_coef: 0.01,
             value_coef: 0.25,
             max_grad_norm: 0.5,
@@ -74,7 +85,7 @@ impl OnPolicyConfig {
 
     pub fn ppo() -> OnPolicyConfig {
         OnPolicyConfig {
-            envs: 4,
+            envs: 1,
             n_steps: 128,
             epochs: 4,
             minibatches: 4,
@@ -83,6 +94,8 @@ impl OnPolicyConfig {
             gae_lambda: 0.95,
             clip_range: Some(0.1),
             linear_decay: true,
+            decay_horizon_steps: 8_000_000,
+            budget_first_env: false,
             entropy_coef: 0.01,
             value_coef: 0.5,
             max_grad_norm: 0.5,
@@ -163,6 +176,12 @@ impl OnPolicy {
 
     fn value_of(&self, obs: &Tensor) -> Vec<f64> {
         tch::no_grad(|| Vec::<f64>::try_from(self.net.forward(obs).1.to_kind(Kind::Double)).expect("values"))
+    }
+
+    /// The policy's action probabilities for one observation `[rows, features]`.
+    pub fn probabilities(&self, obs: &Tensor) -> Vec<f64> {
+        let logits = tch::no_grad(|| self.net.forward(&obs.unsqueeze(0)).0);
+        Vec::<f64>::try_from(logits.softmax(-1, Kind::Double).squeeze_dim(0)).expect("probabilities")
     }
 
     /// Actions for a batch of observations `[envs, rows, features]`: sampled from the policy

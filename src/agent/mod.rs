@@ -105,12 +105,17 @@ pub enum Learner {
 
 impl Learner {
     /// A fresh learner for observations `[rows, features]` and `actions` actions;
-    /// `total_steps` sizes PPO's linear decay.
+    /// `total_steps` (the run's planned steps) sizes PPO's linear decay unless its
+    /// `decay_horizon_steps` is set.
     pub fn new(algo: Algo, config: &AgentConfig, shape: [i64; 2], actions: i64, total_steps: u64, seed: u64) -> Result<Learner, tch::TchError> {
         Ok(match (algo.q_net(), algo) {
             (Some(kind), _) => Learner::Dqn(Box::new(Dqn::new(kind, config.dqn.clone(), shape, actions, seed)?)),
-            (None, Algo::A2c) => Learner::OnPolicy(Box::new(OnPolicy::new(config.a2c.clone(), shape, actions, total_steps, seed)?)),
-            (None, _) => Learner::OnPolicy(Box::new(OnPolicy::new(config.ppo.clone(), shape, actions, total_steps, seed)?)),
+            (None, algo) => {
+                let config = if algo == Algo::A2c { &config.a2c } else { &config.ppo };
+                // The decay runs over the configured horizon (the study's), else over the run.
+                let horizon = if config.decay_horizon_steps > 0 { config.decay_horizon_steps } else { total_steps };
+                Learner::OnPolicy(Box::new(OnPolicy::new(config.clone(), shape, actions, horizon, seed)?))
+            }
         })
     }
 
@@ -119,6 +124,34 @@ impl Learner {
         match self {
             Learner::Dqn(d) => d.act(obs, false),
             Learner::OnPolicy(p) => p.act(&obs.unsqueeze(0), false)[0],
+        }
+    }
+
+    /// An action for one observation `[rows, features]` drawn from the policy with `rng` (A2C
+    /// and PPO, as stable-baselines' `predict` does by default); DQN's is the greedy one.
+    pub fn sample(&mut self, obs: &tch::Tensor, rng: &mut impl rand::Rng) -> i64 {
+        use rand::RngExt;
+        match self {
+            Learner::Dqn(d) => d.act(obs, false),
+            Learner::OnPolicy(p) => {
+                let probabilities = p.probabilities(obs);
+                let mut u: f64 = rng.random();
+                for (action, p) in probabilities.iter().enumerate() {
+                    u -= p;
+                    if u < 0.0 {
+                        return action as i64;
+                    }
+                }
+                probabilities.len() as i64 - 1
+            }
+        }
+    }
+
+    /// Whether the network has been updated at least once (a checkpoint of it is trained).
+    pub fn has_learned(&self) -> bool {
+        match self {
+            Learner::Dqn(d) => d.gradient_steps > 0,
+            Learner::OnPolicy(p) => p.updates > 0,
         }
     }
 

@@ -27,9 +27,13 @@ pub struct Args {
     /// A policy that needs no training.
     #[arg(long, value_enum, required_unless_present = "checkpoint", conflicts_with = "checkpoint")]
     pub policy: Option<Baseline>,
-    /// A trained agent (greedy): a `.safetensors` checkpoint of `cosim train`.
+    /// A trained agent: a `.safetensors` checkpoint of `cosim train`. DQN variants act
+    /// greedily; A2C and PPO sample their policy, as the study tested them.
     #[arg(long, value_name = "FILE")]
     pub checkpoint: Option<PathBuf>,
+    /// A2C and PPO take their most likely action instead of sampling it.
+    #[arg(long, requires = "checkpoint")]
+    pub greedy: bool,
     /// Episodes per trial.
     #[arg(long, default_value_t = 100)]
     pub episodes: u64,
@@ -60,7 +64,8 @@ const FLUSH_EVERY: usize = 100;
 /// What chooses the actions.
 pub enum Policy {
     Baseline(Baseline),
-    Trained { learner: Box<Learner>, algo: Algo },
+    /// `sampled`: actions drawn from the policy (A2C, PPO by default), else the greedy ones.
+    Trained { learner: Box<Learner>, algo: Algo, sampled: bool },
 }
 
 /// A policy playing one episode, with the episode's random numbers.
@@ -100,9 +105,18 @@ impl Policy {
     pub fn act(&mut self, actions: &[Action], obs: &Observation, rng: &mut impl rand::Rng) -> usize {
         match self {
             Policy::Baseline(b) => b.act(actions, rng),
-            Policy::Trained { learner, .. } => {
-                learner.greedy(&tch::Tensor::from_slice(&obs.values).view([obs.rows as i64, obs.features as i64])) as usize
+            Policy::Trained { learner, sampled, .. } => {
+                let obs = tch::Tensor::from_slice(&obs.values).view([obs.rows as i64, obs.features as i64]);
+                (if *sampled { learner.sample(&obs, rng) } else { learner.greedy(&obs) }) as usize
             }
+        }
+    }
+
+    /// The same policy taking its most likely action (`--greedy`).
+    pub fn greedy(self) -> Policy {
+        match self {
+            Policy::Trained { learner, algo, .. } => Policy::Trained { learner, algo, sampled: false },
+            baseline => baseline,
         }
     }
 }
@@ -126,7 +140,8 @@ pub fn trained(weights: &Path, scenario: &LoadedScenario) -> anyhow::Result<Poli
     let actions = scenario.scenario.actions.set.len() as i64;
     let mut learner = Learner::new(algo, &agent, shape, actions, 0, 0)?;
     learner.load(weights, algo, shape, actions)?;
-    Ok(Policy::Trained { learner: Box::new(learner), algo })
+    let sampled = matches!(algo, Algo::A2c | Algo::Ppo);
+    Ok(Policy::Trained { learner: Box::new(learner), algo, sampled })
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -134,6 +149,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let name = scenario.scenario.name.clone();
     let actions = scenario.scenario.actions.set.clone();
     let mut policy = match (&args.checkpoint, args.policy) {
+        (Some(weights), _) if args.greedy => trained(weights, &scenario)?.greedy(),
         (Some(weights), _) => trained(weights, &scenario)?,
         (None, Some(baseline)) => Policy::Baseline(baseline),
         (None, None) => unreachable!("clap requires --policy or --checkpoint"),

@@ -92,6 +92,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         scenario: scenario_file,
         policy: None,
         checkpoint: Some(checkpoint.clone()),
+        greedy: false,
         episodes: 100,
         trials: args.trials,
         seed: args.seed,
@@ -99,7 +100,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         backend: args.backend,
         overrides: scenario_overrides,
     })?;
-    super::report::run(super::report::Args { inputs: vec![out.join("test")], out: Some(out.join("report")) })?;
+    // The report shows what a user looks at first: the run's training figure beside the test table.
+    super::report::run(super::report::Args { inputs: vec![out.clone()], out: Some(out.join("report")) })?;
     println!("\nrun folder {}:", out.display());
     println!("  training episodes   {}", out.join("episodes.parquet").display());
     println!("  checkpoints         {} (tested: {})", out.join("checkpoints").display(), checkpoint.display());

@@ -32,10 +32,19 @@ fn every_algorithm_trains_on_both_scenarios_and_writes_its_run_folder() {
                 assert!(out.join(f).is_file(), "{scenario}/{algo}: {f} missing");
             }
             let records = read_episodes(&out.join("episodes.parquet")).unwrap();
-            assert_eq!(records.len(), 6, "{scenario}/{algo}");
+            if algo == "a2c" {
+                // The study's A2C budget counts the first of its four environments' episodes,
+                // which plays episodes 0, 4, 8, ... (seeds from the run's first one).
+                let first_seed = cosim::train::train_seed(1, 0);
+                assert_eq!(records.iter().filter(|r| (r.seed - first_seed) % 4 == 0).count(), 6, "{scenario}/{algo}");
+                assert!(records.len() > 6 * 3, "{scenario}/{algo}: {} episodes over four environments", records.len());
+            } else {
+                assert_eq!(records.len(), 6, "{scenario}/{algo}");
+            }
             assert!(records.iter().all(|r| r.phase == "train" && r.algo == algo && r.scenario == scenario));
             let episodes: Vec<u64> = records.iter().map(|r| r.episode).collect();
-            assert_eq!(episodes, (0..6).collect::<Vec<_>>(), "{scenario}/{algo}: episodes in order");
+            assert_eq!(episodes, (0..records.len() as u64).collect::<Vec<_>>(), "{scenario}/{algo}: episodes in order");
+            assert!(out.join("checkpoints/best.safetensors").is_file(), "{scenario}/{algo}: a best checkpoint");
         }
     }
 }
@@ -84,6 +93,36 @@ fn a_checkpoint_is_evaluated_greedily_and_refused_where_it_does_not_fit() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(stderr.contains("is a checkpoint of attn-dqn on 15×7 observations with 3 actions, not of attn-dqn on 15×7 observations with 5 actions"), "{stderr}");
+}
+
+#[test]
+fn a2c_and_ppo_are_tested_by_sampling_their_policy_unless_greedy() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let roundabout = root().join("scenarios/roundabout.toml");
+    cosim(&["train", "--algo", "ppo", "--episodes", "2", "--seed", "3"], &[("--scenario", &roundabout), ("--out", &out)]);
+    let scenario = crate::support::load("roundabout");
+    let weights = out.join("checkpoints/last.safetensors");
+    let obs = cosim::env::observation::Observation { rows: 15, features: 7, values: vec![0.1; 105], ids: vec![None; 15] };
+    let actions = &scenario.scenario.actions.set;
+    let chosen = |policy: &mut cosim::cli::eval::Policy| -> std::collections::BTreeSet<usize> {
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+        (0..60).map(|_| policy.act(actions, &obs, &mut rng)).collect()
+    };
+    // A barely trained policy is near uniform over five actions: sampling shows several.
+    let mut sampled = cosim::cli::eval::trained(&weights, &scenario).unwrap();
+    assert!(chosen(&mut sampled).len() >= 3, "PPO is tested by sampling");
+    assert_eq!(chosen(&mut cosim::cli::eval::trained(&weights, &scenario).unwrap().greedy()).len(), 1, "--greedy takes the argmax");
+    // The same seeds give the same sampled episodes.
+    let eval = |name: &str, extra: &[&str]| {
+        let folder = dir.path().join(name);
+        let mut args = vec!["eval", "--episodes", "3", "--seed", "4"];
+        args.extend_from_slice(extra);
+        cosim(&args, &[("--scenario", &roundabout), ("--checkpoint", &weights), ("--out", &folder)]);
+        read_episodes(&folder.join("episodes.parquet")).unwrap().into_iter().map(|r| (r.outcome, r.steps, r.reward)).collect::<Vec<_>>()
+    };
+    assert_eq!(eval("a", &[]), eval("b", &[]));
+    assert_eq!(eval("greedy", &["--greedy"]).len(), 3);
 }
 
 #[test]
