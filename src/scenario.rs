@@ -52,6 +52,25 @@ pub struct Traffic {
     pub anomalous_share: f64,
     /// Simulated seconds of traffic before the ego is inserted.
     pub warmup_s: f64,
+    /// A challenger inserted as the ego starts (the study's "anomalous vehicle"): on another
+    /// edge entering the ego's first junction (another arm; on a roundabout, the ring coming
+    /// towards the ego's entry), going straight on, placed so that at `challenger_speed_mps`
+    /// it reaches the junction when the ego does at its start speed.
+    #[serde(default = "yes")]
+    pub challenger: bool,
+    #[serde(default = "challenger_speed")]
+    pub challenger_speed_mps: f64,
+    /// Its vType (an ordinary driver by default).
+    #[serde(default = "challenger_vtype")]
+    pub challenger_vtype: String,
+}
+
+fn challenger_speed() -> f64 {
+    8.0
+}
+
+fn challenger_vtype() -> String {
+    "car".into()
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -300,11 +319,12 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
 
     // [traffic]
     let t = &s.traffic;
-    positive("traffic.density", t.density)?;
+    non_negative("traffic.density", t.density)?;
     if !(0.0..=1.0).contains(&t.anomalous_share) {
         bad("traffic.anomalous_share", format!("{} must be a share from 0 to 1", t.anomalous_share))?;
     }
     non_negative("traffic.warmup_s", t.warmup_s)?;
+    positive("traffic.challenger_speed_mps", t.challenger_speed_mps)?;
 
     // [episode]
     let e = &s.episode;
@@ -378,6 +398,18 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
             format!("{:?} is not defined in sumo.additional or sumo.routes; they define: {}", ego.vtype, listed.join(", ")),
         ));
     };
+    if t.challenger {
+        if !vtypes.contains_key(&t.challenger_vtype) {
+            let listed: Vec<&str> = vtypes.keys().map(String::as_str).collect();
+            bad("traffic.challenger_vtype", format!("{:?} is not defined; the files define: {}", t.challenger_vtype, listed.join(", ")))?;
+        }
+        if !net.other_entries(&ego.route[0]).iter().any(|e| net.straight_on(e).is_some()) {
+            bad(
+                "traffic.challenger",
+                format!("no other edge with a way straight on enters the junction at the end of {:?}: set it to false", ego.route[0]),
+            )?;
+        }
+    }
     let limit = |key: &str, default: f64| ego_type.get(key).and_then(|v| v.parse::<f64>().ok()).filter(|v| *v > 0.0).unwrap_or(default);
     let (ego_accel_mps2, ego_decel_mps2) = (limit("accel", SUMO_DEFAULT_ACCEL_MPS2), limit("decel", SUMO_DEFAULT_DECEL_MPS2));
     let ego_path = net.route_path(&ego.route, start_lane_pos_m, ego.goal_distance_m).ok_or_else(|| {

@@ -503,6 +503,9 @@ pub(crate) fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario
             return Err(EnvError::EgoNotInserted { edge: s.ego.route[0].clone(), pos: scenario.start_lane_pos_m });
         }
     };
+    if s.traffic.challenger {
+        backend.apply(&[challenger(scenario, seed)])?;
+    }
     if !sumo_drives {
         backend.apply(&[
             Control::SetSpeedMode { id: EGO.into(), mode: EGO_SPEED_MODE },
@@ -514,6 +517,33 @@ pub(crate) fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario
     // One SUMO step so that the first observation comes from the watch.
     let report = backend.step(now + step)?;
     Ok(Start { departure_s, report })
+}
+
+/// The id of the challenger vehicle ([`crate::scenario::Traffic::challenger`]).
+pub const CHALLENGER: &str = "challenger";
+
+/// The challenger of episode `seed`: on another edge entering the ego's first junction (drawn
+/// with the episode's own random numbers), going straight on, placed so that at its speed it
+/// reaches the junction when the ego does at its start speed.
+fn challenger(scenario: &LoadedScenario, seed: u64) -> Control {
+    use rand::seq::IndexedRandom;
+    let s = &scenario.scenario;
+    let net = &scenario.net;
+    let entries: Vec<(&crate::sumo::net::Edge, &str)> =
+        net.other_entries(&s.ego.route[0]).into_iter().filter_map(|e| net.straight_on(e).map(|next| (e, next))).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xc4a1_1e9e_0000_0000);
+    let (edge, next) = *entries.choose(&mut rng).expect("validated: another entry with a way straight on");
+    let ego_speed = s.ego.start_speed_mps.max(1.0);
+    let lane_length = edge.lanes.first().map_or(0.0, |l| l.length);
+    let to_junction = (s.traffic.challenger_speed_mps * scenario.ego_path.approach_m / ego_speed).clamp(1.0, (lane_length - 1.0).max(1.0));
+    Control::AddVehicle {
+        id: CHALLENGER.into(),
+        route: vec![edge.id.clone(), next.to_owned()],
+        vtype: s.traffic.challenger_vtype.clone(),
+        depart_lane: "first".into(),
+        depart_pos: (lane_length - to_junction).max(0.0),
+        depart_speed: s.traffic.challenger_speed_mps,
+    }
 }
 
 /// Whether two other vehicles in a collision block the ego's way: one of them is on an edge

@@ -36,6 +36,9 @@ pub struct Edge {
     pub id: String,
     /// `None` for a normal edge, else SUMO's function (`internal`, `walkingarea`, ...).
     pub function: Option<String>,
+    /// The junctions it leaves and enters (normal edges).
+    pub from: Option<String>,
+    pub to: Option<String>,
     pub lanes: Vec<Lane>,
 }
 
@@ -61,6 +64,8 @@ pub struct Net {
 pub struct LaneLink {
     pub to_lane: String,
     pub via: Option<String>,
+    /// SUMO's direction of the connection: `s` straight, `l` left, `r` right, ...
+    pub dir: Option<String>,
 }
 
 /// The ego's path along a route, as the lanes go (internal junction lanes included).
@@ -87,7 +92,8 @@ impl Net {
                 "edge" => {
                     let id = el.attr("id").unwrap_or_default().to_owned();
                     let function = el.attr("function").filter(|f| *f != "normal").map(str::to_owned);
-                    let edge = Edge { id, function, lanes: Vec::new() };
+                    let (from, to) = (el.attr("from").map(str::to_owned), el.attr("to").map(str::to_owned));
+                    let edge = Edge { id, function, from, to, lanes: Vec::new() };
                     if el.has_children {
                         current = Some(edge);
                     } else {
@@ -110,6 +116,7 @@ impl Net {
                             lane_links.entry(format!("{from}_{from_lane}")).or_default().push(LaneLink {
                                 to_lane: format!("{to}_{to_lane}"),
                                 via: el.attr("via").map(str::to_owned),
+                                dir: el.attr("dir").map(str::to_owned),
                             });
                         }
                     }
@@ -144,6 +151,23 @@ impl Net {
 
     pub fn connected(&self, from: &str, to: &str) -> bool {
         self.connections.contains(&(from.to_owned(), to.to_owned()))
+    }
+
+    /// The normal edges that enter the junction `edge` leads to, other than `edge` itself,
+    /// sorted by id.
+    pub fn other_entries(&self, edge: &str) -> Vec<&Edge> {
+        let Some(junction) = self.edge(edge).and_then(|e| e.to.as_deref()) else { return Vec::new() };
+        self.edges.values().filter(|e| !e.is_internal() && e.id != edge && e.to.as_deref() == Some(junction)).collect()
+    }
+
+    /// The edge that `edge` continues into straight on (a connection of direction `s`).
+    pub fn straight_on(&self, edge: &Edge) -> Option<&str> {
+        edge.lanes
+            .iter()
+            .filter_map(|lane| self.lane_links.get(&lane.id))
+            .flatten()
+            .find(|l| l.dir.as_deref() == Some("s"))
+            .map(|l| edge_of(&l.to_lane))
     }
 
     /// A lane by id (internal lanes included).

@@ -36,7 +36,7 @@ fn outcome(steps: &[Step]) -> Outcome {
 
 #[test]
 fn faster_on_an_empty_road_succeeds() {
-    let mut env = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    let mut env = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
     let steps = episode(&mut env, 1, Action::Faster);
     assert_eq!(outcome(&steps), Outcome::Success, "{:?}", steps.last().unwrap().info);
     // The intersection's success ends the episode.
@@ -46,7 +46,7 @@ fn faster_on_an_empty_road_succeeds() {
 
 #[test]
 fn the_roundabout_episode_runs_on_after_arrival_and_pays_each_decision_on_the_goal() {
-    let mut env = make_env("roundabout", &["traffic.density=0.0001"], BackendKind::Traci);
+    let mut env = make_env("roundabout", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
     let steps = episode(&mut env, 1, Action::Faster);
     assert_eq!(outcome(&steps), Outcome::Success, "{:?}", steps.last().unwrap().info);
     assert_eq!(steps.len(), 13, "the episode runs to the time limit");
@@ -66,7 +66,7 @@ fn the_roundabout_episode_runs_on_after_arrival_and_pays_each_decision_on_the_go
 #[test]
 fn the_lane_change_term_is_paid_for_the_action_whether_or_not_a_lane_is_there() {
     // The roundabout's approach has one lane: LANE_LEFT cannot change anything there.
-    let mut env = make_env("roundabout", &["traffic.density=0.0001"], BackendKind::Traci);
+    let mut env = make_env("roundabout", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
     env.reset(5).unwrap();
     let lane_left = env.scenario().scenario.actions.set.iter().position(|a| *a == Action::LaneLeft).unwrap();
     let lane = env.ego().unwrap().lane.clone();
@@ -77,7 +77,7 @@ fn the_lane_change_term_is_paid_for_the_action_whether_or_not_a_lane_is_there() 
 
 #[test]
 fn the_time_limit_is_terminal_for_the_learners_unless_they_bootstrap_through_it() {
-    let mut env = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    let mut env = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
     let steps = episode(&mut env, 2, Action::Slower);
     let last = steps.last().unwrap();
     assert_eq!(last.info.outcome, Some(Outcome::Frozen));
@@ -94,7 +94,7 @@ fn the_time_limit_is_terminal_for_the_learners_unless_they_bootstrap_through_it(
 
 #[test]
 fn always_slower_freezes_at_the_time_limit() {
-    let mut env = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    let mut env = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
     let steps = episode(&mut env, 2, Action::Slower);
     assert_eq!(outcome(&steps), Outcome::Frozen);
     assert_eq!(steps.len(), 13, "13 decisions of 1 s");
@@ -140,7 +140,7 @@ fn a_collision_of_others_in_the_egos_way_makes_a_frozen_episode_blocked() {
     )
     .unwrap();
     let set_routes = format!("sumo.routes=[\"{}\"]", routes.display());
-    let mut env = make_env("intersection", &[&set_routes], BackendKind::Traci);
+    let mut env = make_env("intersection", &[&set_routes, "traffic.challenger=false"], BackendKind::Traci);
     let steps = episode(&mut env, 1, Action::Slower);
     assert_eq!(outcome(&steps), Outcome::Blocked, "{:?}", steps.iter().map(|s| s.info.time_s).collect::<Vec<_>>());
     assert!(steps.last().unwrap().truncated);
@@ -151,13 +151,13 @@ fn a_collision_of_others_in_the_egos_way_makes_a_frozen_episode_blocked() {
         assert!(v.speed < 0.01 && v.x.hypot(v.y) < 15.0, "{id} is not stopped in the junction: {v:?}");
     }
     // Without the crash the same episode is merely frozen.
-    let mut calm = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    let mut calm = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
     assert_eq!(outcome(&episode(&mut calm, 1, Action::Slower)), Outcome::Frozen);
 }
 
 #[test]
 fn the_reward_of_a_scripted_episode_is_the_sum_of_its_terms() {
-    let mut env = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    let mut env = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
     // IDLE keeps the top target speed (9 m/s) of the start; SLOWER once, then FASTER back.
     env.reset(4).unwrap();
     let mut steps = Vec::new();
@@ -214,7 +214,7 @@ fn the_same_seed_gives_the_same_episode_twice_and_on_both_backends() {
 
 #[test]
 fn an_action_out_of_range_is_an_error() {
-    let mut env = make_env("intersection", &["traffic.density=0.0001"], BackendKind::Traci);
+    let mut env = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
     assert!(matches!(env.step(0), Err(cosim::env::EnvError::NotRunning)));
     env.reset(1).unwrap();
     let err = env.step(3).unwrap_err();
@@ -324,4 +324,33 @@ fn a_prefetching_env_whose_simulations_are_killed_loses_at_most_the_next_episode
         assert!(outcome.is_some_and(|o| o != Outcome::SimError), "episode {seed}: {outcome:?}");
     }
     env.close().unwrap();
+}
+
+#[test]
+fn a_challenger_comes_from_another_entry_timed_to_meet_the_ego_at_the_junction() {
+    for name in ["intersection", "roundabout"] {
+        let mut env = make_env(name, &["traffic.density=0"], BackendKind::Traci);
+        let mut entries = std::collections::BTreeSet::new();
+        for seed in 0..8 {
+            let (obs, _) = env.reset(seed).unwrap();
+            assert!(obs.ids.iter().flatten().any(|id| id == "challenger"), "{name} {seed}: the challenger is observed");
+            let vehicles = env.vehicles().unwrap();
+            let challenger = vehicles.iter().find(|v| v.id == "challenger").expect("the challenger is in the network");
+            let ego = env.ego().unwrap().clone();
+            let scenario = env.scenario();
+            let edge = cosim::env::action::edge_of(&challenger.lane).to_owned();
+            assert!(edge != scenario.scenario.ego.route[0] && !edge.starts_with(':'), "{name} {seed}: on {edge}");
+            let lane = scenario.net.lane(&challenger.lane).unwrap();
+            // Both reach the junction at about the same time, each at its speed now.
+            let theirs = (lane.length - challenger.lane_position) / challenger.speed;
+            let ours = (scenario.net.lane(&ego.lane).unwrap().length - ego.lane_position) / ego.speed;
+            assert!((theirs - ours).abs() < 1.0, "{name} {seed}: challenger {theirs:.2} s, ego {ours:.2} s from the junction");
+            entries.insert(edge);
+        }
+        if name == "intersection" {
+            assert!(entries.len() >= 2, "the arm is drawn per episode: {entries:?}");
+        } else {
+            assert_eq!(entries.into_iter().collect::<Vec<_>>(), ["ring_west_south"], "it comes round the ring towards the ego's entry");
+        }
+    }
 }

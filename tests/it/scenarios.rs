@@ -70,7 +70,9 @@ fn unknown_key_is_refused_with_the_accepted_keys() {
 fn wrong_type_is_refused() {
     let (_dir, path) = variant("intersection", |t| t.replace("vehicles = 15", "vehicles = \"many\""));
     let err = load_error(&path, &[]);
-    assert_mentions(&err, &["intersection.toml", "line 44", "vehicles", "expected usize"]);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let line = text.lines().position(|l| l.starts_with("vehicles = ")).unwrap() + 1;
+    assert_mentions(&err, &["intersection.toml", &format!("line {line}"), "vehicles", "expected usize"]);
 }
 
 #[test]
