@@ -17,9 +17,11 @@ netconvert=$sumo_home/bin/netconvert
 }
 
 # Shared by both nets: keep the sources' coordinates (junction centre at the origin), no
-# U-turn links, internal links kept (junction collisions stay detectable), rounded corners.
+# U-turn links, internal links kept (junction collisions stay detectable), rounded corners,
+# turns through a junction drawn with 16 intermediate points (smooth headings; the
+# roundabout's junction lanes have their own shapes in roundabout.con.xml).
 common=(--offset.disable-normalization true --no-turnarounds true --no-internal-links false
-        --junctions.corner-detail 5)
+        --junctions.corner-detail 5 --junctions.internal-link-detail 16)
 
 for net in intersection roundabout; do
     args=(--node-files "$net.nod.xml" --edge-files "$net.edg.xml")

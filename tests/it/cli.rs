@@ -23,6 +23,8 @@ fn check_reports_versions_and_validates_the_scenarios() {
         .stdout(predicate::str::contains("traci      API 22 (SUMO 1.28.0)"))
         .stdout(predicate::str::contains("scenarios/intersection.toml ok"))
         .stdout(predicate::str::contains("scenarios/roundabout.toml ok"))
+        .stdout(predicate::str::contains("ego path   roundabout: "))
+        .stdout(predicate::str::contains("free-road time to the goal (limit 13 s): 0 m/s never, 8 m/s"))
         .stdout(predicate::str::contains("intersection: 30 s simulated"))
         .stdout(predicate::str::contains("roundabout: 30 s simulated"));
 }

@@ -135,7 +135,7 @@ fn a_collision_of_others_in_the_egos_way_makes_a_frozen_episode_blocked() {
     <vType id="reckless_t" sigma="0" speedDev="0" jmIgnoreFoeProb="1" jmIgnoreFoeSpeed="50" jmIgnoreJunctionFoeProb="1" impatience="1"/>
     <vType id="main_t" sigma="0" speedDev="0"/>
     <vehicle id="reckless" type="reckless_t" depart="18" departSpeed="max"><route edges="north_in south_out"/></vehicle>
-    <vehicle id="main" type="main_t" depart="18.5" departSpeed="max"><route edges="east_in west_out"/></vehicle>
+    <vehicle id="main" type="main_t" depart="18.1" departSpeed="max"><route edges="east_in west_out"/></vehicle>
 </routes>"#,
     )
     .unwrap();

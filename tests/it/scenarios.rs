@@ -16,10 +16,10 @@ fn shipped_scenarios_validate_with_the_studys_numbers() {
     assert_eq!(s.reward.high_speed_by, SpeedMeasure::TopTarget);
     assert_eq!((s.episode.time_limit_s, s.episode.decision_period_s, s.episode.end_on_success), (13.0, 1.0, true));
     assert_eq!(s.steps_per_decision(), 10);
-    assert_eq!((s.ego.start_distance_m, s.ego.goal_distance_m), (60.0, 25.0));
-    // The south approach lane ends 7.2 m before the centre, 1.6 m right of the axis: the
-    // point 60 m from the centre lies 140 m along the 192.8 m lane.
-    assert!((i.start_lane_pos_m - 140.0).abs() < 0.05, "{}", i.start_lane_pos_m);
+    assert_eq!((s.ego.start_distance_m, s.ego.goal_distance_m), (51.0, 25.0));
+    // The south approach lane ends 11 m before the centre, 2 m right of the axis: the point
+    // 51 m from the centre lies 149 m along the 189 m lane, 40 m before its stop line.
+    assert!((i.start_lane_pos_m - 149.0).abs() < 0.05, "{}", i.start_lane_pos_m);
 
     let r = load("roundabout");
     let s = &r.scenario;
@@ -32,7 +32,7 @@ fn shipped_scenarios_validate_with_the_studys_numbers() {
     assert_eq!(s.reward.normalize_from, Some([-1.05, 1.0]));
     assert_eq!(s.ego.route.last().map(String::as_str), Some("north_out"));
     assert_eq!((s.episode.time_limit_s, s.episode.end_on_success), (13.0, false));
-    assert_eq!((s.ego.start_distance_m, s.ego.goal_distance_m), (125.0, 10.0));
+    assert_eq!((s.ego.start_distance_m, s.ego.goal_distance_m), (50.0, 10.0));
 
     for o in [&i.scenario.observation, &r.scenario.observation] {
         assert_eq!((o.vehicles, o.features.len()), (15, 7));
@@ -132,7 +132,7 @@ fn ego_route_must_exist_in_the_net() {
     let (_dir, path) = variant("intersection", |t| t.replace("goal_edge = \"west_out\"", "goal_edge = \"east_out\""));
     assert_mentions(&load_error(&path, &[]), &["ego.goal_edge", "east_out", "not on ego.route"]);
 
-    let (_dir, path) = variant("intersection", |t| t.replace("start_distance_m = 60.0", "start_distance_m = 600.0"));
+    let (_dir, path) = variant("intersection", |t| t.replace("start_distance_m = 51.0", "start_distance_m = 600.0"));
     assert_mentions(&load_error(&path, &[]), &["ego.start_distance_m", "600 m from the junction centre"]);
 
     let (_dir, path) = variant("intersection", |t| t.replace("vtype = \"ego\"", "vtype = \"spaceship\""));
@@ -178,4 +178,39 @@ fn sumo_args_always_carry_the_comparability_flags() {
         ],
     );
     assert!(!joined.contains("--random"));
+}
+
+#[test]
+fn the_tasks_have_the_studys_geometry() {
+    // Roundabout (highway-env's roundabout-v0 as the study ran it): the ego starts about 20 m
+    // before the ring's yield line, the ring's lanes run at radii of about 20 and 24 m, and
+    // its path to 10 m along the north exit is about 85 m: 10.6 s at IDLE (8 m/s).
+    let r = load("roundabout");
+    assert!((r.ego_path.approach_m - 20.0).abs() <= 2.0, "roundabout approach {:.1} m", r.ego_path.approach_m);
+    assert!((r.ego_path.length_m - 85.0).abs() <= 5.0, "roundabout path {:.1} m", r.ego_path.length_m);
+    let idle = r.free_road_time_s(8.0).unwrap();
+    assert!((idle - 10.6).abs() <= 0.7, "roundabout at IDLE {idle:.1} s");
+    assert!(r.free_road_time_s(16.0).unwrap() < 7.0 && r.free_road_time_s(0.0).is_none());
+    let mut radii: Vec<f64> = r
+        .net
+        .edges
+        .values()
+        .filter(|e| e.id.starts_with("ring_"))
+        .flat_map(|e| e.lanes.iter().map(|l| l.shape.iter().map(|p| p.0.hypot(p.1)).sum::<f64>() / l.shape.len() as f64))
+        .collect();
+    radii.sort_by(f64::total_cmp);
+    let (inner, outer) = (radii[0], radii[radii.len() - 1]);
+    assert!((inner - 20.0).abs() <= 1.5 && (outer - 24.0).abs() <= 1.5, "ring lane radii {inner:.1} and {outer:.1} m");
+    assert_eq!(r.scenario.episode.time_limit_s, 13.0);
+    // Intersection (intersection-v0): the ego starts 40 m before the junction at 9 m/s and
+    // succeeds 25 m along the exit, each within 5 m.
+    let i = load("intersection");
+    assert!((i.ego_path.approach_m - 40.0).abs() <= 5.0, "intersection approach {:.1} m", i.ego_path.approach_m);
+    assert!((i.scenario.ego.goal_distance_m - 25.0).abs() <= 5.0);
+    assert_eq!(i.scenario.ego.start_speed_mps, 9.0);
+    let top = i.free_road_time_s(9.0).unwrap();
+    assert!(top < i.scenario.episode.time_limit_s, "the goal is within reach at the top speed: {top:.1} s");
+    for lane in i.net.edges.values().filter(|e| !e.is_internal()).flat_map(|e| &e.lanes) {
+        assert!((lane.speed - 10.0).abs() < 1e-6, "{}: speed limit {} m/s", lane.id, lane.speed);
+    }
 }
