@@ -79,7 +79,8 @@ fn run_trains_tests_and_reports_for_a_network() {
         .success()
         .stdout(predicate::str::contains("| collision |"))
         .stdout(predicate::str::contains("report/summary.md"));
-    for f in ["episodes.parquet", "checkpoints/last.safetensors", "test/episodes.parquet", "report/summary.md", "report/summary.parquet"] {
+    // The report holds the run's training figure beside the test table.
+    for f in ["episodes.parquet", "checkpoints/last.safetensors", "test/episodes.parquet", "report/summary.md", "report/summary.parquet", "report/plots/training-intersection.png", "report/plots/test-rates.png"] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     cosim()
