@@ -403,7 +403,7 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
             let listed: Vec<&str> = vtypes.keys().map(String::as_str).collect();
             bad("traffic.challenger_vtype", format!("{:?} is not defined; the files define: {}", t.challenger_vtype, listed.join(", ")))?;
         }
-        if !net.other_entries(&ego.route[0]).iter().any(|e| net.straight_on(e).is_some()) {
+        if net.crossing_entries(&ego.route[0]).is_empty() {
             bad(
                 "traffic.challenger",
                 format!("no other edge with a way straight on enters the junction at the end of {:?}: set it to false", ego.route[0]),

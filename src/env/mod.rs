@@ -58,11 +58,7 @@ impl EnvError {
     /// episode of its own (no_start, or sim_error for a lost simulation) that runs record and
     /// go on from; other errors are mistakes of the caller or the set-up.
     pub fn ends_before_start(&self) -> bool {
-        match self {
-            EnvError::EgoNotInserted { .. } => true,
-            EnvError::Backend(e) => e.is_lost(),
-            _ => false,
-        }
+        self.unstarted_outcome().is_some()
     }
 
     fn unstarted_outcome(&self) -> Option<Outcome> {
@@ -529,8 +525,7 @@ fn challenger(scenario: &LoadedScenario, seed: u64) -> Control {
     use rand::seq::IndexedRandom;
     let s = &scenario.scenario;
     let net = &scenario.net;
-    let entries: Vec<(&crate::sumo::net::Edge, &str)> =
-        net.other_entries(&s.ego.route[0]).into_iter().filter_map(|e| net.straight_on(e).map(|next| (e, next))).collect();
+    let entries = net.crossing_entries(&s.ego.route[0]);
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xc4a1_1e9e_0000_0000);
     let (edge, next) = *entries.choose(&mut rng).expect("validated: another entry with a way straight on");
     let ego_speed = s.ego.start_speed_mps.max(1.0);

@@ -153,15 +153,19 @@ impl Net {
         self.connections.contains(&(from.to_owned(), to.to_owned()))
     }
 
-    /// The normal edges that enter the junction `edge` leads to, other than `edge` itself,
-    /// sorted by id.
-    pub fn other_entries(&self, edge: &str) -> Vec<&Edge> {
+    /// The other normal edges that enter the junction `edge` leads to and go straight on
+    /// through it, each with the edge it continues into, sorted by id.
+    pub fn crossing_entries(&self, edge: &str) -> Vec<(&Edge, &str)> {
         let Some(junction) = self.edge(edge).and_then(|e| e.to.as_deref()) else { return Vec::new() };
-        self.edges.values().filter(|e| !e.is_internal() && e.id != edge && e.to.as_deref() == Some(junction)).collect()
+        self.edges
+            .values()
+            .filter(|e| !e.is_internal() && e.id != edge && e.to.as_deref() == Some(junction))
+            .filter_map(|e| self.straight_on(e).map(|next| (e, next)))
+            .collect()
     }
 
     /// The edge that `edge` continues into straight on (a connection of direction `s`).
-    pub fn straight_on(&self, edge: &Edge) -> Option<&str> {
+    fn straight_on(&self, edge: &Edge) -> Option<&str> {
         edge.lanes
             .iter()
             .filter_map(|lane| self.lane_links.get(&lane.id))
