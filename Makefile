@@ -4,10 +4,16 @@
 
 CARGO ?= cargo
 # cargo-nextest runs each test in its own process (libsumo allows one simulation per
-# process); plain `cargo test` is the fallback where it is not installed.
-TEST_RUNNER := $(shell command -v cargo-nextest >/dev/null 2>&1 && echo "nextest run" || echo test)
+# process); where it is not installed, plain `cargo test` runs the suite one test at a time
+# (its threaded harness would run the libsumo and process-counting tests together).
+# `make test TEST_RUNNER=fallback` runs the fallback on any machine (CI does, once).
+FALLBACK_RUNNER := test -- --test-threads=1
+TEST_RUNNER ?= $(shell command -v cargo-nextest >/dev/null 2>&1 && echo "nextest run" || echo fallback)
+ifeq ($(TEST_RUNNER),fallback)
+override TEST_RUNNER := $(FALLBACK_RUNNER)
+endif
 
-.PHONY: setup build run test check nets clean
+.PHONY: setup build run test lint check nets clean
 
 setup:
 	@bash scripts/setup.sh
@@ -23,6 +29,11 @@ run: build
 
 test: setup
 	$(CARGO) $(TEST_RUNNER)
+
+# Formatting and lints, as CI checks them.
+lint: setup
+	$(CARGO) fmt --check
+	$(CARGO) clippy --all-targets -- -D warnings
 
 check: setup
 	$(CARGO) run --release -- check

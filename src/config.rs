@@ -17,6 +17,8 @@ pub enum ConfigError {
     Parse { path: PathBuf, message: String },
     #[error("{}: after --set {overrides}: {message}", path.display())]
     ParseOverridden { path: PathBuf, overrides: String, message: String },
+    #[error("{what} after --set {overrides}: {message}")]
+    Overridden { what: String, overrides: String, message: String },
     /// A value that parses but is not acceptable (a range, a missing file, a route).
     #[error("{}{}: {key}: {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
     Invalid { path: PathBuf, line: Option<usize>, key: String, message: String },
@@ -104,6 +106,26 @@ pub fn load<T: DeserializeOwned>(path: &Path, overrides: &[Override]) -> Result<
         }
     };
     Ok(Loaded { value, path: path.to_owned(), source })
+}
+
+/// Splits `--set` overrides into the agent's (keys under `agent.`, given without that
+/// prefix) and the scenario's (all others).
+pub fn split_agent(overrides: &[Override]) -> (Vec<Override>, Vec<Override>) {
+    let (agent, scenario): (Vec<&Override>, Vec<&Override>) = overrides.iter().partition(|o| o.key.first().is_some_and(|k| k == "agent") && o.key.len() > 1);
+    let agent = agent.into_iter().map(|o| Override { key: o.key[1..].to_vec(), ..o.clone() }).collect();
+    (agent, scenario.into_iter().cloned().collect())
+}
+
+/// `value` (called `what` in errors) with `overrides` applied, keys relative to it; keys it
+/// does not have are refused as its type refuses them.
+pub fn with_overrides<T: serde::Serialize + DeserializeOwned>(value: &T, overrides: &[Override], what: &str) -> Result<T, ConfigError> {
+    let failed = |o: String, message: String| ConfigError::Overridden { what: what.to_owned(), overrides: o, message };
+    let mut table = toml::Table::try_from(value).map_err(|e| failed(String::new(), e.to_string()))?;
+    for o in overrides {
+        apply(&mut table, o).map_err(|message| failed(o.to_string(), message))?;
+    }
+    let listed = overrides.iter().map(Override::to_string).collect::<Vec<_>>().join(", ");
+    T::deserialize(table).map_err(|e| failed(listed, e.to_string().trim_end().to_owned()))
 }
 
 fn apply(table: &mut toml::Table, o: &Override) -> Result<(), String> {

@@ -3,32 +3,40 @@
 //!
 //! # Layout
 //!
-//! - [`cli`]: the command line, one module per subcommand (`cosim check`, ...).
-//! - [`config`]: TOML files with `--set` overrides and errors that name file, line and key.
-//! - [`scenario`]: a scenario file — network, demand, ego route and goal, horizon, actions,
-//!   reward, observation — validated against its network.
-//! - [`sumo`]: SUMO's programs, the one builder of SUMO command lines ([`sumo::SumoArgs`]),
-//!   network and demand files, headless runs.
-//! - [`traci`]: the native async TraCI client (codec, connection, client, domain tables).
+//! From the top layer down; a module uses only the modules listed after it (the test
+//! `layers` holds the code to this order):
+//!
+//! - [`cli`]: the command line, one module per subcommand: `Args` → one library call → print.
+//! - [`bench`]: the speed figures of `cosim bench`, side by side, on the library's own
+//!   environment, episode start and policies.
+//! - [`run`]: the study's protocol: training and test seeds, run folders, the training loops,
+//!   the test protocol, jobs (train then test) and sweeps of them.
+//! - [`render`]: episode pictures with attention lines.
+//! - [`agent`]: policies — baselines, the study's networks and learners, checkpoints, and
+//!   [`agent::policy::Policy`], what chooses actions in tests, pictures and benchmarks.
+//! - [`metrics`]: episode records and `episodes.parquet`, rates, statistics, the study's
+//!   tables and plots.
+//! - [`env`]: `JunctionEnv`, the gymnasium-shaped environment (its one episode start,
+//!   actions, observation, reward, outcomes), prefetching and vectors of it.
 //! - [`backend`]: trait `Backend` over TraCI and libsumo, worker processes, vectors of
 //!   simulations.
-//! - [`env`]: `JunctionEnv`, the gymnasium-shaped environment (actions, observation, reward,
-//!   outcomes).
-//! - [`agent`]: policies — baselines, the study's networks and learners, checkpoints.
-//! - [`train`]: the environment ↔ learner loop and run folders.
-//! - [`sweep`]: grids of runs, resumable and shardable.
-//! - [`metrics`]: episode records and `episodes.parquet`.
-//! - [`render`]: episode pictures with attention lines.
-//! - [`bench`]: the speed figures of `cosim bench`, side by side.
-//! - [`pool`]: persistent threads pinned to CPUs, each owning one member (a backend, an
-//!   environment), for vectors of simulations and of environments.
+//! - [`traci`]: the native async TraCI client (codec, connection, client, domain tables).
+//! - [`scenario`]: a scenario file — network, demand, ego route and goal, horizon, actions,
+//!   reward, observation — validated against its network; builds its SUMO command line.
+//! - [`sumo`]: SUMO's programs, the one builder of SUMO command lines ([`sumo::SumoArgs`]),
+//!   network and demand files, SUMO processes, headless runs.
+//! - [`config`]: TOML files with `--set` overrides and errors that name file, line and key.
+//! - [`exec`]: where work runs: CPU placement, child processes that die with cosim, pools of
+//!   pinned threads.
 //! - [`atomic_file`]: output files written whole or not at all.
+//! - [`interrupt`]: Ctrl-C as a request to stop after the current episode.
 //!
 //! # Data flow
 //!
-//! `scenarios/X.toml` + `--set` → [`config`] → [`scenario::Scenario`] → [`sumo::SumoArgs`] →
-//! [`backend::Backend`] (TraCI | libsumo, in-process or in a worker) → [`env::JunctionEnv`] →
-//! [`agent`] (a learner, driven by [`train`]) → [`metrics`] (`episodes.parquet`).
+//! `scenarios/X.toml` + `--set` → [`config`] → [`scenario::LoadedScenario`] →
+//! [`sumo::SumoArgs`] → [`backend::Backend`] (TraCI | libsumo, in-process or in a worker) →
+//! [`env::JunctionEnv`] → [`agent`] (a learner, driven by [`run::train`]) → [`metrics`]
+//! (`episodes.parquet`).
 
 pub mod agent;
 pub mod atomic_file;
@@ -37,13 +45,11 @@ pub mod bench;
 pub mod cli;
 pub mod config;
 pub mod env;
+pub mod exec;
 pub mod interrupt;
-pub mod manifest;
 pub mod metrics;
-pub mod pool;
 pub mod render;
+pub mod run;
 pub mod scenario;
 pub mod sumo;
-pub mod sweep;
 pub mod traci;
-pub mod train;

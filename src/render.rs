@@ -8,7 +8,11 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use rand::SeedableRng;
+
+use crate::agent::policy::Policy;
 use crate::backend::VehicleState;
+use crate::env::{EnvError, JunctionEnv};
 use crate::metrics::plots::{PlotError, save_png, save_svg};
 use crate::env::observation::Kinematics;
 use crate::sumo::net::Net;
@@ -162,6 +166,52 @@ impl<'a> Scene<'a> {
                 }
                 Ok(files)
             }
+        }
+    }
+}
+
+/// Plays one episode of `seed` with `policy` and records a frame per decision, plus the last.
+pub fn record(env: &mut JunctionEnv, policy: &mut Policy, seed: u64) -> Result<Vec<Frame>, EnvError> {
+    let actions = env.scenario().scenario.actions.set.clone();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let (mut obs, _) = env.reset(seed)?;
+    let (mut frames, mut reward, mut time) = (Vec::new(), 0.0, 0.0);
+    loop {
+        let vehicles = env.vehicles()?;
+        let speed = env.ego().map_or(0.0, |e| e.speed);
+        let action = policy.act(&actions, &obs, &mut rng);
+        let attention = policy
+            .attention(&obs)
+            .map(|heads| {
+                heads.into_iter().map(|w| obs.ids.iter().zip(w).filter_map(|(id, w)| id.clone().map(|id| (id, w))).collect()).collect()
+            })
+            .unwrap_or_default();
+        frames.push(Frame {
+            time_s: time,
+            action: format!("{:?}", actions[action]),
+            ego_speed_mps: speed,
+            reward_so_far: reward,
+            outcome: None,
+            vehicles,
+            attention,
+            observation: Some(obs.clone()),
+        });
+        let step = env.step(action)?;
+        reward += step.reward;
+        time = step.info.time_s;
+        obs = step.obs;
+        if step.terminated || step.truncated {
+            frames.push(Frame {
+                time_s: time,
+                action: "–".into(),
+                ego_speed_mps: step.info.ego_speed_mps,
+                reward_so_far: reward,
+                outcome: step.info.outcome.map(|o| o.as_str().to_owned()),
+                vehicles: env.vehicles()?,
+                attention: Vec::new(),
+                observation: None,
+            });
+            return Ok(frames);
         }
     }
 }

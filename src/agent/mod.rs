@@ -7,6 +7,7 @@ pub mod baseline;
 pub mod checkpoint;
 pub mod dqn;
 pub mod nets;
+pub mod policy;
 pub mod replay;
 pub mod rollout;
 pub mod schedule;
@@ -97,6 +98,38 @@ impl AgentConfig {
     }
 }
 
+/// What a run keeps of a learner between episodes, for both kinds ([`Dqn`], [`OnPolicy`]):
+/// its weights, whether it has learned, the environment steps it has seen.
+pub trait Trained {
+    fn var_store(&self) -> &tch::nn::VarStore;
+    /// Whether the network has been updated at least once (a checkpoint of it is trained).
+    fn has_learned(&self) -> bool;
+    fn env_steps(&self) -> u64;
+    fn save(&self, weights: &Path, meta: &CheckpointMeta) -> Result<(), CheckpointError> {
+        checkpoint::save(self.var_store(), weights, meta)
+    }
+}
+
+/// `Trained` for a learner type whose counter `$updates` counts its network's updates.
+macro_rules! trained_by {
+    ($learner:ty, $updates:ident) => {
+        impl Trained for $learner {
+            fn var_store(&self) -> &tch::nn::VarStore {
+                <$learner>::var_store(self)
+            }
+            fn has_learned(&self) -> bool {
+                self.$updates > 0
+            }
+            fn env_steps(&self) -> u64 {
+                self.env_steps
+            }
+        }
+    };
+}
+
+trained_by!(Dqn, gradient_steps);
+trained_by!(OnPolicy, updates);
+
 /// A learner of any algorithm.
 pub enum Learner {
     Dqn(Box<Dqn>),
@@ -147,30 +180,12 @@ impl Learner {
         }
     }
 
-    /// Whether the network has been updated at least once (a checkpoint of it is trained).
-    pub fn has_learned(&self) -> bool {
+    /// The learner as a run keeps it: weights, progress, checkpoints.
+    pub fn trained(&self) -> &dyn Trained {
         match self {
-            Learner::Dqn(d) => d.gradient_steps > 0,
-            Learner::OnPolicy(p) => p.updates > 0,
+            Learner::Dqn(d) => d.as_ref(),
+            Learner::OnPolicy(p) => p.as_ref(),
         }
-    }
-
-    pub fn env_steps(&self) -> u64 {
-        match self {
-            Learner::Dqn(d) => d.env_steps,
-            Learner::OnPolicy(p) => p.env_steps,
-        }
-    }
-
-    fn var_store(&self) -> &tch::nn::VarStore {
-        match self {
-            Learner::Dqn(d) => d.var_store(),
-            Learner::OnPolicy(p) => p.var_store(),
-        }
-    }
-
-    pub fn save(&self, weights: &Path, meta: &CheckpointMeta) -> Result<(), CheckpointError> {
-        checkpoint::save(self.var_store(), weights, meta)
     }
 
     /// Loads weights saved by [`Learner::save`] (its sidecar checked first), and the step

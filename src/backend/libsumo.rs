@@ -4,7 +4,9 @@
 //! Rust values. libsumo holds one simulation per process: a second backend in the same
 //! process is refused (parallel simulations run libsumo in worker processes).
 //!
-//! The step's events come from a simulation subscription, as in the TraCI backend. The
+//! The step's events come from a simulation subscription (the TraCI backend reads them with
+//! getters after the advance, in the step's one message; the parity tests hold both to the
+//! same events). The
 //! watched vehicle's surroundings come from a context subscription made after the advance for
 //! that moment alone (begin = end = now): libsumo evaluates a subscription as it is made, so
 //! this is one evaluation per advance, where subscribing ahead for the target time would be

@@ -142,17 +142,21 @@ impl BackendKind {
     pub fn open(self) -> Result<Box<dyn Backend>, BackendError> {
         Ok(match self {
             BackendKind::Libsumo => Box::new(libsumo::LibsumoBackend::new()?),
-            BackendKind::Traci => Box::new(traci::TraciBackend::new(crate::traci::ConnectOptions::co_located())?),
+            BackendKind::Traci => {
+                // Its SUMO starts from this thread at the first load, and shares its CPU.
+                crate::exec::cpu::stay_on_current_cpu();
+                Box::new(traci::TraciBackend::new(crate::traci::ConnectOptions::default())?)
+            }
         })
     }
 
-    /// A backend of this kind whose simulation runs in a process of its own on `cpu` (when
-    /// given; the thread that first loads it should be there too): a SUMO server for TraCI, a
-    /// worker started from `program` (the cosim binary) for libsumo. One of several at once.
-    pub fn open_apart(self, cpu: Option<usize>, program: &std::path::Path) -> Result<Box<dyn Backend>, BackendError> {
+    /// A backend of this kind whose simulation runs in a process of its own, started by the
+    /// thread that first loads it (and on its CPU): a SUMO server for TraCI, a worker started
+    /// from `program` (the cosim binary) for libsumo. One of several at once.
+    pub fn open_apart(self, program: &std::path::Path) -> Result<Box<dyn Backend>, BackendError> {
         Ok(match self {
             BackendKind::Libsumo => Box::new(worker::WorkerBackend::new(program, BackendKind::Libsumo)),
-            BackendKind::Traci => Box::new(traci::TraciBackend::new(crate::traci::ConnectOptions { cpu, ..Default::default() })?),
+            BackendKind::Traci => Box::new(traci::TraciBackend::new(crate::traci::ConnectOptions::default())?),
         })
     }
 }

@@ -1,5 +1,5 @@
 //! Several simulations stepped at once: each member backend on a thread of its own
-//! ([`crate::pool::Pool`]), pinned to a CPU together with the SUMO (or worker process) it
+//! ([`crate::exec::Pool`]), pinned to a CPU together with the SUMO (or worker process) it
 //! drives; a call goes to every member at once and returns when all have answered. TraCI
 //! members are SUMO servers driven from this process; libsumo members run in worker
 //! processes ([`super::worker`]).
@@ -8,7 +8,7 @@ use std::path::Path;
 
 use super::worker::{Request, Response, serve};
 use super::{Backend, BackendError, BackendKind, Control, StepReport};
-use crate::pool::Pool;
+use crate::exec::Pool;
 use crate::sumo::SumoArgs;
 
 type Member = Result<Box<dyn Backend>, BackendError>;
@@ -22,7 +22,7 @@ impl VecBackend {
     /// `program` (the cosim binary).
     pub fn new(kind: BackendKind, n: usize, program: &Path) -> VecBackend {
         let program = program.to_owned();
-        VecBackend::with(n, move |_, cpu| kind.open_apart(cpu, &program))
+        VecBackend::with(n, move |_, _| kind.open_apart(&program))
     }
 
     /// `n` members made by `make(index, cpu)` on their own threads (see [`Pool::new`]).
@@ -58,6 +58,19 @@ impl VecBackend {
                 Some(Ok(response)) => response,
                 _ => Response::Failed(BackendError::Lost("the simulation thread ended".into())),
             })
+            .collect()
+    }
+
+    /// Runs `f(i, member)` on every member at once, each on its own thread; a member that
+    /// could not be made answers with the reason.
+    pub fn each<R: Send + 'static>(&mut self, f: impl Fn(usize, &mut dyn Backend) -> Result<R, BackendError> + Send + Sync + 'static) -> Vec<Result<R, BackendError>> {
+        self.pool
+            .each(move |i, member: &mut Member| match member {
+                Ok(backend) => f(i, backend.as_mut()),
+                Err(e) => Err(e.clone()),
+            })
+            .into_iter()
+            .map(|answer| answer.unwrap_or_else(|gone| Err(BackendError::Lost(gone.to_string()))))
             .collect()
     }
 

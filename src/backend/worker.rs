@@ -131,14 +131,7 @@ impl Worker {
             BackendKind::Traci => "traci",
         };
         command.args(["worker", "--backend", kind_name]).stdin(Stdio::piped()).stdout(Stdio::piped());
-        // SAFETY: prctl is async-signal-safe: the worker dies with its parent.
-        unsafe {
-            use std::os::unix::process::CommandExt;
-            command.pre_exec(|| {
-                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
-                Ok(())
-            });
-        }
+        crate::exec::child::dies_with_parent(&mut command, crate::exec::child::Group::Parent);
         let mut child = command
             .spawn()
             .map_err(|e| BackendError::Unavailable(format!("cannot start the worker {}: {e}", program.display())))?;

@@ -7,7 +7,7 @@ use anyhow::bail;
 use crate::backend::python;
 use crate::config::Override;
 use crate::scenario::Scenario;
-use crate::sumo::{SumoArgs, binary, headless};
+use crate::sumo::{binary, headless};
 use crate::traci::{Client, ConnectOptions};
 
 #[derive(Debug, clap::Args)]
@@ -50,7 +50,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     report("libtorch", probe_libtorch());
 
-    let files = if args.scenarios.is_empty() { scenario_files(Path::new("scenarios"))? } else { args.scenarios };
+    let files = if args.scenarios.is_empty() { crate::scenario::discover::scenario_files(Path::new("scenarios"))? } else { args.scenarios };
     let mut traci_probed = false;
     for file in &files {
         let loaded = match Scenario::load(file, &args.overrides) {
@@ -80,9 +80,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             report("traci", probe_traci(&loaded, args.seed));
         }
         if let Some(end) = args.simulate {
-            let result = SumoArgs::for_scenario(&loaded, args.seed)
+            let result = headless::run(&loaded.sumo_args(args.seed), end)
                 .map_err(|e| e.to_string())
-                .and_then(|sumo| headless::run(&sumo, end).map_err(|e| e.to_string()))
                 .and_then(|run| {
                     let arrived: u64 = run.arrived_by_edge.values().sum();
                     let text = format!(
@@ -111,7 +110,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 fn probe_traci(scenario: &crate::scenario::LoadedScenario, seed: u64) -> Result<String, String> {
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(|e| e.to_string())?;
     runtime.block_on(async {
-        let sumo_args = SumoArgs::for_scenario(scenario, seed).map_err(|e| e.to_string())?;
+        let sumo_args = scenario.sumo_args(seed);
         let program = binary::find("sumo").map_err(|e| e.to_string())?;
         let started = std::time::Instant::now();
         let client = Client::launch(&program, &sumo_args, &ConnectOptions::default()).await.map_err(|e| e.to_string())?;
@@ -136,25 +135,6 @@ fn probe_libtorch() -> Result<String, String> {
         return Err(format!("libtorch {version} computed 1 + 2 + 3 = {sum}"));
     }
     Ok(format!("{version}  (CPU, {} threads)", tch::get_num_threads()))
-}
-
-/// Every `*.toml` in `dir` that is a scenario (has a `[sumo]` table), sorted.
-fn scenario_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        bail!("no scenario files given and no {}/ folder here; pass scenario files as arguments", dir.display());
-    };
-    let mut files: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .filter(|p| {
-            std::fs::read_to_string(p)
-                .ok()
-                .and_then(|t| t.parse::<toml::Table>().ok())
-                .is_some_and(|t| t.contains_key("sumo"))
-        })
-        .collect();
-    files.sort();
-    Ok(files)
 }
 
 /// The ego's task in figures: its path from start to goal, the way to its first junction, and

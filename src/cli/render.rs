@@ -3,14 +3,13 @@
 
 use std::path::PathBuf;
 
-use rand::SeedableRng;
-
 use crate::agent::baseline::Baseline;
 use crate::backend::BackendKind;
-use crate::cli::eval::{Policy, trained};
+use crate::agent::policy::Policy;
+use crate::run::eval::policy;
 use crate::env::JunctionEnv;
 use crate::env::action::EGO;
-use crate::render::{Frame, Output, Scene};
+use crate::render::{Output, Scene, record};
 use crate::scenario::{LoadedScenario, Scenario};
 
 /// Which episode, played by whom: shared by `render` and `view`.
@@ -33,13 +32,9 @@ impl EpisodeArgs {
     /// `sumo` policy).
     pub fn open(&self, backend: Box<dyn crate::backend::Backend>) -> anyhow::Result<(LoadedScenario, Policy, JunctionEnv)> {
         let scenario = Scenario::load(&self.scenario, &[])?;
-        let policy = match (&self.checkpoint, self.policy) {
-            (Some(weights), _) => trained(weights, &scenario)?,
-            (None, Some(b)) => Policy::Baseline(b),
-            (None, None) => unreachable!("clap requires --checkpoint or --policy"),
-        };
+        let policy = policy(self.policy, self.checkpoint.as_deref(), true, &scenario)?;
         let mut env = JunctionEnv::new(scenario.clone(), backend);
-        if matches!(policy, Policy::Baseline(Baseline::Sumo)) {
+        if policy.is_sumo_driver() {
             env = env.with_sumo_driver();
         }
         Ok((scenario, policy, env))
@@ -62,52 +57,6 @@ pub struct Args {
     /// position range + 20 m].
     #[arg(long, value_name = "METRES")]
     pub view_m: Option<f64>,
-}
-
-/// Plays one episode of `seed` with `policy` and records a frame per decision, plus the last.
-pub fn record(env: &mut JunctionEnv, policy: &mut Policy, seed: u64) -> anyhow::Result<Vec<Frame>> {
-    let actions = env.scenario().scenario.actions.set.clone();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let (mut obs, _) = env.reset(seed)?;
-    let (mut frames, mut reward, mut time) = (Vec::new(), 0.0, 0.0);
-    loop {
-        let vehicles = env.vehicles()?;
-        let speed = env.ego().map_or(0.0, |e| e.speed);
-        let action = policy.act(&actions, &obs, &mut rng);
-        let attention = policy
-            .attention(&obs)
-            .map(|heads| {
-                heads.into_iter().map(|w| obs.ids.iter().zip(w).filter_map(|(id, w)| id.clone().map(|id| (id, w))).collect()).collect()
-            })
-            .unwrap_or_default();
-        frames.push(Frame {
-            time_s: time,
-            action: format!("{:?}", actions[action]),
-            ego_speed_mps: speed,
-            reward_so_far: reward,
-            outcome: None,
-            vehicles,
-            attention,
-            observation: Some(obs.clone()),
-        });
-        let step = env.step(action)?;
-        reward += step.reward;
-        time = step.info.time_s;
-        obs = step.obs;
-        if step.terminated || step.truncated {
-            frames.push(Frame {
-                time_s: time,
-                action: "–".into(),
-                ego_speed_mps: step.info.ego_speed_mps,
-                reward_so_far: reward,
-                outcome: step.info.outcome.map(|o| o.as_str().to_owned()),
-                vehicles: env.vehicles()?,
-                attention: Vec::new(),
-                observation: None,
-            });
-            return Ok(frames);
-        }
-    }
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

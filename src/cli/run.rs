@@ -3,14 +3,17 @@
 //! tests the best checkpoint with the study's protocol (trials × 100 episodes on fixed test
 //! seeds), writes the report, and says where everything is.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context;
 
 use crate::agent::Algo;
 use crate::backend::BackendKind;
 use crate::config::Override;
+use crate::run::eval::Protocol;
+use crate::run::job::{Job, train_and_test};
 use crate::scenario::Scenario;
+use crate::scenario::discover::scenario_for_net;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -40,71 +43,30 @@ pub struct Args {
     pub scenarios: PathBuf,
 }
 
-/// The scenario file in `dir` whose network is `net`.
-pub fn scenario_for_net(dir: &Path, net: &Path) -> anyhow::Result<PathBuf> {
-    let wanted = std::fs::canonicalize(net).with_context(|| format!("--net {}: no such file", net.display()))?;
-    let mut known = Vec::new();
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("no scenario folder {} here", dir.display()))?
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    entries.sort();
-    for path in entries {
-        let Ok(loaded) = Scenario::load(&path, &[]) else { continue };
-        let net_of = std::fs::canonicalize(&loaded.scenario.sumo.net).unwrap_or_default();
-        if net_of == wanted {
-            return Ok(path);
-        }
-        known.push(format!("{} (net {})", path.display(), loaded.scenario.sumo.net.display()));
-    }
-    anyhow::bail!(
-        "no scenario in {} uses the network {}. The scenarios there: {}. To use this network, copy a \
-         scenario file, point its sumo.net (and sumo.routes) at it, set the ego's route, start \
-         and goal on its edges, and check it with `cosim check <file>`",
-        dir.display(),
-        net.display(),
-        if known.is_empty() { "none".into() } else { known.join("; ") }
-    )
-}
-
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let scenario_file = scenario_for_net(&args.scenarios, &args.net)?;
-    let name = Scenario::load(&scenario_file, &[])?.scenario.name;
+    let scenario = scenario_for_net(&args.scenarios, &args.net)?;
+    let name = Scenario::load(&scenario, &[])?.scenario.name;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/{name}-{}-s{}", args.algo.name(), args.seed)));
-    println!("cosim run: {} ({}), {} training episodes of {}, then {} test trials", name, scenario_file.display(), args.episodes, args.algo.name(), args.trials);
-    super::train::run(super::train::Args {
-        scenario: Some(scenario_file.clone()),
+    println!("cosim run: {} ({}), {} training episodes of {}, then {} test trials", name, scenario.display(), args.episodes, args.algo.name(), args.trials);
+    let job = Job {
+        scenario,
         algo: args.algo,
         episodes: args.episodes,
         seed: args.seed,
-        out: Some(out.clone()),
         backend: args.backend,
         checkpoint_every: args.episodes.div_ceil(5).max(1),
-        overrides: args.overrides.clone(),
-        resume: None,
-    })?;
-    let best = out.join("checkpoints/best.safetensors");
-    let checkpoint = if best.is_file() { best } else { out.join("checkpoints/last.safetensors") };
-    let scenario_overrides = args.overrides.iter().filter(|o| o.key.first().is_none_or(|k| k != "agent")).cloned().collect();
-    super::eval::run(super::eval::Args {
-        scenario: scenario_file,
-        policy: None,
-        checkpoint: Some(checkpoint.clone()),
-        greedy: false,
-        episodes: 100,
-        trials: args.trials,
-        seed: args.seed,
-        out: out.join("test"),
-        backend: args.backend,
-        overrides: scenario_overrides,
-    })?;
+        overrides: args.overrides,
+        protocol: Protocol::new(args.trials, 100, args.seed).context("--trials")?,
+        out: out.clone(),
+    };
+    let program = std::env::current_exe().context("locating the cosim binary for worker processes")?;
+    let done = train_and_test(&job, &program)?;
+    println!("{}", crate::run::eval::summary(job.algo.name(), &name, &job.protocol, job.backend, &done.test.records));
     // The report shows what a user looks at first: the run's training figure beside the test table.
     super::report::run(super::report::Args { inputs: vec![out.clone()], out: Some(out.join("report")) })?;
     println!("\nrun folder {}:", out.display());
     println!("  training episodes   {}", out.join("episodes.parquet").display());
-    println!("  checkpoints         {} (tested: {})", out.join("checkpoints").display(), checkpoint.display());
+    println!("  checkpoints         {} (tested: {})", out.join("checkpoints").display(), done.tested.display());
     println!("  test episodes       {}", out.join("test/episodes.parquet").display());
     println!("  report              {}", out.join("report/summary.md").display());
     Ok(())

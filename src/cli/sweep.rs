@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::sweep::{self, Shard};
+use crate::run::sweep::{self, Shard};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -21,19 +21,26 @@ pub struct Args {
     /// JOB_COMPLETION_INDEX/COSIM_SHARD_COUNT, else everything].
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
+    /// Run this one cell here (how the sweep runs each cell, in a child process).
+    #[arg(long, value_name = "ID", hide = true)]
+    pub cell: Option<String>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (spec, cells) = sweep::load(&args.file)?;
     let shard = args.shard.or_else(Shard::from_environment);
     let program = std::env::current_exe().context("locating the cosim binary")?;
+    if let Some(id) = &args.cell {
+        let cell = cells.iter().find(|c| &c.id == id).with_context(|| format!("{}: no cell {id}", args.file.display()))?;
+        return sweep::run_cell(&spec, cell, &args.out.join("cells").join(id), &program);
+    }
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let bar = ProgressBar::new(cells.len() as u64).with_style(
         ProgressStyle::with_template("sweep [{bar:30}] {pos}/{len} cells, elapsed {elapsed}, eta {eta}")
             .expect("a valid template")
             .progress_chars("=> "),
     );
-    let ran = sweep::run(&program, &spec, &cells, &args.out, args.jobs, shard, &bar)?;
+    let ran = sweep::run(&program, &args.file, &cells, &args.out, args.jobs, shard, &bar)?;
     bar.finish_and_clear();
     let done = cells.iter().filter(|c| sweep::is_done(&args.out, c)).count();
     println!(

@@ -9,6 +9,8 @@ use anyhow::Context;
 use crate::atomic_file::write_atomically;
 use crate::backend::traci::TraciBackend;
 use crate::backend::{Backend, BackendKind, Control};
+use crate::env::EGO_SPEED_MODE;
+use crate::env::action::EGO;
 use crate::sumo::SumoArgs;
 use crate::sumo::args::DEFAULT_STEP_LENGTH_S;
 
@@ -46,8 +48,6 @@ pub struct Args {
 /// The header of a trace file.
 pub const HEADER: &str = "step,time,id,x,y,speed,angle,lane";
 
-/// The id of the ego that `--ego-route` drives.
-pub const EGO: &str = "ego";
 
 /// The arguments file that goes beside `csv`: `trace.csv` → `trace.sumo-args.txt`.
 pub fn args_path(csv: &Path) -> PathBuf {
@@ -124,7 +124,7 @@ fn ego_controls(step: u64, steps_per_second: u64, args: &Args) -> Vec<Control> {
             depart_pos: args.ego_depart_pos,
             depart_speed: 0.0,
         }],
-        2 => vec![Control::SetSpeedMode { id, mode: 38 }, Control::SetSpeed { id: EGO.into(), speed: SPEEDS[2] }],
+        2 => vec![Control::SetSpeedMode { id, mode: EGO_SPEED_MODE }, Control::SetSpeed { id: EGO.into(), speed: SPEEDS[2] }],
         s if s % steps_per_second == 0 => {
             vec![Control::SetSpeed { id, speed: SPEEDS[(s / steps_per_second) as usize % SPEEDS.len()] }]
         }

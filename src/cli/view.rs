@@ -2,7 +2,8 @@
 //! view following the ego, for a person at a display.
 
 use crate::backend::traci::TraciBackend;
-use crate::cli::render::{EpisodeArgs, record};
+use crate::cli::render::EpisodeArgs;
+use crate::render::record;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

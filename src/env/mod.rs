@@ -12,7 +12,7 @@ pub mod observation;
 pub mod outcome;
 mod prefetch;
 pub mod reward;
-mod vector;
+pub mod vector;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -46,6 +46,8 @@ pub enum EnvError {
     BadAction { index: usize, count: usize, names: String },
     #[error("step() before reset(), or after the episode ended: call reset()")]
     NotRunning,
+    #[error("the episode has not ended: it has no outcome yet")]
+    NotEnded,
     #[error(
         "the ego could not be inserted at {pos:.1} m on {edge:?} within {MAX_INSERTION_WAIT_S} s of \
          simulated time (its start stayed occupied after the vehicles near it were removed)"
@@ -76,6 +78,13 @@ pub trait Player {
     fn choose(&mut self, obs: &Observation) -> usize;
     /// Sees each decision's outcome (learners learn here).
     fn learn(&mut self, _obs: &Observation, _action: usize, _step: &Step) {}
+}
+
+/// A whole episode played: its SUMO seed and its summary (with its outcome).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Played {
+    pub sumo_seed: u64,
+    pub summary: EpisodeSummary,
 }
 
 /// What `reset` reports beside the first observation.
@@ -195,7 +204,7 @@ impl JunctionEnv {
 
     /// The SUMO command line of an episode: the scenario's, with an SSM device on the ego and
     /// SUMO's warnings off.
-    pub fn sumo_args(&self, sumo_seed: u64) -> Result<SumoArgs, EnvError> {
+    pub fn sumo_args(&self, sumo_seed: u64) -> SumoArgs {
         episode_args(&self.scenario, sumo_seed)
     }
 
@@ -351,15 +360,16 @@ impl JunctionEnv {
         Ok(step)
     }
 
-    /// Plays one whole episode of `seed` with `player`. Returns the episode's SUMO seed. A
-    /// simulation lost during the reset ends the episode as `sim_error` before any step.
-    pub fn play(&mut self, seed: u64, player: &mut impl Player) -> Result<u64, EnvError> {
+    /// Plays one whole episode of `seed` with `player`. A simulation lost during the reset,
+    /// or a start that stays occupied, ends the episode before any step (`sim_error`,
+    /// `no_start`): it is played all the same, with that outcome.
+    pub fn play(&mut self, seed: u64, player: &mut impl Player) -> Result<Played, EnvError> {
         self.play_then(seed, None, player)
     }
 
     /// [`JunctionEnv::play`], with the start of episode `next` prepared meanwhile on the
     /// standby simulation (if there is one).
-    pub fn play_then(&mut self, seed: u64, next: Option<u64>, player: &mut impl Player) -> Result<u64, EnvError> {
+    pub fn play_then(&mut self, seed: u64, next: Option<u64>, player: &mut impl Player) -> Result<Played, EnvError> {
         let reset = self.reset(seed);
         if let Some(next) = next {
             self.prefetch(next);
@@ -368,7 +378,7 @@ impl JunctionEnv {
             Ok(reset) => reset,
             Err(e) if e.ends_before_start() => {
                 tracing::warn!("episode {seed} ended before its start: {e}");
-                return Ok(sumo_seed(seed));
+                return Ok(Played { sumo_seed: sumo_seed(seed), summary: self.finished_summary()? });
             }
             Err(e) => return Err(e),
         };
@@ -377,10 +387,16 @@ impl JunctionEnv {
             let step = self.step(action)?;
             player.learn(&obs, action, &step);
             if step.terminated || step.truncated {
-                return Ok(info.sumo_seed);
+                return Ok(Played { sumo_seed: info.sumo_seed, summary: self.finished_summary()? });
             }
             obs = step.obs;
         }
+    }
+
+    /// The summary of the episode that just ended (also of one that ended before it started),
+    /// its outcome set; [`EnvError::NotEnded`] while it runs or before any.
+    pub fn finished_summary(&self) -> Result<EpisodeSummary, EnvError> {
+        self.summary().filter(|s| s.outcome.is_some()).cloned().ok_or(EnvError::NotEnded)
     }
 
     /// Every vehicle in the network now (for pictures).
@@ -451,25 +467,26 @@ impl JunctionEnv {
 
 /// The SUMO command line of an episode: the scenario's, with an SSM device on the ego and
 /// SUMO's warnings off.
-pub fn episode_args(scenario: &LoadedScenario, sumo_seed: u64) -> Result<SumoArgs, EnvError> {
-    let args = SumoArgs::for_scenario(scenario, sumo_seed).map_err(|e| EnvError::Backend(BackendError::Unavailable(e.to_string())))?;
+pub fn episode_args(scenario: &LoadedScenario, sumo_seed: u64) -> SumoArgs {
+    let args = scenario.sumo_args(sumo_seed);
     // SUMO's warnings (every collision, every emergency brake) would drown the progress
     // output, and libsumo prints them straight to stderr: the tables record what matters.
-    Ok(args.with(["--no-warnings", "true", "--device.ssm.explicit", EGO, "--device.ssm.measures", "TTC DRAC PET", "--device.ssm.file", "/dev/null"]))
+    args.with(["--no-warnings", "true", "--device.ssm.explicit", EGO, "--device.ssm.measures", "TTC DRAC PET", "--device.ssm.file", "/dev/null"])
 }
 
 /// An episode's start on a simulation: what `reset` does before the first observation.
-pub(crate) struct Start {
-    departure_s: f64,
+pub struct Start {
+    pub departure_s: f64,
     /// The first report with the watch on.
-    report: StepReport,
+    pub report: StepReport,
 }
 
 /// Loads the traffic of `seed`, lets it run for the warm-up, inserts the ego at its start and
-/// waits for its departure, takes over its driving (unless SUMO drives) and watches it.
-pub(crate) fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario, sumo_drives: bool, seed: u64) -> Result<Start, EnvError> {
+/// waits for its departure, takes over its driving (unless SUMO drives) and watches it: the
+/// one way an episode starts (the environment's resets, its standby, and `cosim bench`).
+pub fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario, sumo_drives: bool, seed: u64) -> Result<Start, EnvError> {
     let s = &scenario.scenario;
-    backend.load(&episode_args(scenario, sumo_seed(seed))?)?;
+    backend.load(&episode_args(scenario, sumo_seed(seed)))?;
     let step = s.sumo.step_length_s;
     let mut now = backend.step(s.traffic.warmup_s)?.time;
     let start_edge = s.ego.route[0].as_str();

@@ -6,7 +6,7 @@
 use rand::seq::SliceRandom;
 
 use crate::backend::VehicleState;
-use crate::scenario::{BEHIND_CUT_M, Feature, Frame, Observation as Config, Order};
+use crate::scenario::{BEHIND_CUT_M, Feature, ObservationSpec, Order, ReferenceFrame};
 
 /// One observation: `rows × features` numbers, row-major, and the id behind each row.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,7 +50,7 @@ impl Kinematics {
 /// ego and vehicles beyond the radius: they are left out here, as are vehicles more than
 /// [`BEHIND_CUT_M`] behind the ego unless `see_behind`). `rng` shuffles rows 1.. (empty rows
 /// included) when the scenario asks for it.
-pub fn observe(config: &Config, ego: &VehicleState, others: &[VehicleState], rng: &mut impl rand::Rng) -> Observation {
+pub fn observe(config: &ObservationSpec, ego: &VehicleState, others: &[VehicleState], rng: &mut impl rand::Rng) -> Observation {
     let (rows, features) = (config.vehicles, config.features.len());
     let mut obs = Observation { rows, features, values: vec![0.0; rows * features], ids: vec![None; rows] };
     let me = Kinematics::of(ego);
@@ -73,14 +73,14 @@ pub fn observe(config: &Config, ego: &VehicleState, others: &[VehicleState], rng
         slots.shuffle(rng);
     }
     write_row(&mut obs, 0, config, &ego.id, me, None);
-    let origin = (config.frame == Frame::Relative).then_some(me);
+    let origin = (config.frame == ReferenceFrame::Relative).then_some(me);
     for ((_, v, k), row) in near.into_iter().zip(slots) {
         write_row(&mut obs, row, config, &v.id, k, origin);
     }
     obs
 }
 
-fn write_row(obs: &mut Observation, row: usize, config: &Config, id: &str, k: Kinematics, origin: Option<Kinematics>) {
+fn write_row(obs: &mut Observation, row: usize, config: &ObservationSpec, id: &str, k: Kinematics, origin: Option<Kinematics>) {
     let o = origin.unwrap_or(Kinematics { x: 0.0, y: 0.0, vx: 0.0, vy: 0.0, cos_h: 0.0, sin_h: 0.0 });
     let (p, v) = (config.position_range_m, config.velocity_range_mps);
     let scale = |value: f64, range: f64| {

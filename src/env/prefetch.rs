@@ -15,7 +15,7 @@ use std::thread::JoinHandle;
 use super::{EnvError, JunctionEnv, Start, start_episode};
 use crate::backend::{Backend, BackendError, BackendKind};
 use crate::scenario::LoadedScenario;
-use crate::sumo::process::{cpu_count, current_cpu, pin_current_thread};
+use crate::exec::cpu::{move_to, prefetch_pair};
 
 /// A backend and the CPU its simulation runs on (the thread driving it is pinned there).
 type Placed = (Box<dyn Backend>, Option<usize>);
@@ -53,9 +53,7 @@ impl Standby {
             .name("standby".into())
             .spawn(move || {
                 for Job { seed, sumo_drives, backend: (mut backend, cpu) } in inbox {
-                    if let Some(cpu) = cpu {
-                        let _ = pin_current_thread(cpu);
-                    }
+                    move_to(cpu);
                     let preparing = std::time::Instant::now();
                     let start = start_episode(backend.as_mut(), &scenario, sumo_drives, seed);
                     tracing::trace!(seed, ?cpu, took_us = preparing.elapsed().as_micros() as u64, "standby: prepared");
@@ -97,9 +95,7 @@ impl Standby {
             self.idle = Some((backend, cpu));
             return None;
         }
-        if let Some(cpu) = cpu {
-            let _ = pin_current_thread(cpu);
-        }
+        move_to(cpu);
         let old = std::mem::replace(active, backend);
         let old_cpu = std::mem::replace(&mut self.active_cpu, cpu);
         self.idle = Some((old, old_cpu));
@@ -137,18 +133,15 @@ impl JunctionEnv {
     /// standby runs in a worker process started from `program` (the cosim binary), as libsumo
     /// holds one simulation per process.
     pub fn prefetching(scenario: LoadedScenario, kind: BackendKind, program: &Path) -> Result<JunctionEnv, BackendError> {
-        let cores = cpu_count();
-        if cores < 2 {
+        let Some(cpus) = prefetch_pair() else {
             return Ok(JunctionEnv::new(scenario, kind.open()?));
-        }
-        let here = current_cpu().filter(|cpu| pin_current_thread(*cpu).is_ok());
-        let there = here.map(|cpu| (cpu + 1) % cores);
+        };
         // libsumo's own simulation stays in this process (its decisions cost no pipe).
         let active = match kind {
-            BackendKind::Traci => kind.open_apart(here, program)?,
+            BackendKind::Traci => kind.open_apart(program)?,
             BackendKind::Libsumo => kind.open()?,
         };
-        let standby = kind.open_apart(there, program)?;
-        Ok(JunctionEnv::new(scenario, active).with_standby(standby, [here, there]))
+        let standby = kind.open_apart(program)?;
+        Ok(JunctionEnv::new(scenario, active).with_standby(standby, cpus))
     }
 }

@@ -1,29 +1,112 @@
-//! Vectors of environments: several [`JunctionEnv`]s, each on a thread of its own pinned to a
-//! CPU beside its simulation ([`crate::pool::Pool`]), stepped at once (A2C and PPO). Where
-//! the machine has two CPUs or more, each also has a standby simulation on its own CPU
-//! ([`JunctionEnv::prefetch`]): stepped in step, one member's reset would otherwise hold up
-//! every other member for as long as it takes.
+//! [`VecEnv`]: several [`JunctionEnv`]s, each on a thread of its own pinned to a CPU beside
+//! its simulation ([`crate::exec::Pool`]), stepped at once (A2C and PPO, and `cosim bench`'s
+//! vector figures). Where the machine has two CPUs or more, each also has a standby simulation
+//! on its own CPU ([`JunctionEnv::prefetch`]): stepped in step, one member's reset would
+//! otherwise hold up every other member for as long as it takes.
 
 use std::path::Path;
 
-use super::JunctionEnv;
+use super::{EnvError, EpisodeSummary, JunctionEnv, ResetInfo, Step};
 use crate::backend::{BackendError, BackendKind};
-use crate::pool::Pool;
+use crate::env::observation::Observation;
+use crate::exec::Pool;
+use crate::exec::pool::MemberGone;
 use crate::scenario::LoadedScenario;
 
-impl JunctionEnv {
+/// How a member's reset went: started, or an episode that ended before its first decision
+/// (no_start, or a simulation lost while resetting), with its summary.
+pub enum Reset {
+    Started(Observation, ResetInfo),
+    Unstarted(EpisodeSummary),
+}
+
+/// A member's step: the step, and the summary of the episode where it ended.
+pub type VecStep = (Step, Option<EpisodeSummary>);
+
+/// Work for one member.
+type Job<R> = Box<dyn FnOnce(&mut JunctionEnv) -> Result<R, EnvError> + Send>;
+
+pub struct VecEnv {
+    pool: Pool<JunctionEnv>,
+}
+
+fn gone(e: MemberGone) -> EnvError {
+    EnvError::Backend(BackendError::Lost(e.to_string()))
+}
+
+impl VecEnv {
     /// `n` environments of `scenario` on threads of their own: with libsumo in worker
     /// processes (started from `program`, the cosim binary), with TraCI a SUMO process each.
-    pub fn pool(scenario: &LoadedScenario, kind: BackendKind, n: usize, program: &Path) -> Result<Pool<JunctionEnv>, BackendError> {
+    pub fn new(scenario: &LoadedScenario, kind: BackendKind, n: usize, program: &Path) -> Result<VecEnv, BackendError> {
         let (scenario, program) = (scenario.clone(), program.to_owned());
-        let cores = crate::sumo::process::cpu_count();
-        Pool::new(n, move |i, cpu| -> Result<JunctionEnv, BackendError> {
-            let env = JunctionEnv::new(scenario.clone(), kind.open_apart(cpu, &program)?);
-            // The standby on a CPU no member uses, where there is one (a member then moves
-            // between its two CPUs as it takes a start over); else on the member's own, so
-            // that every CPU keeps the same share of the work.
-            let standby_cpu = if n < cores { Some((i + n) % cores) } else { cpu };
-            Ok(if cores >= 2 { env.with_standby(kind.open_apart(standby_cpu, &program)?, [cpu, standby_cpu]) } else { env })
-        })
+        let pool = Pool::new(n, move |i, cpu| -> Result<JunctionEnv, BackendError> {
+            let env = JunctionEnv::new(scenario.clone(), kind.open_apart(&program)?);
+            Ok(match crate::exec::cpu::standby_cpu(i, n, cpu) {
+                Some(standby_cpu) => env.with_standby(kind.open_apart(&program)?, [cpu, standby_cpu]),
+                None => env,
+            })
+        })?;
+        Ok(VecEnv { pool })
+    }
+
+    pub fn len(&self) -> usize {
+        self.pool.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pool.is_empty()
+    }
+
+    /// Runs `jobs[i]` on member `i` where one is given, all at once.
+    fn on_each<R: Send + 'static>(&mut self, jobs: Vec<Option<Job<R>>>) -> Vec<Option<Result<R, EnvError>>> {
+        let jobs = jobs.into_iter().map(|job| job.map(|job| Box::new(job) as Box<dyn FnOnce(&mut JunctionEnv) -> Result<R, EnvError> + Send>)).collect();
+        self.pool.call(jobs).into_iter().map(|answer| answer.map(|a| a.map_err(gone)?)).collect()
+    }
+
+    /// Starts the episode of seed `starts[i].0` in member `i` where one is given, all at once,
+    /// each then prefetching the episode of seed `starts[i].1` on its standby; the other
+    /// members keep their episodes.
+    pub fn reset_some(&mut self, starts: &[Option<(u64, u64)>]) -> Vec<Option<Result<Reset, EnvError>>> {
+        let jobs = starts
+            .iter()
+            .map(|start| {
+                start.map(|(seed, next)| {
+                    Box::new(move |env: &mut JunctionEnv| {
+                        let reset = match env.reset(seed) {
+                            Ok((obs, info)) => Ok(Reset::Started(obs, info)),
+                            Err(e) if e.ends_before_start() => {
+                                tracing::warn!("the episode of seed {seed} ended before its start: {e}");
+                                env.finished_summary().map(Reset::Unstarted)
+                            }
+                            Err(e) => Err(e),
+                        };
+                        env.prefetch(next);
+                        reset
+                    }) as Job<Reset>
+                })
+            })
+            .collect();
+        self.on_each(jobs)
+    }
+
+    /// Member `i` takes action `actions[i]`, all at once.
+    pub fn step(&mut self, actions: &[usize]) -> Vec<Result<VecStep, EnvError>> {
+        let jobs = actions
+            .iter()
+            .map(|&action| {
+                Some(Box::new(move |env: &mut JunctionEnv| {
+                    let step = env.step(action)?;
+                    let ended = step.terminated || step.truncated;
+                    Ok((step, if ended { Some(env.finished_summary()?) } else { None }))
+                }) as Job<VecStep>)
+            })
+            .collect();
+        self.on_each(jobs).into_iter().map(|answer| answer.expect("a job for every member")).collect()
+    }
+
+    /// Ends every member's simulations; the first failure is returned.
+    pub fn close(&mut self) -> Result<(), EnvError> {
+        let jobs = (0..self.len()).map(|_| Some(Box::new(|env: &mut JunctionEnv| env.close()) as Job<()>)).collect();
+        self.on_each(jobs).into_iter().flatten().collect()
     }
 }

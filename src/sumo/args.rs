@@ -3,8 +3,6 @@
 
 use std::path::PathBuf;
 
-use super::demand::{self, DemandError};
-use crate::scenario::LoadedScenario;
 
 /// SUMO's step length when nothing else says (DESIGN.md §3), seconds.
 pub const DEFAULT_STEP_LENGTH_S: f64 = 0.1;
@@ -54,23 +52,6 @@ pub struct SumoArgs {
 }
 
 impl SumoArgs {
-    /// The command line of `scenario` with SUMO seed `seed`. With a non-zero anomalous share,
-    /// the vehicle-type file is replaced by a copy with that share (see [`demand`]).
-    pub fn for_scenario(scenario: &LoadedScenario, seed: u64) -> Result<SumoArgs, DemandError> {
-        let s = &scenario.scenario;
-        Ok(SumoArgs {
-            inputs: Inputs::Files {
-                net: s.sumo.net.clone(),
-                routes: s.sumo.routes.clone(),
-                additional: demand::with_anomalous_share(&s.sumo.additional, s.traffic.anomalous_share)?,
-            },
-            step_length_s: s.sumo.step_length_s,
-            seed,
-            scale: s.traffic.density,
-            extra: s.sumo.extra_args.clone(),
-        })
-    }
-
     /// The command line of a `.sumocfg` file with SUMO seed `seed`, at cosim's step length.
     pub fn for_config(config: &std::path::Path, seed: u64) -> SumoArgs {
         SumoArgs {

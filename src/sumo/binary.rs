@@ -71,3 +71,10 @@ pub fn version(path: &Path) -> Result<String, BinaryError> {
         .map(str::to_owned)
         .ok_or(BinaryError::NoVersion { path: path.to_owned(), output: text })
 }
+
+/// The version of the `sumo` program cosim runs, for tables and manifests ("unknown" where it
+/// cannot be found or read), asked once.
+pub fn sumo_version() -> String {
+    static VERSION: OnceLock<String> = OnceLock::new();
+    VERSION.get_or_init(|| find("sumo").and_then(|p| version(&p)).unwrap_or_else(|_| "unknown".into())).clone()
+}

@@ -1,5 +1,6 @@
 //! A SUMO child process serving TraCI on a loopback port: spawned from [`SumoArgs`], its
-//! output forwarded to `tracing`, killed when dropped (and by the kernel if cosim dies).
+//! output forwarded to `tracing`, killed when dropped (and by the kernel if cosim dies). It
+//! runs on the CPU of the thread that starts it.
 
 use std::collections::VecDeque;
 use std::io::{BufRead, BufReader, Read};
@@ -9,6 +10,8 @@ use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Arc, Mutex};
 
 use super::SumoArgs;
+use crate::exec::child::{Group, dies_with_parent};
+use crate::exec::cpu::cpu_time_of;
 
 /// How many of SUMO's last output lines are kept for error messages.
 const TAIL_LINES: usize = 20;
@@ -27,43 +30,6 @@ fn tail_text(tail: &str) -> String {
     if tail.is_empty() { String::new() } else { format!(":\n{tail}") }
 }
 
-/// The CPU the calling thread is running on now.
-pub fn current_cpu() -> Option<usize> {
-    // SAFETY: sched_getcpu has no preconditions.
-    let cpu = unsafe { libc::sched_getcpu() };
-    usize::try_from(cpu).ok()
-}
-
-/// The machine's online CPUs (not limited by the calling thread's affinity).
-pub fn cpu_count() -> usize {
-    // SAFETY: sysconf has no preconditions.
-    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) };
-    usize::try_from(n).ok().filter(|n| *n > 0).unwrap_or(1)
-}
-
-/// Keeps the calling thread on `cpu` from now on (processes it spawns inherit this).
-pub fn pin_current_thread(cpu: usize) -> std::io::Result<()> {
-    set_affinity(cpu)
-}
-
-fn set_affinity(cpu: usize) -> std::io::Result<()> {
-    // SAFETY: the set is zeroed and sized as the kernel expects; pid 0 is the calling thread.
-    unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        libc::CPU_SET(cpu, &mut set);
-        if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
-            return Err(std::io::Error::last_os_error());
-        }
-    }
-    Ok(())
-}
-
-/// The CPU time process `pid` has used so far, from `/proc/PID/schedstat`.
-pub fn cpu_time_of(pid: u32) -> Option<std::time::Duration> {
-    let text = std::fs::read_to_string(format!("/proc/{pid}/schedstat")).ok()?;
-    text.split_whitespace().next()?.parse().ok().map(std::time::Duration::from_nanos)
-}
-
 /// A free TCP port on the loopback interface (free now; SUMO may still lose a race for it).
 pub fn free_port() -> Result<u16, ProcessError> {
     let listener = TcpListener::bind((Ipv4Addr::LOCALHOST, 0)).map_err(ProcessError::NoPort)?;
@@ -78,9 +44,10 @@ pub struct SumoProcess {
 }
 
 impl SumoProcess {
-    /// Starts `program` (sumo or sumo-gui) with `args` and `--remote-port port`, on CPU `cpu`
-    /// when given.
-    pub fn spawn(program: &Path, args: &SumoArgs, port: u16, cpu: Option<usize>) -> Result<SumoProcess, ProcessError> {
+    /// Starts `program` (sumo or sumo-gui) with `args` and `--remote-port port`, in a process
+    /// group of its own (a Ctrl-C in the terminal reaches cosim, which finishes its episode
+    /// and closes SUMO, rather than killing SUMO mid-step), dying with the calling thread.
+    pub fn spawn(program: &Path, args: &SumoArgs, port: u16) -> Result<SumoProcess, ProcessError> {
         let mut command = Command::new(program);
         command
             .args(args.to_args())
@@ -88,22 +55,7 @@ impl SumoProcess {
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
-        // SAFETY: setpgid, prctl and sched_setaffinity are async-signal-safe. SUMO gets a
-        // process group of its own, so a Ctrl-C in the terminal reaches cosim (which finishes
-        // its episode and closes SUMO) rather than killing SUMO mid-step; the kernel kills
-        // SUMO when its parent dies, so no SUMO outlives a crashed or killed cosim; and SUMO
-        // stays on the CPU its client runs on.
-        unsafe {
-            use std::os::unix::process::CommandExt;
-            command.pre_exec(move || {
-                libc::setpgid(0, 0);
-                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
-                match cpu {
-                    Some(cpu) => set_affinity(cpu),
-                    None => Ok(()),
-                }
-            });
-        }
+        dies_with_parent(&mut command, Group::Own);
         let mut child = command
             .spawn()
             .map_err(|source| ProcessError::Spawn { program: program.to_owned(), source })?;

@@ -36,8 +36,6 @@ pub struct ConnectOptions {
     pub retry_every: Duration,
     /// How long to wait for any one reply.
     pub reply_timeout: Duration,
-    /// Run a launched SUMO on this CPU. See [`ConnectOptions::co_located`].
-    pub cpu: Option<usize>,
 }
 
 impl Default for ConnectOptions {
@@ -46,21 +44,7 @@ impl Default for ConnectOptions {
             connect_within: Duration::from_secs(30),
             retry_every: Duration::from_millis(20),
             reply_timeout: Duration::from_secs(60),
-            cpu: None,
         }
-    }
-}
-
-impl ConnectOptions {
-    /// Pins the calling thread to the CPU it runs on and has a launched SUMO run there too.
-    /// A client and its SUMO take turns (one waits while the other works), so sharing a CPU
-    /// costs nothing, while waking a process on another core costs far more than the work:
-    /// measured on this project's 2-core VMs, a getTime round trip took 60–80 µs across cores
-    /// and 7.6 µs on one. Not for a thread that drives several SUMOs at once.
-    pub fn co_located() -> ConnectOptions {
-        let cpu = crate::sumo::process::current_cpu()
-            .filter(|cpu| crate::sumo::process::pin_current_thread(*cpu).is_ok());
-        ConnectOptions { cpu, ..ConnectOptions::default() }
     }
 }
 
@@ -87,7 +71,7 @@ impl Client {
     pub async fn launch(program: &Path, args: &SumoArgs, options: &ConnectOptions) -> Result<Client, FatalError> {
         let mut last = None;
         for _ in 0..PORT_ATTEMPTS {
-            let mut process = SumoProcess::spawn(program, args, free_port()?, options.cpu)?;
+            let mut process = SumoProcess::spawn(program, args, free_port()?)?;
             match connect_with_retries(process.address(), options, Some(&mut process)).await {
                 Ok(stream) => return Client::handshake(stream, options, Some(process)).await,
                 Err(FatalError::Process(ProcessError::Exited { tail, .. }))

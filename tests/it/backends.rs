@@ -6,7 +6,6 @@ use std::process::Command as Process;
 
 use cosim::backend::libsumo::LibsumoBackend;
 use cosim::backend::{Backend, BackendError, BackendKind, Control};
-use cosim::sumo::SumoArgs;
 
 use crate::support::{children_named, load, root};
 
@@ -53,7 +52,7 @@ fn a_second_libsumo_in_one_process_is_refused() {
     let err = LibsumoBackend::new().err().expect("a second one is refused");
     assert!(matches!(&err, BackendError::Unavailable(m) if m.contains("one simulation per process")), "{err}");
     // The first is untouched by the refusal and runs.
-    first.load(&SumoArgs::for_scenario(&load("intersection"), 1).unwrap()).unwrap();
+    first.load(&load("intersection").sumo_args(1)).unwrap();
     assert!((first.step(5.0).unwrap().time - 5.0).abs() < 1e-9);
     drop(first);
     // Once the first is gone, a new one may start.
@@ -63,7 +62,7 @@ fn a_second_libsumo_in_one_process_is_refused() {
 /// The same scripted episode on each backend: the watched ego's surroundings and the events.
 #[test]
 fn both_backends_report_the_same_steps() {
-    let args = SumoArgs::for_scenario(&load("intersection"), 3).unwrap();
+    let args = load("intersection").sumo_args(3);
     let reports: Vec<_> = [BackendKind::Traci, BackendKind::Libsumo]
         .into_iter()
         .map(|kind| {
@@ -114,7 +113,7 @@ fn a_killed_member_is_lost_then_restarted_while_the_others_go_on() {
     let program = assert_cmd::cargo::cargo_bin("cosim");
     for (kind, process) in [(BackendKind::Libsumo, "cosim"), (BackendKind::Traci, "sumo")] {
         let mut vec = cosim::backend::vector::VecBackend::new(kind, 2, &program);
-        let args: Vec<_> = (1..=2).map(|seed| SumoArgs::for_scenario(&load("roundabout"), seed).unwrap()).collect();
+        let args: Vec<_> = (1..=2).map(|seed| load("roundabout").sumo_args(seed)).collect();
         assert!(vec.load_all(&args).iter().all(Result::is_ok));
         let step = |vec: &mut cosim::backend::vector::VecBackend, t: f64| vec.step_all(vec![(Vec::new(), t), (Vec::new(), t)]);
         assert!(step(&mut vec, 5.0).iter().all(Result::is_ok));
@@ -171,7 +170,7 @@ fn a_panic_in_the_driver_leaves_no_worker_or_sumo_behind() {
         let pids = std::sync::Mutex::new(Vec::new());
         let outcome = std::panic::catch_unwind(|| {
             let mut vec = cosim::backend::vector::VecBackend::new(kind, 2, &program);
-            let args: Vec<_> = (1..=2).map(|s| SumoArgs::for_scenario(&load("intersection"), s).unwrap()).collect();
+            let args: Vec<_> = (1..=2).map(|s| load("intersection").sumo_args(s)).collect();
             assert!(vec.load_all(&args).iter().all(Result::is_ok));
             *pids.lock().unwrap() = children_named(process);
             panic!("the driver fails mid-episode");
@@ -189,7 +188,7 @@ fn a_panic_in_the_driver_leaves_no_worker_or_sumo_behind() {
 fn a_refused_control_is_reported_and_the_simulation_goes_on() {
     for kind in [BackendKind::Traci, BackendKind::Libsumo] {
         let mut backend = kind.open().unwrap();
-        backend.load(&SumoArgs::for_scenario(&load("roundabout"), 1).unwrap()).unwrap();
+        backend.load(&load("roundabout").sumo_args(1)).unwrap();
         backend.apply(&[Control::SetSpeed { id: "nobody".into(), speed: 3.0 }]).unwrap();
         let err = backend.step(1.0).unwrap_err();
         assert!(matches!(&err, BackendError::Refused(m) if m.contains("nobody")), "{kind:?}: {err}");
@@ -199,7 +198,7 @@ fn a_refused_control_is_reported_and_the_simulation_goes_on() {
 
 #[test]
 fn a_pool_reports_a_member_whose_job_panicked_and_the_others_go_on() {
-    use cosim::pool::{MemberGone, Pool};
+    use cosim::exec::pool::{MemberGone, Pool};
     let mut pool = Pool::new(3, |i, _| Ok::<usize, String>(i * 10)).unwrap();
     assert_eq!(pool.len(), 3);
     let answers = pool.each(|i, m| if i == 1 { panic!("member 1 fails") } else { *m + 1 });

@@ -99,3 +99,21 @@ fn a_start_that_stays_occupied_is_a_no_start_episode_and_the_run_goes_on() {
     let records = cosim::metrics::read_episodes(&dir.path().join("eval/episodes.parquet")).unwrap();
     assert_eq!(records.iter().map(|r| r.outcome.as_str()).collect::<Vec<_>>(), ["no_start", "no_start"]);
 }
+
+#[test]
+fn a_count_that_makes_no_protocol_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for (flag, value, named) in [("--episodes", "0", "episodes per trial"), ("--trials", "0", "trials")] {
+        let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+            .args(["eval", "--policy", "idle", flag, value, "--scenario"])
+            .arg(root().join("scenarios/intersection.toml"))
+            .arg("--out")
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{flag} {value} must fail");
+        assert!(stderr.contains(named) && stderr.contains("at least one"), "{flag} {value}: {stderr}");
+        assert!(!dir.path().join("episodes.parquet").exists(), "nothing is written for {flag} {value}");
+    }
+}

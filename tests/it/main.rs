@@ -7,6 +7,7 @@ mod cli;
 mod config;
 mod env;
 mod eval;
+mod layers;
 mod learners;
 mod nets;
 mod observation;

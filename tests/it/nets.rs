@@ -3,14 +3,14 @@
 use std::process::Command;
 
 use cosim::scenario::{LoadedScenario, Scenario};
-use cosim::sumo::{SumoArgs, binary, headless};
+use cosim::sumo::{binary, headless};
 
 use crate::support::{load, root, scenario_path};
 
 const ARMS: [&str; 4] = ["east", "north", "west", "south"];
 
 fn run(scenario: &LoadedScenario, seed: u64, end_s: f64) -> headless::HeadlessRun {
-    let args = SumoArgs::for_scenario(scenario, seed).expect("SumoArgs");
+    let args = scenario.sumo_args(seed);
     headless::run(&args, end_s).unwrap_or_else(|e| panic!("{}: {e}", scenario.scenario.name))
 }
 
@@ -106,7 +106,7 @@ fn ego_routes_are_drivable_in_sumo() {
             ),
         )
         .unwrap();
-        let mut args = SumoArgs::for_scenario(&scenario, 1).unwrap();
+        let mut args = scenario.sumo_args(1);
         let cosim::sumo::args::Inputs::Files { routes: r, .. } = &mut args.inputs else { unreachable!() };
         *r = vec![routes];
         let r = headless::run(&args, 120.0).unwrap();

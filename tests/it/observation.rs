@@ -3,7 +3,7 @@
 use cosim::backend::VehicleState;
 use cosim::env::observation::{Kinematics, observe};
 use cosim::env::reward::{Decision, reward};
-use cosim::scenario::{Frame, Order};
+use cosim::scenario::{Order, ReferenceFrame};
 use rand::SeedableRng;
 
 use crate::support::load;
@@ -71,7 +71,7 @@ fn rows_are_normalised_clipped_ordered_and_padded() {
 #[test]
 fn relative_frame_and_shuffled_order() {
     let mut config = load("roundabout").scenario.observation;
-    config.frame = Frame::Relative;
+    config.frame = ReferenceFrame::Relative;
     config.order = Order::Sorted;
     let ego = vehicle("ego", 0.0, -60.0, 8.0, 0.0);
     let others: Vec<_> = (1..=6).map(|i| vehicle(&format!("v{i}"), 0.0, -60.0 + 10.0 * i as f64, 8.0, 0.0)).collect();
@@ -116,7 +116,7 @@ fn vehicles_far_behind_the_ego_are_left_out_unless_it_sees_behind() {
         vehicle("close_behind", 0.0, -68.0, 9.0, 0.0),
         vehicle("far_behind", 0.0, -75.0, 9.0, 0.0),
     ];
-    let seen = |config: &cosim::scenario::Observation| {
+    let seen = |config: &cosim::scenario::ObservationSpec| {
         let mut ids: Vec<String> = observe(config, &ego, &others, &mut rng()).ids.into_iter().flatten().collect();
         ids.sort();
         ids

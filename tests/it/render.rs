@@ -4,8 +4,9 @@
 use cosim::agent::checkpoint::CheckpointMeta;
 use cosim::agent::{AgentConfig, Algo, Learner};
 use cosim::backend::BackendKind;
-use cosim::cli::eval::{Policy, trained};
-use cosim::cli::render::record;
+use cosim::agent::policy::Policy;
+use cosim::run::eval;
+use cosim::render::record;
 use cosim::env::JunctionEnv;
 use cosim::render::{FRAME, Output, Scene};
 use cosim::scenario::LoadedScenario;
@@ -30,7 +31,7 @@ fn checkpoint(scenario: &LoadedScenario, dir: &std::path::Path) -> std::path::Pa
         config_hash: String::new(),
         cosim_version: "test".into(),
     };
-    learner.save(&weights, &meta).unwrap();
+    learner.trained().save(&weights, &meta).unwrap();
     weights
 }
 
@@ -40,7 +41,7 @@ fn an_episode_of_each_scenario_becomes_its_frames_with_the_networks_attention() 
         let scenario = load(name);
         let dir = tempfile::tempdir().unwrap();
         let weights = checkpoint(&scenario, dir.path());
-        let mut policy = trained(&weights, &scenario).unwrap();
+        let mut policy = eval::policy(None, Some(&weights), false, &scenario).unwrap();
         let mut env = JunctionEnv::new(scenario.clone(), BackendKind::Traci.open().unwrap());
         let frames = record(&mut env, &mut policy, 5).unwrap();
         let decisions = env.summary().unwrap().steps as usize;
@@ -49,7 +50,7 @@ fn an_episode_of_each_scenario_becomes_its_frames_with_the_networks_attention() 
 
         // What is drawn is the network's attention for that decision's observation.
         let Policy::Trained { .. } = &policy else { panic!("a trained policy") };
-        let Ok(Policy::Trained { learner: reference, .. }) = trained(&weights, &scenario) else { panic!() };
+        let Ok(Policy::Trained { learner: reference, .. }) = eval::policy(None, Some(&weights), false, &scenario) else { panic!() };
         let Learner::Dqn(reference) = reference.as_ref() else { panic!("DQN") };
         for frame in frames.iter().filter(|f| f.observation.is_some()) {
             let obs = frame.observation.as_ref().unwrap();

@@ -1,8 +1,7 @@
 //! Scenario files: the shipped ones validate; each class of bad input gets its own error that
 //! names the file, the key (and line) and what is accepted.
 
-use cosim::scenario::{Action, Frame, Order, SpeedMeasure};
-use cosim::sumo::SumoArgs;
+use cosim::scenario::{Action, Order, ReferenceFrame, SpeedMeasure};
 
 use crate::support::{assert_mentions, load, load_error, variant};
 
@@ -37,7 +36,7 @@ fn shipped_scenarios_validate_with_the_studys_numbers() {
     for o in [&i.scenario.observation, &r.scenario.observation] {
         assert_eq!((o.vehicles, o.features.len()), (15, 7));
         assert_eq!((o.perception_radius_m, o.position_range_m, o.velocity_range_mps), (180.0, 100.0, 20.0));
-        assert_eq!((o.frame, o.order, o.clip, o.see_behind), (Frame::Absolute, Order::Shuffled, true, false));
+        assert_eq!((o.frame, o.order, o.clip, o.see_behind), (ReferenceFrame::Absolute, Order::Shuffled, true, false));
     }
 }
 
@@ -159,7 +158,7 @@ fn options_cosim_manages_may_not_be_repeated() {
 
 #[test]
 fn sumo_args_always_carry_the_comparability_flags() {
-    let args = SumoArgs::for_scenario(&load("roundabout"), 7).unwrap().to_args();
+    let args = load("roundabout").sumo_args(7).to_args();
     let joined = args.join(" ");
     assert_mentions(
         &joined,

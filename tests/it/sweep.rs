@@ -5,7 +5,7 @@ use std::process::Command as Process;
 use std::time::{Duration, Instant};
 
 use cosim::metrics::read_episodes;
-use cosim::sweep::{Shard, load};
+use cosim::run::sweep::{Shard, load};
 
 use crate::support::root;
 

@@ -14,7 +14,7 @@ use cosim::traci::{Batch, Client, ConnectOptions, Error, FatalError};
 use crate::support::{load, root};
 
 fn scenario_args(name: &str, seed: u64) -> SumoArgs {
-    SumoArgs::for_scenario(&load(name), seed).unwrap()
+    load(name).sumo_args(seed)
 }
 
 async fn launch(args: &SumoArgs) -> Client {
@@ -261,7 +261,7 @@ fn sumo_on_a_taken_port_is_reported_as_the_launch_retry_expects() {
     let taken = std::net::TcpListener::bind(("0.0.0.0", 0)).unwrap();
     let port = taken.local_addr().unwrap().port();
     let sumo = binary::find("sumo").unwrap();
-    let mut process = cosim::sumo::process::SumoProcess::spawn(&sumo, &scenario_args("intersection", 1), port, None).unwrap();
+    let mut process = cosim::sumo::process::SumoProcess::spawn(&sumo, &scenario_args("intersection", 1), port).unwrap();
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
     let exited = loop {
         if let Some(e) = process.exited() {

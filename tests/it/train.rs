@@ -35,7 +35,7 @@ fn every_algorithm_trains_on_both_scenarios_and_writes_its_run_folder() {
             if algo == "a2c" {
                 // The study's A2C budget counts the first of its four environments' episodes,
                 // which plays episodes 0, 4, 8, ... (seeds from the run's first one).
-                let first_seed = cosim::train::train_seed(1, 0);
+                let first_seed = cosim::run::seeds::train_seed(1, 0);
                 assert_eq!(records.iter().filter(|r| (r.seed - first_seed) % 4 == 0).count(), 6, "{scenario}/{algo}");
                 assert!(records.len() > 6 * 3, "{scenario}/{algo}: {} episodes over four environments", records.len());
             } else {
@@ -105,14 +105,14 @@ fn a2c_and_ppo_are_tested_by_sampling_their_policy_unless_greedy() {
     let weights = out.join("checkpoints/last.safetensors");
     let obs = cosim::env::observation::Observation { rows: 15, features: 7, values: vec![0.1; 105], ids: vec![None; 15] };
     let actions = &scenario.scenario.actions.set;
-    let chosen = |policy: &mut cosim::cli::eval::Policy| -> std::collections::BTreeSet<usize> {
+    let chosen = |policy: &mut cosim::agent::policy::Policy| -> std::collections::BTreeSet<usize> {
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
         (0..60).map(|_| policy.act(actions, &obs, &mut rng)).collect()
     };
     // A barely trained policy is near uniform over five actions: sampling shows several.
-    let mut sampled = cosim::cli::eval::trained(&weights, &scenario).unwrap();
+    let mut sampled = cosim::run::eval::policy(None, Some(&weights), false, &scenario).unwrap();
     assert!(chosen(&mut sampled).len() >= 3, "PPO is tested by sampling");
-    assert_eq!(chosen(&mut cosim::cli::eval::trained(&weights, &scenario).unwrap().greedy()).len(), 1, "--greedy takes the argmax");
+    assert_eq!(chosen(&mut cosim::run::eval::policy(None, Some(&weights), false, &scenario).unwrap().greedy()).len(), 1, "--greedy takes the argmax");
     // The same seeds give the same sampled episodes.
     let eval = |name: &str, extra: &[&str]| {
         let folder = dir.path().join(name);

@@ -1,6 +1,7 @@
 //! Sweeps: a grid of scenarios × algorithms × seeds (× any scenario or agent key) expanded
-//! into cells, each trained and tested in a child process of its own (`cosim train`, then
-//! `cosim eval` of its best checkpoint), N at a time. A cell is done only when its `done`
+//! into cells, each a [`super::job`] (train, then test the best checkpoint) run by a child
+//! process of its own (`cosim sweep FILE --out DIR --cell ID`, which calls [`run_cell`]), N at
+//! a time. A cell is done only when its `done`
 //! marker is written, after all its files; rerunning the same sweep redoes only the cells
 //! without one (from scratch), so a kill at any moment leaves nothing corrupt or duplicated.
 //! `--shard I/N` (or Slurm's and Kubernetes' array indices) runs a deterministic share.
@@ -12,9 +13,12 @@ use std::time::Duration;
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
+use super::eval::Protocol;
+use super::job::{Job, train_and_test};
 use crate::agent::Algo;
 use crate::atomic_file::write_atomically;
 use crate::backend::BackendKind;
+use crate::config::Override;
 
 /// A sweep file's `[sweep]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -60,6 +64,8 @@ pub fn load(path: &Path) -> anyhow::Result<(SweepSpec, Vec<Cell>)> {
     let spec = file.sweep;
     let dir = path.parent().unwrap_or(Path::new("."));
     anyhow::ensure!(!spec.scenarios.is_empty() && !spec.algos.is_empty() && !spec.seeds.is_empty(), "{}: sweep.scenarios, sweep.algos and sweep.seeds each need at least one entry", path.display());
+    anyhow::ensure!(spec.episodes > 0, "{}: sweep.episodes is 0: every cell needs at least one training episode", path.display());
+    Protocol::new(spec.test_trials, spec.test_episodes, 0).with_context(|| format!("{}: sweep.test_trials and sweep.test_episodes", path.display()))?;
     let mut points: Vec<Vec<String>> = vec![Vec::new()];
     for (key, values) in &spec.grid {
         let values = values.as_array().with_context(|| format!("{}: sweep.grid.{key} must be a list of values", path.display()))?;
@@ -135,60 +141,53 @@ pub fn is_done(out: &Path, cell: &Cell) -> bool {
 /// its next run would clear under their feet).
 fn child_command(program: &Path) -> Command {
     let mut command = Command::new(program);
-    // SAFETY: prctl is async-signal-safe.
-    unsafe {
-        use std::os::unix::process::CommandExt;
-        command.pre_exec(|| {
-            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
-            Ok(())
-        });
-    }
+    crate::exec::child::dies_with_parent(&mut command, crate::exec::child::Group::Parent);
     command
 }
 
-/// The commands of one cell: train, then test the best (or last) checkpoint.
-fn cell_commands(program: &Path, spec: &SweepSpec, cell: &Cell, dir: &Path) -> [Command; 2] {
-    let backend = format!("{:?}", spec.backend).to_lowercase();
-    let mut train = child_command(program);
-    train.arg("-q").arg("train").arg("--scenario").arg(&cell.scenario);
-    train.args(["--algo", cell.algo.name(), "--episodes", &spec.episodes.to_string(), "--seed", &cell.seed.to_string()]);
-    train.args(["--backend", &backend, "--checkpoint-every", &spec.episodes.div_ceil(4).max(1).to_string()]);
-    train.arg("--out").arg(dir);
-    let mut test = child_command(program);
-    test.arg("-q").arg("eval").arg("--scenario").arg(&cell.scenario);
-    test.arg("--checkpoint").arg(dir.join("checkpoints/best.safetensors"));
-    test.args(["--episodes", &spec.test_episodes.to_string(), "--trials", &spec.test_trials.to_string()]);
-    test.args(["--seed", &cell.seed.to_string(), "--backend", &backend]);
-    test.arg("--out").arg(dir.join("test"));
-    for o in &cell.overrides {
-        train.args(["--set", o]);
-        if !o.starts_with("agent.") {
-            test.args(["--set", o]);
-        }
-    }
-    // Each cell's output goes to its own log, not over the sweep's progress bar.
-    for command in [&mut train, &mut test] {
-        let log = std::fs::OpenOptions::new().create(true).append(true).open(dir.join("log.txt"));
-        if let Ok(log) = log {
-            if let Ok(copy) = log.try_clone() {
-                command.stdout(copy);
-            }
-            command.stderr(log);
-        }
-    }
-    [train, test]
+/// The child process that runs one cell, its output going to the cell's own log (not over the
+/// sweep's progress bar).
+fn cell_command(program: &Path, file: &Path, out: &Path, cell: &Cell, dir: &Path) -> anyhow::Result<Command> {
+    let mut command = child_command(program);
+    command.arg("-q").arg("sweep").arg(file).arg("--out").arg(out).arg("--cell").arg(&cell.id);
+    let log = std::fs::OpenOptions::new().create(true).append(true).open(dir.join("log.txt")).with_context(|| format!("cannot open {}", dir.join("log.txt").display()))?;
+    command.stdout(log.try_clone()?).stderr(log);
+    Ok(command)
 }
 
-/// A cell being worked on: its folder, its remaining commands and the one running.
+/// The job of a cell, its run folder `dir`.
+pub fn cell_job(spec: &SweepSpec, cell: &Cell, dir: &Path) -> anyhow::Result<Job> {
+    let overrides = cell.overrides.iter().map(|o| o.parse::<Override>().map_err(anyhow::Error::msg)).collect::<anyhow::Result<_>>()?;
+    Ok(Job {
+        scenario: cell.scenario.clone(),
+        algo: cell.algo,
+        episodes: spec.episodes,
+        seed: cell.seed,
+        backend: spec.backend,
+        checkpoint_every: spec.episodes.div_ceil(4).max(1),
+        overrides,
+        protocol: Protocol::new(spec.test_trials, spec.test_episodes, cell.seed)?,
+        out: dir.to_owned(),
+    })
+}
+
+/// Runs one cell in this process (the body of a sweep's child): train, then test.
+pub fn run_cell(spec: &SweepSpec, cell: &Cell, dir: &Path, program: &Path) -> anyhow::Result<()> {
+    train_and_test(&cell_job(spec, cell, dir)?, program)?;
+    Ok(())
+}
+
+/// A cell being worked on: its folder and its process.
 struct Running {
     cell: Cell,
     dir: PathBuf,
-    commands: Vec<Command>,
     child: Child,
 }
 
-/// Runs the sweep's unfinished cells (of `shard`), `jobs` at a time; returns how many ran.
-pub fn run(program: &Path, spec: &SweepSpec, cells: &[Cell], out: &Path, jobs: usize, shard: Option<Shard>, bar: &indicatif::ProgressBar) -> anyhow::Result<usize> {
+/// Runs the unfinished cells (of `shard`) of the sweep file `file`, `jobs` at a time; returns
+/// how many ran.
+#[allow(clippy::too_many_arguments)]
+pub fn run(program: &Path, file: &Path, cells: &[Cell], out: &Path, jobs: usize, shard: Option<Shard>, bar: &indicatif::ProgressBar) -> anyhow::Result<usize> {
     let mine: Vec<&Cell> = cells.iter().enumerate().filter(|(i, _)| shard.is_none_or(|s| s.contains(*i))).map(|(_, c)| c).collect();
     let todo: Vec<&Cell> = mine.iter().copied().filter(|c| !is_done(out, c)).collect();
     bar.set_length(mine.len() as u64);
@@ -205,9 +204,8 @@ pub fn run(program: &Path, spec: &SweepSpec, cells: &[Cell], out: &Path, jobs: u
                 std::fs::remove_dir_all(&dir).with_context(|| format!("clearing the unfinished cell {}", dir.display()))?;
             }
             std::fs::create_dir_all(&dir)?;
-            let [mut train, test] = cell_commands(program, spec, cell, &dir);
-            let child = train.spawn().with_context(|| format!("starting cell {}", cell.id))?;
-            running.push(Running { cell: cell.clone(), dir, commands: vec![test], child });
+            let child = cell_command(program, file, out, cell, &dir)?.spawn().with_context(|| format!("starting cell {}", cell.id))?;
+            running.push(Running { cell: cell.clone(), dir, child });
         }
         if running.is_empty() {
             return Ok(ran);
@@ -226,16 +224,10 @@ pub fn run(program: &Path, spec: &SweepSpec, cells: &[Cell], out: &Path, jobs: u
                 r.cell.id,
                 r.dir.join("log.txt").display()
             );
-            if r.commands.is_empty() {
-                write_atomically(&done_marker(&r.dir), |w| w.write_all(b"done\n"))?;
-                ran += 1;
-                bar.inc(1);
-                running.remove(i);
-            } else {
-                let mut next = r.commands.remove(0);
-                r.child = next.spawn().with_context(|| format!("continuing cell {}", r.cell.id))?;
-                i += 1;
-            }
+            write_atomically(&done_marker(&r.dir), |w| w.write_all(b"done\n"))?;
+            ran += 1;
+            bar.inc(1);
+            running.remove(i);
         }
     }
 }

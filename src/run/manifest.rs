@@ -30,9 +30,7 @@ pub fn write(dir: &Path) -> Result<(), WriteError> {
         .unwrap_or_else(|| "unknown".into());
     let manifest = Manifest {
         cosim_version: env!("CARGO_PKG_VERSION").into(),
-        sumo_version: crate::sumo::binary::find("sumo")
-            .and_then(|p| crate::sumo::binary::version(&p))
-            .unwrap_or_else(|_| "unknown".into()),
+        sumo_version: crate::sumo::binary::sumo_version(),
         traci_api: crate::traci::client::SUPPORTED_API,
         libtorch_version: option_env!("COSIM_LIBTORCH_VERSION").unwrap_or("unknown").into(),
         git_revision: git,

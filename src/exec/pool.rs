@@ -12,7 +12,7 @@ use std::sync::mpsc::{Receiver, RecvError, Sender, TryRecvError, channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use crate::sumo::process::{cpu_count, pin_current_thread};
+use super::cpu::{cpu_count, member_cpu, pin_current_thread};
 
 /// How long a waiting thread polls before it sleeps, where every member has a CPU of its own:
 /// the answer to a step usually comes within it, and waking a sleeping thread on another CPU
@@ -77,7 +77,7 @@ impl<T: 'static> Pool<T> {
                 let thread = std::thread::Builder::new()
                     .name(format!("member-{i}"))
                     .spawn(move || {
-                        let cpu = Some(i % cores).filter(|cpu| pin_current_thread(*cpu).is_ok());
+                        let cpu = Some(member_cpu(i)).filter(|cpu| pin_current_thread(*cpu).is_ok());
                         let mut member = match make(i, cpu) {
                             Ok(member) => member,
                             Err(e) => return drop(ready.send(Err(e))),

@@ -3,6 +3,9 @@
 //! `scenarios/*.toml` (every number is in the file; paths are relative to it) and validated
 //! against the network before anything runs.
 
+pub mod discover;
+mod sumo_args;
+
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 use std::path::{Path, PathBuf};
 
@@ -10,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{self, ConfigError, Loaded, Override};
 use crate::sumo::args::MANAGED_OPTIONS;
+use crate::sumo::demand;
 use crate::sumo::net::{Net, RoutePath};
 use crate::sumo::xml;
 
@@ -24,7 +28,7 @@ pub struct Scenario {
     pub episode: Episode,
     pub actions: Actions,
     pub reward: Reward,
-    pub observation: Observation,
+    pub observation: ObservationSpec,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -173,7 +177,7 @@ pub enum Feature {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Frame {
+pub enum ReferenceFrame {
     /// Positions in the net's frame (junction centre at the origin).
     Absolute,
     /// Other vehicles' positions and velocities relative to the ego.
@@ -192,7 +196,7 @@ pub enum Order {
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Observation {
+pub struct ObservationSpec {
     /// Rows V: the ego first, then up to V − 1 other vehicles.
     pub vehicles: usize,
     /// Columns F, in this order.
@@ -205,7 +209,7 @@ pub struct Observation {
     pub velocity_range_mps: f64,
     /// ... then clipped to [−1, 1] when `clip` is set.
     pub clip: bool,
-    pub frame: Frame,
+    pub frame: ReferenceFrame,
     pub order: Order,
     /// Whether vehicles more than [`BEHIND_CUT_M`] behind the ego along its heading are
     /// observed (highway-env's `see_behind`; the study ran with false).
@@ -231,6 +235,9 @@ pub struct LoadedScenario {
     /// The ego vType's acceleration and deceleration (SUMO's defaults where it sets none), m/s².
     pub ego_accel_mps2: f64,
     pub ego_decel_mps2: f64,
+    /// The additional files SUMO is given: the scenario's, with the vType file replaced by a
+    /// copy carrying `traffic.anomalous_share` where that is not 0 (made once, at load).
+    pub sumo_additional: Vec<PathBuf>,
 }
 
 impl LoadedScenario {
@@ -323,6 +330,8 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
     if !(0.0..=1.0).contains(&t.anomalous_share) {
         bad("traffic.anomalous_share", format!("{} must be a share from 0 to 1", t.anomalous_share))?;
     }
+    let sumo_additional = demand::with_anomalous_share(&f.additional, t.anomalous_share)
+        .map_err(|e| loaded.invalid("traffic.anomalous_share", e.to_string()))?;
     non_negative("traffic.warmup_s", t.warmup_s)?;
     positive("traffic.challenger_speed_mps", t.challenger_speed_mps)?;
 
@@ -476,7 +485,7 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
     positive("observation.position_range_m", o.position_range_m)?;
     positive("observation.velocity_range_mps", o.velocity_range_mps)?;
 
-    Ok(LoadedScenario { scenario: s.clone(), path: loaded.path.clone(), net, start_lane_pos_m, ego_path, ego_accel_mps2, ego_decel_mps2 })
+    Ok(LoadedScenario { scenario: s.clone(), path: loaded.path.clone(), net, start_lane_pos_m, ego_path, ego_accel_mps2, ego_decel_mps2, sumo_additional })
 }
 
 /// Every vType (and vTypeDistribution) defined in `files`, by id, with its attributes.

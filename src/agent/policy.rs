@@ -1,0 +1,112 @@
+//! [`Policy`]: whatever chooses the ego's actions in test episodes, pictures and benchmarks —
+//! a baseline that needs no training (random among them) or a trained learner — and
+//! [`Playing`], a policy playing one episode with that episode's random numbers.
+
+use std::path::Path;
+
+use rand::SeedableRng;
+
+use super::baseline::Baseline;
+use super::checkpoint::{self, CheckpointError};
+use super::{AgentConfig, Algo, Learner};
+use crate::env::Player;
+use crate::env::observation::Observation;
+use crate::scenario::{Action, LoadedScenario};
+
+#[derive(Debug, thiserror::Error)]
+pub enum PolicyError {
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    #[error("{}: unknown algorithm {algo:?} (known: dqn, attn-dqn, multiq-dqn, a2c, ppo)", sidecar.display())]
+    UnknownAlgo { sidecar: std::path::PathBuf, algo: String },
+    #[error("building the network of {}: {source}", weights.display())]
+    Network { weights: std::path::PathBuf, source: tch::TchError },
+}
+
+/// What chooses the actions.
+pub enum Policy {
+    Baseline(Baseline),
+    /// `sampled`: actions drawn from the policy (A2C, PPO by default), else the greedy ones.
+    Trained { learner: Box<Learner>, algo: Algo, sampled: bool },
+}
+
+impl Policy {
+    /// The trained agent of checkpoint `weights` with the architecture of `agent`, refused
+    /// unless it fits the scenario. DQN variants act greedily; A2C and PPO sample their
+    /// policy, as the study tested them.
+    pub fn trained(weights: &Path, agent: &AgentConfig, scenario: &LoadedScenario) -> Result<Policy, PolicyError> {
+        let meta = checkpoint::read_meta(weights)?;
+        let algo = Algo::from_name(&meta.algo)
+            .ok_or_else(|| PolicyError::UnknownAlgo { sidecar: checkpoint::sidecar(weights), algo: meta.algo.clone() })?;
+        let o = &scenario.scenario.observation;
+        let shape = [o.vehicles as i64, o.features.len() as i64];
+        let actions = scenario.scenario.actions.set.len() as i64;
+        let mut learner = Learner::new(algo, agent, shape, actions, 0, 0)
+            .map_err(|source| PolicyError::Network { weights: weights.to_owned(), source })?;
+        learner.load(weights, algo, shape, actions)?;
+        let sampled = matches!(algo, Algo::A2c | Algo::Ppo);
+        Ok(Policy::Trained { learner: Box::new(learner), algo, sampled })
+    }
+
+    /// The same policy taking its most likely action (`--greedy`).
+    pub fn greedy(self) -> Policy {
+        match self {
+            Policy::Trained { learner, algo, .. } => Policy::Trained { learner, algo, sampled: false },
+            baseline => baseline,
+        }
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Policy::Baseline(b) => b.name(),
+            Policy::Trained { algo, .. } => algo.name(),
+        }
+    }
+
+    /// Whether SUMO's own driver drives the ego (the environment then ignores the actions).
+    pub fn is_sumo_driver(&self) -> bool {
+        matches!(self, Policy::Baseline(Baseline::Sumo))
+    }
+
+    pub fn act(&mut self, actions: &[Action], obs: &Observation, rng: &mut impl rand::Rng) -> usize {
+        match self {
+            Policy::Baseline(b) => b.act(actions, rng),
+            Policy::Trained { learner, sampled, .. } => {
+                let obs = tch::Tensor::from_slice(&obs.values).view([obs.rows as i64, obs.features as i64]);
+                (if *sampled { learner.sample(&obs, rng) } else { learner.greedy(&obs) }) as usize
+            }
+        }
+    }
+
+    /// The ego's attention per head over the observation's rows (`[heads][rows]`), for
+    /// attention agents.
+    pub fn attention(&self, obs: &Observation) -> Option<Vec<Vec<f64>>> {
+        let Policy::Trained { learner, .. } = self else { return None };
+        let Learner::Dqn(dqn) = learner.as_ref() else { return None };
+        let x = tch::Tensor::from_slice(&obs.values).view([1, obs.rows as i64, obs.features as i64]);
+        let weights = tch::no_grad(|| dqn.network().attention_weights(&x))?.squeeze_dim(0).to_kind(tch::Kind::Double);
+        let heads = weights.size()[0];
+        Some((0..heads).map(|h| Vec::<f64>::try_from(weights.get(h)).unwrap_or_default()).collect())
+    }
+
+    /// This policy playing the episode of `seed` (its random numbers seeded from it).
+    pub fn playing<'a>(&'a mut self, actions: &'a [Action], seed: u64) -> Playing<'a> {
+        Playing { policy: self, actions, rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed), decisions: 0 }
+    }
+}
+
+/// A policy playing one episode, with the episode's random numbers.
+pub struct Playing<'a> {
+    policy: &'a mut Policy,
+    actions: &'a [Action],
+    rng: rand_chacha::ChaCha8Rng,
+    /// Decisions taken so far.
+    pub decisions: u64,
+}
+
+impl Player for Playing<'_> {
+    fn choose(&mut self, obs: &Observation) -> usize {
+        self.decisions += 1;
+        self.policy.act(self.actions, obs, &mut self.rng)
+    }
+}

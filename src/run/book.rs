@@ -1,0 +1,130 @@
+//! The record of a training run as it goes: its episodes (numbered in the order they end),
+//! the rolling windows of outcomes and rewards, the episode budget, the progress shown, and
+//! the checkpoint rule: `last` with the episodes table every K episodes and at the end,
+//! `episode-N` every K, `best` whenever the rolling mean total reward of a learned network
+//! beats every earlier one.
+
+use std::collections::VecDeque;
+use std::time::Instant;
+
+use indicatif::ProgressBar;
+
+use super::folder::{RunFolder, TrainConfig};
+use crate::agent::checkpoint::CheckpointMeta;
+use crate::agent::{Algo, Trained};
+use crate::env::EpisodeSummary;
+use crate::env::outcome::Outcome;
+use crate::metrics::{EpisodeRecord, RunLabels};
+
+/// The window of the rolling rates shown while training.
+pub const ROLLING: usize = 100;
+/// The window of the rolling mean total reward that chooses `best` (rl-agents' rule).
+pub const BEST_WINDOW: usize = 50;
+
+/// The record of a run as it goes: its episodes, the rolling windows, the budget, and the
+/// checkpoints they call for.
+pub(super) struct Book {
+    pub(super) folder: RunFolder,
+    pub(super) config: TrainConfig,
+    /// The sidecar of every checkpoint but its counters.
+    pub(super) meta: CheckpointMeta,
+    pub(super) labels: RunLabels,
+    pub(super) records: Vec<EpisodeRecord>,
+    pub(super) rolling: VecDeque<Outcome>,
+    /// The total rewards of the last [`BEST_WINDOW`] episodes that count in rates.
+    pub(super) rewards: VecDeque<f64>,
+    pub(super) best_reward: f64,
+    /// Episodes the first environment has finished (A2C's budget, as the study counted it).
+    pub(super) first_env_episodes: u64,
+    pub(super) progress: ProgressBar,
+    pub(super) started: Instant,
+    pub(super) steps_before: u64,
+}
+
+impl Book {
+    /// Records the episode that just ended (its `summary`) and writes the checkpoints it calls
+    /// for; `first_env`: it was the first environment's. Episodes are numbered in the order they end (with several environments that is
+    /// not the order they started in; each keeps the seed it started with).
+    pub(super) fn finish_episode(&mut self, learner: &dyn Trained, summary: &EpisodeSummary, seed: u64, sumo_seed: u64, clock: Instant, first_env: bool) -> anyhow::Result<()> {
+        self.first_env_episodes += u64::from(first_env);
+        let episode = self.records.len() as u64;
+        let record = EpisodeRecord::new(&self.labels, seed, sumo_seed, 0, episode, learner.env_steps(), clock.elapsed().as_secs_f64(), summary);
+        let outcome = record.outcome;
+        self.folder.monitor(&record)?;
+        self.records.push(record);
+        self.rolling.push_back(outcome);
+        if self.rolling.len() > ROLLING {
+            self.rolling.pop_front();
+        }
+        let done = self.records.len() as u64;
+        if outcome.counts_in_rates() {
+            self.rewards.push_back(summary.reward);
+            if self.rewards.len() > BEST_WINDOW {
+                self.rewards.pop_front();
+            }
+            // `best`: the highest rolling mean total reward over a full window, of a network
+            // that has learned (never the untrained one).
+            let mean = self.rewards.iter().sum::<f64>() / self.rewards.len() as f64;
+            let full = self.rewards.len() >= BEST_WINDOW.min((self.config.run.episodes as usize / 2).max(1));
+            if full && learner.has_learned() && mean > self.best_reward {
+                self.best_reward = mean;
+                self.save(learner, "best")?;
+            }
+        }
+        if done.is_multiple_of(self.config.run.checkpoint_every.max(1)) {
+            self.save(learner, &format!("episode-{done}"))?;
+            self.checkpoint(learner)?;
+        }
+        self.show_progress(learner);
+        Ok(())
+    }
+
+    fn rate(&self, outcome: Outcome) -> f64 {
+        let valid: Vec<_> = self.rolling.iter().filter(|o| o.counts_in_rates()).collect();
+        let hits = valid.iter().filter(|o| match outcome {
+            Outcome::Frozen => matches!(o, Outcome::Frozen | Outcome::Blocked),
+            other => ***o == other,
+        });
+        100.0 * hits.count() as f64 / valid.len().max(1) as f64
+    }
+
+    /// The progress bar's message (speed, rolling rates) and position.
+    fn show_progress(&self, learner: &dyn Trained) {
+        let rate = (learner.env_steps() - self.steps_before) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+        self.progress.set_message(format!(
+            "{} {:.0} steps/s, last {}: collision {:.0}% success {:.0}%",
+            self.config.run.algo.name(),
+            rate,
+            self.rolling.len(),
+            self.rate(Outcome::Collision),
+            self.rate(Outcome::Success)
+        ));
+        self.progress.set_position(self.budget_used());
+    }
+
+    /// The episodes counted against the run's budget: the first environment's where the
+    /// learner counts so (A2C, as the study did), else every episode.
+    fn budget_used(&self) -> u64 {
+        let first_env_only = match self.config.run.algo {
+            Algo::A2c => self.config.agent.a2c.budget_first_env,
+            Algo::Ppo => self.config.agent.ppo.budget_first_env,
+            _ => false,
+        };
+        if first_env_only { self.first_env_episodes } else { self.records.len() as u64 }
+    }
+
+    pub(super) fn budget_left(&self) -> bool {
+        self.budget_used() < self.config.run.episodes
+    }
+
+    pub(super) fn save(&self, learner: &dyn Trained, name: &str) -> anyhow::Result<()> {
+        let meta = CheckpointMeta { episodes: self.records.len() as u64, env_steps: learner.env_steps(), ..self.meta.clone() };
+        Ok(learner.save(&self.folder.checkpoint(name), &meta)?)
+    }
+
+    /// `last` and the episodes table, together.
+    pub(super) fn checkpoint(&self, learner: &dyn Trained) -> anyhow::Result<()> {
+        self.save(learner, "last")?;
+        self.folder.write_episodes(&self.records)
+    }
+}

@@ -1,0 +1,67 @@
+//! A whole job of the protocol, as one call: train a learner on a scenario, then test its best
+//! checkpoint (`cosim run` and every sweep cell).
+
+use std::path::{Path, PathBuf};
+
+use super::eval::{Evaluation, Protocol, evaluate};
+use super::folder::{RunConfig, TrainConfig};
+use super::train::Trainer;
+use crate::agent::policy::Policy;
+use crate::agent::{AgentConfig, Algo};
+use crate::backend::BackendKind;
+use crate::config::{Override, split_agent, with_overrides};
+use crate::scenario::Scenario;
+
+/// What to train, how, and how to test it.
+#[derive(Debug, Clone)]
+pub struct Job {
+    pub scenario: PathBuf,
+    pub algo: Algo,
+    pub episodes: u64,
+    pub seed: u64,
+    pub backend: BackendKind,
+    /// Episodes between numbered checkpoints.
+    pub checkpoint_every: u64,
+    /// Scenario keys (`traffic.density=1.5`) and agent keys (`agent.dqn.gamma=0.9`).
+    pub overrides: Vec<Override>,
+    pub protocol: Protocol,
+    /// The run folder; the test goes to its `test/`.
+    pub out: PathBuf,
+}
+
+/// The study's agent settings with `agent.…` overrides applied (unknown keys refused).
+pub fn agent_config(overrides: &[Override]) -> anyhow::Result<AgentConfig> {
+    let (agent, _) = split_agent(overrides);
+    Ok(with_overrides(&AgentConfig::default(), &agent, "the agent settings")?)
+}
+
+/// A new training run of `algo` in `out`, scenario and agent overrides applied.
+pub fn new_trainer(scenario: &Path, run: RunConfig, overrides: &[Override], out: &Path, program: &Path) -> anyhow::Result<Trainer> {
+    anyhow::ensure!(run.episodes > 0, "{} training episodes: a training run needs at least one", run.episodes);
+    let (_, scenario_overrides) = split_agent(overrides);
+    let scenario = Scenario::load(scenario, &scenario_overrides)?;
+    let agent = agent_config(overrides)?;
+    Trainer::create(scenario, TrainConfig { run, agent }, out, program)
+}
+
+/// What a job left: the checkpoint it tested and the test's episodes.
+pub struct Done {
+    pub tested: PathBuf,
+    pub test: Evaluation,
+}
+
+/// Trains the job's learner, then tests its best checkpoint (the last where none qualified as
+/// best) with the job's protocol on the same scenario.
+pub fn train_and_test(job: &Job, program: &Path) -> anyhow::Result<Done> {
+    let run = RunConfig { algo: job.algo, episodes: job.episodes, seed: job.seed, backend: job.backend, checkpoint_every: job.checkpoint_every };
+    let mut trainer = new_trainer(&job.scenario, run, &job.overrides, &job.out, program)?;
+    trainer.run()?;
+    let best = trainer.checkpoint_path("best");
+    let tested = if best.is_file() { best } else { trainer.checkpoint_path("last") };
+    drop(trainer);
+    let (_, scenario_overrides) = split_agent(&job.overrides);
+    let scenario = Scenario::load(&job.scenario, &scenario_overrides)?;
+    let mut policy = Policy::trained(&tested, &super::folder::agent_config_of(&tested)?, &scenario)?;
+    let test = evaluate(scenario, &mut policy, &job.protocol, job.backend, &job.out.join("test"), program)?;
+    Ok(Done { tested, test })
+}

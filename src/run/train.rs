@@ -1,0 +1,318 @@
+//! The environment ↔ learner loop: episodes of `JunctionEnv` (one, or several for A2C and
+//! PPO) fed to a learner, every episode recorded, checkpoints written as the run goes
+//! (`last`, `best` by the rolling mean total reward, and every K episodes), resumable from
+//! its folder ([`super::folder`]). Ctrl-C stops after the current episode and writes
+//! everything finished.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use tch::Tensor;
+
+use super::folder::{RunFolder, TrainConfig};
+use super::seeds::train_seed;
+use crate::agent::actor_critic::OnPolicy;
+use crate::agent::checkpoint::CheckpointMeta;
+use crate::agent::dqn::Dqn;
+use crate::agent::{AgentConfig, Learner, Trained};
+use crate::env::observation::Observation;
+use crate::env::vector::{Reset, VecEnv};
+use crate::env::{JunctionEnv, Player, Step};
+use crate::metrics::{EpisodeRecord, Rates, RunLabels};
+use crate::scenario::LoadedScenario;
+
+pub use super::book::{BEST_WINDOW, ROLLING};
+use super::book::Book;
+
+fn tensor(obs: &Observation) -> Tensor {
+    Tensor::from_slice(&obs.values).view([obs.rows as i64, obs.features as i64])
+}
+
+/// A learner with the environments it learns from: DQN's one on this thread (its player is
+/// the learner itself), or A2C's and PPO's several, each on a thread of its own, stepped at
+/// once.
+enum Learning {
+    Dqn { dqn: Box<Dqn>, env: Box<JunctionEnv> },
+    OnPolicy { learner: Box<OnPolicy>, envs: VecEnv },
+}
+
+impl Learning {
+    fn trained(&self) -> &dyn Trained {
+        match self {
+            Learning::Dqn { dqn, .. } => dqn.as_ref(),
+            Learning::OnPolicy { learner, .. } => learner.as_ref(),
+        }
+    }
+}
+
+/// What an environment of a pool is playing: its episode, the episode's seed and SUMO seed,
+/// when it started and the current observation.
+struct Slot {
+    episode: u64,
+    seed: u64,
+    sumo_seed: u64,
+    clock: Instant,
+    obs: Observation,
+}
+
+/// A DQN learner playing: ε-greedy actions, one transition (and gradient step) a decision,
+/// terminal as the agent's configuration says.
+struct Exploring<'a>(&'a mut Dqn, &'a AgentConfig);
+
+impl Player for Exploring<'_> {
+    fn choose(&mut self, obs: &Observation) -> usize {
+        self.0.act(&tensor(obs), true) as usize
+    }
+
+    fn learn(&mut self, obs: &Observation, action: usize, step: &Step) {
+        self.0.observe(&tensor(obs), action as i64, step.reward, &tensor(&step.obs), self.1.terminal(step));
+    }
+}
+
+/// A training run in its folder.
+pub struct Trainer {
+    book: Book,
+    learning: Learning,
+}
+
+impl Trainer {
+    /// A new run in `out`: writes the resolved scenario and configuration there.
+    pub fn create(scenario: LoadedScenario, config: TrainConfig, out: &Path, program: &Path) -> anyhow::Result<Trainer> {
+        let folder = RunFolder::create(out, &scenario, &config)?;
+        let learner = new_learner(&scenario, &config)?;
+        Trainer::open(folder, scenario, config, learner, Vec::new(), program)
+    }
+
+    /// Continues the run in `out` from its last checkpoint and its episodes table. The
+    /// replay buffer is not part of a checkpoint: a resumed DQN refills it from new episodes
+    /// (its exploration rate continues from the saved step count).
+    pub fn resume(out: &Path, program: &Path) -> anyhow::Result<Trainer> {
+        let (folder, config, scenario, mut records) = RunFolder::open(out)?;
+        let mut learner = new_learner(&scenario, &config)?;
+        let last = folder.checkpoint("last");
+        if last.is_file() {
+            let (shape, actions) = shape_of(&scenario);
+            let meta = learner.load(&last, config.run.algo, shape, actions)?;
+            // Episodes after the last checkpoint are not in the network: train them again.
+            records.retain(|r| r.episode < meta.episodes);
+        } else {
+            records.clear();
+        }
+        Trainer::open(folder, scenario, config, learner, records, program)
+    }
+
+    fn open(folder: RunFolder, scenario: LoadedScenario, config: TrainConfig, learner: Learner, records: Vec<EpisodeRecord>, program: &Path) -> anyhow::Result<Trainer> {
+        let run = &config.run;
+        let learning = match learner {
+            // One environment prefetches its next episode on a standby simulation.
+            Learner::Dqn(dqn) => Learning::Dqn { dqn, env: Box::new(JunctionEnv::prefetching(scenario.clone(), run.backend, program)?) },
+            Learner::OnPolicy(learner) => {
+                Learning::OnPolicy { learner, envs: VecEnv::new(&scenario, run.backend, config.agent.envs(run.algo), program)? }
+            }
+        };
+        let (shape, actions) = shape_of(&scenario);
+        let meta = CheckpointMeta {
+            algo: run.algo.name().into(),
+            rows: shape[0],
+            features: shape[1],
+            actions,
+            scenario: scenario.scenario.name.clone(),
+            episodes: 0,
+            env_steps: 0,
+            seed: run.seed,
+            config_hash: config.hash(),
+            cosim_version: env!("CARGO_PKG_VERSION").into(),
+        };
+        let labels = RunLabels {
+            run_id: folder.run_id(),
+            scenario: scenario.scenario.name.clone(),
+            algo: run.algo.name().into(),
+            backend: format!("{:?}", run.backend).to_lowercase(),
+            phase: "train".into(),
+            sumo_version: crate::sumo::binary::sumo_version(),
+        };
+        let rolling = records.iter().rev().take(ROLLING).rev().map(|r| r.outcome).collect();
+        let counted: Vec<f64> = records.iter().filter(|r| r.outcome.counts_in_rates()).map(|r| r.reward).collect();
+        let rewards = counted[counted.len().saturating_sub(BEST_WINDOW)..].iter().copied().collect();
+        // Environment i of n plays the episodes i, i + n, ... counted from the run's first seed.
+        let n = config.agent.envs(run.algo) as u64;
+        let first_seed = train_seed(run.seed, 0);
+        let first_env_episodes = records.iter().filter(|r| r.seed.wrapping_sub(first_seed) % n == 0).count() as u64;
+        let progress = ProgressBar::new(run.episodes).with_style(
+            ProgressStyle::with_template("{msg} [{bar:25}] {pos}/{len} episodes, eta {eta}")
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        let book = Book {
+            folder,
+            config,
+            meta,
+            labels,
+            records,
+            rolling,
+            rewards,
+            best_reward: f64::NEG_INFINITY,
+            first_env_episodes,
+            progress,
+            started: Instant::now(),
+            steps_before: 0,
+        };
+        Ok(Trainer { book, learning })
+    }
+
+    pub fn checkpoint_path(&self, name: &str) -> std::path::PathBuf {
+        self.book.folder.checkpoint(name)
+    }
+
+    pub fn records(&self) -> &[EpisodeRecord] {
+        &self.book.records
+    }
+
+    /// The outcome rates of the last [`ROLLING`] episodes.
+    pub fn rolling_rates(&self) -> Rates {
+        let records = &self.book.records;
+        Rates::of(&records[records.len().saturating_sub(ROLLING)..])
+    }
+
+    /// Trains until the run has its configured number of episodes.
+    pub fn run(&mut self) -> anyhow::Result<()> {
+        let book = &mut self.book;
+        book.progress.set_position(book.records.len() as u64);
+        book.started = Instant::now();
+        book.steps_before = self.learning.trained().env_steps();
+        let trained = match &mut self.learning {
+            Learning::Dqn { dqn, env } => train_dqn(dqn, env, book),
+            Learning::OnPolicy { learner, envs } => train_on_policy(learner, envs, book),
+        };
+        book.progress.finish_and_clear();
+        let trained_net = self.learning.trained();
+        if let Err(e) = trained {
+            // Whatever stopped the run, every finished episode is written first.
+            if let Err(flush) = book.checkpoint(trained_net) {
+                tracing::error!("writing the finished episodes after the error failed too: {flush:#}");
+            }
+            return Err(e);
+        }
+        if crate::interrupt::requested() {
+            tracing::warn!("interrupted: {} episodes finished are kept; `cosim train --resume {}` continues", book.records.len(), book.folder.dir.display());
+        }
+        book.checkpoint(trained_net)?;
+        if !book.folder.checkpoint("best").is_file() {
+            // Too short a run for a full window of a network that learned: the last is all
+            // there is, and later steps (cosim run, sweeps) test `best`.
+            tracing::warn!("no checkpoint qualified as best (a full {BEST_WINDOW}-episode window after learning began): best is the last");
+            book.save(trained_net, "best")?;
+        }
+        match &mut self.learning {
+            Learning::Dqn { env, .. } => env.close()?,
+            Learning::OnPolicy { envs, .. } => envs.close()?,
+        }
+        Ok(())
+    }
+}
+
+/// A fresh learner for the run's algorithm on the scenario's shapes. PPO's decay runs over
+/// the planned steps: at most one per decision of every episode.
+fn new_learner(scenario: &LoadedScenario, config: &TrainConfig) -> anyhow::Result<Learner> {
+    let (shape, actions) = shape_of(scenario);
+    let e = &scenario.scenario.episode;
+    let per_episode = (e.time_limit_s / e.decision_period_s).ceil() as u64;
+    Ok(Learner::new(config.run.algo, &config.agent, shape, actions, config.run.episodes * per_episode, config.run.seed)?)
+}
+
+fn shape_of(scenario: &LoadedScenario) -> ([i64; 2], i64) {
+    let o = &scenario.scenario.observation;
+    ([o.vehicles as i64, o.features.len() as i64], scenario.scenario.actions.set.len() as i64)
+}
+
+fn train_dqn(dqn: &mut Dqn, env: &mut JunctionEnv, book: &mut Book) -> anyhow::Result<()> {
+    let run = book.config.run.clone();
+    while (book.records.len() as u64) < run.episodes && !crate::interrupt::requested() {
+        let episode = book.records.len() as u64;
+        let seed = train_seed(run.seed, episode);
+        let clock = Instant::now();
+        let next = (episode + 1 < run.episodes).then(|| train_seed(run.seed, episode + 1));
+        let played =
+            env.play_then(seed, next, &mut Exploring(dqn, &book.config.agent)).with_context(|| format!("training episode {episode} (seed {seed})"))?;
+        book.finish_episode(&*dqn, &played.summary, seed, played.sumo_seed, clock, true)?;
+    }
+    Ok(())
+}
+
+fn train_on_policy(learner: &mut OnPolicy, envs: &mut VecEnv, book: &mut Book) -> anyhow::Result<()> {
+    let n = envs.len();
+    let first = book.records.len() as u64;
+    let mut slots: Vec<Option<Slot>> = (0..n).map(|_| None).collect();
+    start_episodes(envs, learner, book, &mut slots, (first..first + n as u64).map(Some).collect())?;
+    while book.budget_left() && !crate::interrupt::requested() {
+        let running: Vec<&Slot> = slots.iter().map(|s| s.as_ref().expect("every environment has started an episode")).collect();
+        let batch = Tensor::stack(&running.iter().map(|r| tensor(&r.obs)).collect::<Vec<_>>(), 0);
+        let actions: Vec<usize> = learner.act(&batch, true).into_iter().map(|a| a as usize).collect();
+        let mut steps: Vec<Step> = Vec::with_capacity(n);
+        let mut summaries = Vec::with_capacity(n);
+        for answer in envs.step(&actions) {
+            let (step, summary) = answer?;
+            steps.push(step);
+            summaries.push(summary);
+        }
+        let mut finals = Vec::with_capacity(n);
+        let mut starts = vec![None; n];
+        for i in 0..n {
+            finals.push(summaries[i].is_some().then(|| tensor(&steps[i].obs)));
+            let slot = slots[i].as_mut().expect("running");
+            match &summaries[i] {
+                Some(summary) => {
+                    let (seed, sumo_seed, clock) = (slot.seed, slot.sumo_seed, slot.clock);
+                    starts[i] = Some(slot.episode + n as u64);
+                    // Several environments may end episodes in the same step: keep only as many
+                    // as the run asks for.
+                    if book.budget_left() {
+                        book.finish_episode(&*learner, summary, seed, sumo_seed, clock, i == 0)?;
+                    }
+                }
+                None => slot.obs = steps[i].obs.clone(),
+            }
+        }
+        start_episodes(envs, learner, book, &mut slots, starts)?;
+        if !book.budget_left() {
+            break;
+        }
+        let next: Vec<Tensor> = slots.iter().map(|s| tensor(&s.as_ref().expect("running").obs)).collect();
+        let rewards: Vec<f64> = steps.iter().map(|s| s.reward).collect();
+        let terminated: Vec<bool> = steps.iter().map(|s| book.config.agent.terminal(s)).collect();
+        let truncated: Vec<bool> = steps.iter().map(|s| s.truncated).collect();
+        learner.observe(&rewards, &terminated, &truncated, &Tensor::stack(&next, 0), &finals);
+    }
+    Ok(())
+}
+
+/// Starts episode `starts[i]` in environment `i` where one is given (environment `i` of `n`
+/// plays episodes `i`, `i + n`, …, each prefetching its next). An episode that ends before
+/// its start (no_start, or a simulation lost while resetting) is recorded and that
+/// environment's next one started instead, until each has started or the run has all its
+/// episodes.
+fn start_episodes(envs: &mut VecEnv, learner: &OnPolicy, book: &mut Book, slots: &mut [Option<Slot>], mut starts: Vec<Option<u64>>) -> anyhow::Result<()> {
+    let n = slots.len() as u64;
+    let run_seed = book.config.run.seed;
+    while starts.iter().any(Option::is_some) && book.budget_left() {
+        let seeds: Vec<Option<(u64, u64)>> = starts.iter().map(|e| e.map(|e| (train_seed(run_seed, e), train_seed(run_seed, e + n)))).collect();
+        let resets = envs.reset_some(&seeds);
+        for (i, reset) in resets.into_iter().enumerate() {
+            let (Some(reset), Some(episode)) = (reset, starts[i].take()) else { continue };
+            let seed = train_seed(run_seed, episode);
+            match reset.with_context(|| format!("training episode {episode}"))? {
+                Reset::Started(obs, info) => slots[i] = Some(Slot { episode, seed, sumo_seed: info.sumo_seed, clock: Instant::now(), obs }),
+                Reset::Unstarted(summary) => {
+                    if book.budget_left() {
+                        book.finish_episode(learner, &summary, seed, crate::env::sumo_seed(seed), Instant::now(), i == 0)?;
+                    }
+                    starts[i] = Some(episode + n);
+                }
+            }
+        }
+    }
+    Ok(())
+}
+

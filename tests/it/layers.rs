@@ -1,0 +1,66 @@
+//! The crate's layers: `src/lib.rs` lists its modules from the top layer down, and a module
+//! uses only the modules listed after it (no cycle, no upward import).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The modules in the order `src/lib.rs`'s Layout lists them (`//! - [`name`]: ...`).
+fn layers(lib: &str) -> Vec<String> {
+    lib.lines()
+        .filter_map(|l| l.strip_prefix("//! - [`"))
+        .filter_map(|l| l.split_once("`]").map(|(name, _)| name.to_owned()))
+        .collect()
+}
+
+/// Every `crate::name` a source text refers to, leaving out its unit tests.
+fn uses(text: &str) -> Vec<String> {
+    let code = text.split("#[cfg(test)]").next().unwrap_or_default();
+    code.match_indices("crate::")
+        .map(|(i, _)| code[i + 7..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect())
+        .collect()
+}
+
+fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap().flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            sources(&path, out);
+        } else if path.extension().is_some_and(|x| x == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+#[test]
+fn every_module_uses_only_the_layers_below_it() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let order = layers(&std::fs::read_to_string(src.join("lib.rs")).unwrap());
+    let rank: BTreeMap<&str, usize> = order.iter().enumerate().map(|(i, m)| (m.as_str(), i)).collect();
+    let declared: Vec<String> = std::fs::read_to_string(src.join("lib.rs"))
+        .unwrap()
+        .lines()
+        .filter_map(|l| l.strip_prefix("pub mod ").map(|m| m.trim_end_matches(';').to_owned()))
+        .collect();
+    for module in &declared {
+        assert!(rank.contains_key(module.as_str()), "src/lib.rs declares {module} but its Layout does not list it");
+    }
+    let mut files = Vec::new();
+    sources(&src, &mut files);
+    let mut upward = Vec::new();
+    for file in files {
+        let relative = file.strip_prefix(&src).unwrap();
+        let top = relative.iter().next().unwrap().to_string_lossy().trim_end_matches(".rs").to_owned();
+        let Some(&here) = rank.get(top.as_str()) else { continue };
+        for used in uses(&std::fs::read_to_string(&file).unwrap()) {
+            if let Some(&there) = rank.get(used.as_str())
+                && used != top
+                && there <= here
+            {
+                upward.push(format!("{}: {top} uses {used}", relative.display()));
+            }
+        }
+    }
+    upward.sort();
+    upward.dedup();
+    assert!(upward.is_empty(), "imports against the layers of src/lib.rs:\n{}", upward.join("\n"));
+}
