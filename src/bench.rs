@@ -553,7 +553,7 @@ fn train_rate(scenario: &LoadedScenario, options: &BenchOptions, algo: Algo) -> 
     let mut trainer = Trainer::create(scenario.clone(), TrainConfig { run, agent: AgentConfig::default() }, dir.path(), &options.program)?;
     let started = Instant::now();
     trainer.run()?;
-    let steps: u64 = trainer.records().iter().map(|r| u64::from(r.steps)).sum();
+    let steps: u64 = trainer.records().iter().map(|r| u64::from(r.summary.steps)).sum();
     Ok(steps as f64 / started.elapsed().as_secs_f64())
 }
 

@@ -25,7 +25,7 @@ use crate::backend::BackendKind;
 use crate::env::observation::Observation;
 use crate::env::outcome::Outcome;
 use crate::env::{EnvError, EpisodeSummary, JunctionEnv, Player, ResetInfo, Step};
-use crate::metrics::{EpisodeRecord, RunLabels, read_episodes, write_episodes};
+use crate::metrics::{EpisodeRecord, Place, Rates, RunLabels, read_episodes, write_episodes};
 use crate::pool::Pool;
 use crate::scenario::{LoadedScenario, Scenario};
 
@@ -162,17 +162,17 @@ impl Trainer {
             let shape = trainer.shape();
             let meta = trainer.learner.load(&last, trainer.config.run.algo, shape, trainer.actions())?;
             // Episodes after the last checkpoint are not in the network: train them again.
-            trainer.records.retain(|r| r.episode < meta.episodes);
+            trainer.records.retain(|r| r.at.episode < meta.episodes);
         } else {
             trainer.records.clear();
         }
         trainer.rolling = trainer.records.iter().rev().take(ROLLING).rev().map(|r| r.outcome).collect();
-        let counted: Vec<f64> = trainer.records.iter().filter(|r| r.outcome.counts_in_rates()).map(|r| r.reward).collect();
+        let counted: Vec<f64> = trainer.records.iter().filter(|r| r.outcome.counts_in_rates()).map(|r| r.summary.reward).collect();
         trainer.rewards = counted[counted.len().saturating_sub(BEST_WINDOW)..].iter().copied().collect();
         // Environment i of n plays the episodes i, i + n, ... counted from the run's first seed.
         let n = trainer.config.agent.envs(trainer.config.run.algo) as u64;
         let first_seed = train_seed(trainer.config.run.seed, 0);
-        trainer.first_env_episodes = trainer.records.iter().filter(|r| r.seed.wrapping_sub(first_seed) % n == 0).count() as u64;
+        trainer.first_env_episodes = trainer.records.iter().filter(|r| r.at.seed.wrapping_sub(first_seed) % n == 0).count() as u64;
         Ok(trainer)
     }
 
@@ -423,7 +423,8 @@ impl Trainer {
     /// each keeps the seed it started with).
     fn finish_episode(&mut self, summary: &EpisodeSummary, seed: u64, sumo_seed: u64, clock: Instant) -> anyhow::Result<()> {
         let episode = self.records.len() as u64;
-        let record = EpisodeRecord::new(&self.labels, seed, sumo_seed, 0, episode, self.learner.env_steps(), clock.elapsed().as_secs_f64(), summary);
+        let at = Place { seed, sumo_seed, trial: 0, episode, global_step: self.learner.env_steps() };
+        let record = EpisodeRecord::new(&self.labels, at, clock.elapsed().as_secs_f64(), summary);
         let outcome = record.outcome;
         self.monitor(&record)?;
         self.records.push(record);
@@ -465,17 +466,12 @@ impl Trainer {
             writeln!(file, "r,l,t,outcome,episode,seed")?;
         }
         let t = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64()) - self.started_unix;
-        writeln!(file, "{},{},{t:.3},{},{},{}", r.reward, r.steps, r.outcome.as_str(), r.episode, r.seed)?;
+        writeln!(file, "{},{},{t:.3},{},{},{}", r.summary.reward, r.summary.steps, r.outcome.as_str(), r.at.episode, r.at.seed)?;
         Ok(())
     }
 
     fn rate(&self, outcome: Outcome) -> f64 {
-        let valid: Vec<_> = self.rolling.iter().filter(|o| o.counts_in_rates()).collect();
-        let hits = valid.iter().filter(|o| match outcome {
-            Outcome::Frozen => matches!(o, Outcome::Frozen | Outcome::Blocked),
-            other => ***o == other,
-        });
-        100.0 * hits.count() as f64 / valid.len().max(1) as f64
+        Rates::of_outcomes(self.rolling.iter().map(|&o| (o, 0.0))).percent(outcome)
     }
 
     fn report(&self, bar: &ProgressBar, started: Instant, steps_before: u64) {

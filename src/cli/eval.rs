@@ -17,7 +17,7 @@ use crate::train::TrainConfig;
 use crate::backend::BackendKind;
 use crate::config::Override;
 use crate::env::{JunctionEnv, Player};
-use crate::metrics::{EpisodeRecord, Rates, RunLabels, write_episodes};
+use crate::metrics::{EpisodeRecord, Place, Rates, RunLabels, write_episodes};
 use crate::scenario::Scenario;
 
 #[derive(Debug, clap::Args)]
@@ -206,7 +206,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     .with_context(|| format!("episode {episode} of trial {trial} (seed {seed})"))?;
                 let summary = env.summary().cloned().unwrap_or_default();
                 let wall = started.elapsed().as_secs_f64();
-                records.push(EpisodeRecord::new(&labels, seed, sumo_seed, trial, episode, global_step, wall, &summary));
+                let at = Place { seed, sumo_seed, trial, episode, global_step };
+                records.push(EpisodeRecord::new(&labels, at, wall, &summary));
                 if records.len().is_multiple_of(FLUSH_EVERY) {
                     write_episodes(&path, &records)?;
                 }
@@ -228,18 +229,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// The study's table row: each rate as mean (std) over trials, in percent.
 fn print_summary(args: &Args, policy: &str, scenario: &str, records: &[EpisodeRecord]) {
     let trials: Vec<Rates> = (0..args.trials)
-        .map(|t| Rates::of(&records.iter().filter(|r| r.trial == t).cloned().collect::<Vec<_>>()))
+        .map(|t| Rates::of(records.iter().filter(|r| r.at.trial == t)))
         .collect();
     let all = Rates::of(records);
     let stat = |f: fn(&Rates) -> f64| {
         let values: Vec<f64> = trials.iter().map(f).collect();
-        let mean = values.iter().sum::<f64>() / values.len() as f64;
-        let var = if values.len() > 1 {
-            values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (values.len() - 1) as f64
-        } else {
-            0.0
-        };
-        format!("{mean:.2} ({:.2})", var.sqrt())
+        format!("{:.2} ({:.2})", crate::metrics::stats::mean(&values), crate::metrics::stats::std(&values))
     };
     println!(
         "{policy} on {scenario}, {} trial(s) × {} episodes, {:?} backend; rates in % as mean (std) over trials",

@@ -4,8 +4,7 @@
 
 use std::path::PathBuf;
 
-use crate::metrics::read_episodes;
-use crate::metrics::report::{find_tables, load_test_episodes, summarize, summary_markdown, write_summary};
+use crate::metrics::report::{find_tables, read_tables, summarize, summary_markdown, write_summary};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -24,22 +23,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "no episodes.parquet under {}: pass run folders of cosim train/eval or their sweeps",
         args.inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
     );
-    let episodes = load_test_episodes(&tables)?;
-    anyhow::ensure!(!episodes.is_empty(), "{} episodes tables read, but none holds test episodes (phase test)", tables.len());
-    let rows = summarize(&episodes);
+    let read = read_tables(&tables)?;
+    // A table of another tool, or written before a column was added: its missing columns are
+    // read as empty, and said once per file.
+    for (path, table) in read.iter().filter(|(_, t)| !t.missing.is_empty()) {
+        println!("{}: no column {} (read as empty)", path.display(), table.missing.join(", "));
+    }
+    // The training curves need the training episodes too: every table, whole.
+    let all: Vec<_> = read.into_iter().flat_map(|(_, t)| t.records).collect();
+    let tested = all.iter().filter(|r| r.phase == "test").count();
+    anyhow::ensure!(tested > 0, "{} episodes tables read, but none holds test episodes (phase test)", tables.len());
+    let rows = summarize(&all);
     let out = args.out.unwrap_or_else(|| {
         let first = &args.inputs[0];
         if first.is_dir() { first.join("report") } else { first.with_file_name("report") }
     });
     write_summary(&out, &rows)?;
-    // The training curves need the training episodes too: every table, whole.
-    let mut all = Vec::new();
-    for table in &tables {
-        all.extend(read_episodes(table)?);
-    }
     let pictures = crate::metrics::plots::draw_all(&out.join("plots"), &all, &rows)?;
     print!("{}", summary_markdown(&rows));
     println!("\nplots: {}", pictures.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
-    println!("\n{} test episodes from {} tables; summary.md and summary.parquet in {}", episodes.len(), tables.len(), out.display());
+    println!("\n{} test episodes from {} tables; summary.md and summary.parquet in {}", tested, tables.len(), out.display());
     Ok(())
 }

@@ -1,46 +1,53 @@
 //! What runs measure, as data: one [`EpisodeRecord`] per episode, written to
 //! `episodes.parquet` (DESIGN.md §7: columns may be added, never renamed) with polars,
-//! atomically.
+//! atomically; read back from cosim's tables and other tools' ([`read_table`]); the study's
+//! rates of a set of episodes ([`Rates`]).
 
 pub mod plots;
 pub mod report;
 pub mod stats;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
 use crate::atomic_file::{WriteError, write_atomically};
+use crate::env::EpisodeSummary;
 use crate::env::outcome::Outcome;
 
-/// One row of `episodes.parquet`.
+/// One row of `episodes.parquet`. Read from a table that lacks a column, its label is ""
+/// (backend, cosim_version, sumo_version) and its figure NaN or `None` (see `summary`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct EpisodeRecord {
     pub run_id: String,
     pub scenario: String,
     pub algo: String,
     pub backend: String,
-    pub seed: u64,
-    pub sumo_seed: u64,
     /// `train` or `test`.
     pub phase: String,
+    pub at: Place,
+    /// NaN where the table has no wall time (a table of another tool, or one written before
+    /// the column was added).
+    pub wall_time_s: f64,
+    /// The row's outcome: the summary's, or sim_error for an episode that has none.
+    pub outcome: Outcome,
+    /// The episode's figures as the environment summed them up. Read from a table, its
+    /// outcome is the row's, and a figure whose column the table lacks is NaN (a float) or
+    /// `None` (an optional one).
+    pub summary: EpisodeSummary,
+    pub cosim_version: String,
+    pub sumo_version: String,
+}
+
+/// Where an episode stands in its run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Place {
+    pub seed: u64,
+    pub sumo_seed: u64,
     pub trial: u32,
     pub episode: u64,
     /// Environment steps (decisions) of the run before this episode ended.
     pub global_step: u64,
-    pub steps: u32,
-    pub sim_time_s: f64,
-    pub wall_time_s: f64,
-    pub reward: f64,
-    pub outcome: Outcome,
-    pub collision_with: Option<String>,
-    pub mean_speed_mps: f64,
-    pub distance_m: f64,
-    pub min_ttc_s: Option<f64>,
-    pub min_pet_s: Option<f64>,
-    pub max_drac_mps2: Option<f64>,
-    pub cosim_version: String,
-    pub sumo_version: String,
 }
 
 /// What every row of a run shares.
@@ -57,53 +64,54 @@ pub struct RunLabels {
 impl EpisodeRecord {
     /// The row of one episode: its run's labels, where it stands in the run, and its summary
     /// (an episode without an outcome is a sim_error).
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        labels: &RunLabels,
-        seed: u64,
-        sumo_seed: u64,
-        trial: u32,
-        episode: u64,
-        global_step: u64,
-        wall_time_s: f64,
-        summary: &crate::env::EpisodeSummary,
-    ) -> EpisodeRecord {
+    pub fn new(labels: &RunLabels, at: Place, wall_time_s: f64, summary: &EpisodeSummary) -> EpisodeRecord {
         EpisodeRecord {
             run_id: labels.run_id.clone(),
             scenario: labels.scenario.clone(),
             algo: labels.algo.clone(),
             backend: labels.backend.clone(),
-            seed,
-            sumo_seed,
             phase: labels.phase.clone(),
-            trial,
-            episode,
-            global_step,
-            steps: summary.steps,
-            sim_time_s: summary.sim_time_s,
+            at,
             wall_time_s,
-            reward: summary.reward,
             outcome: summary.outcome.unwrap_or(Outcome::SimError),
-            collision_with: summary.collision_with.clone(),
-            mean_speed_mps: summary.mean_speed_mps,
-            distance_m: summary.distance_m,
-            min_ttc_s: summary.min_ttc_s,
-            min_pet_s: summary.min_pet_s,
-            max_drac_mps2: summary.max_drac_mps2,
+            summary: summary.clone(),
             cosim_version: env!("CARGO_PKG_VERSION").into(),
             sumo_version: labels.sumo_version.clone(),
         }
     }
 }
 
+/// Why episodes could not be written, or a table could not be read as episodes. A table is
+/// refused rather than read into rates it does not hold: every error names the file, and
+/// where it is about one cell, its row (0-based, in the table) and column.
 #[derive(Debug, thiserror::Error)]
 pub enum MetricsError {
     #[error("building the episodes table: {0}")]
     Table(#[from] PolarsError),
     #[error("cannot read {}: {source}", path.display())]
-    Read { path: std::path::PathBuf, source: std::io::Error },
+    Read { path: PathBuf, source: std::io::Error },
+    #[error("cannot read {} as a parquet table: {source}", path.display())]
+    Parquet { path: PathBuf, source: PolarsError },
+    #[error(
+        "cannot read {}: it has no column {column}, without which its rates mean nothing (needed: {})",
+        path.display(),
+        REQUIRED.join(", ")
+    )]
+    MissingColumn { path: PathBuf, column: &'static str },
+    #[error("cannot read {}: column {column} is of type {found}; accepted: {accepted}", path.display())]
+    ColumnType { path: PathBuf, column: &'static str, found: String, accepted: &'static str },
+    #[error("cannot read {}: row {row}, column {column} has no value (null); it needs one in every row", path.display())]
+    NullValue { path: PathBuf, row: usize, column: &'static str },
+    #[error("cannot read {}: row {row}, column outcome: unknown outcome {value:?}; accepted: {}", path.display(), outcomes())]
+    UnknownOutcome { path: PathBuf, row: usize, value: String },
+    #[error("cannot read {}: row {row}, column {column}: {value} is not {accepted}", path.display())]
+    BadValue { path: PathBuf, row: usize, column: &'static str, value: String, accepted: &'static str },
     #[error(transparent)]
     Write(#[from] WriteError),
+}
+
+fn outcomes() -> String {
+    Outcome::ALL.map(Outcome::as_str).join(", ")
 }
 
 /// The records as a table with the documented column names.
@@ -117,23 +125,23 @@ pub fn episodes_frame(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         "scenario" => col(|r| r.scenario.clone()),
         "algo" => col(|r| r.algo.clone()),
         "backend" => col(|r| r.backend.clone()),
-        "seed" => int(|r| r.seed),
-        "sumo_seed" => int(|r| r.sumo_seed),
+        "seed" => int(|r| r.at.seed),
+        "sumo_seed" => int(|r| r.at.sumo_seed),
         "phase" => col(|r| r.phase.clone()),
-        "trial" => records.iter().map(|r| r.trial).collect::<Vec<_>>(),
-        "episode" => int(|r| r.episode),
-        "global_step" => int(|r| r.global_step),
-        "steps" => records.iter().map(|r| r.steps).collect::<Vec<_>>(),
-        "sim_time_s" => num(|r| r.sim_time_s),
+        "trial" => records.iter().map(|r| r.at.trial).collect::<Vec<_>>(),
+        "episode" => int(|r| r.at.episode),
+        "global_step" => int(|r| r.at.global_step),
+        "steps" => records.iter().map(|r| r.summary.steps).collect::<Vec<_>>(),
+        "sim_time_s" => num(|r| r.summary.sim_time_s),
         "wall_time_s" => num(|r| r.wall_time_s),
-        "reward" => num(|r| r.reward),
+        "reward" => num(|r| r.summary.reward),
         "outcome" => col(|r| r.outcome.as_str().to_owned()),
-        "collision_with" => records.iter().map(|r| r.collision_with.clone()).collect::<Vec<_>>(),
-        "mean_speed_mps" => num(|r| r.mean_speed_mps),
-        "distance_m" => num(|r| r.distance_m),
-        "min_ttc_s" => opt(|r| r.min_ttc_s),
-        "min_pet_s" => opt(|r| r.min_pet_s),
-        "max_drac_mps2" => opt(|r| r.max_drac_mps2),
+        "collision_with" => records.iter().map(|r| r.summary.collision_with.clone()).collect::<Vec<_>>(),
+        "mean_speed_mps" => num(|r| r.summary.mean_speed_mps),
+        "distance_m" => num(|r| r.summary.distance_m),
+        "min_ttc_s" => opt(|r| r.summary.min_ttc_s),
+        "min_pet_s" => opt(|r| r.summary.min_pet_s),
+        "max_drac_mps2" => opt(|r| r.summary.max_drac_mps2),
         "cosim_version" => col(|r| r.cosim_version.clone()),
         "sumo_version" => col(|r| r.sumo_version.clone()),
     )
@@ -163,80 +171,259 @@ pub struct Rates {
 }
 
 impl Rates {
-    pub fn of(records: &[EpisodeRecord]) -> Rates {
-        let valid: Vec<_> = records.iter().filter(|r| r.outcome.counts_in_rates()).collect();
-        let n = valid.len().max(1) as f64;
-        let pct = |f: &dyn Fn(Outcome) -> bool| 100.0 * valid.iter().filter(|r| f(r.outcome)).count() as f64 / n;
+    /// The one rule of the study's rates, over (outcome, total reward) per episode: percent of
+    /// the episodes that count in rates (not no_start, not sim_error), frozen including
+    /// blocked; the mean reward over the same episodes. 0 when none counts.
+    pub fn of_outcomes(episodes: impl IntoIterator<Item = (Outcome, f64)>) -> Rates {
+        let mut counts = [0usize; Outcome::ALL.len()];
+        let (mut episodes_n, mut reward) = (0, 0.0);
+        for (outcome, r) in episodes {
+            episodes_n += 1;
+            counts[outcome as usize] += 1;
+            if outcome.counts_in_rates() {
+                reward += r;
+            }
+        }
+        let count = |o: Outcome| counts[o as usize];
+        let n = Outcome::ALL.into_iter().filter(|o| o.counts_in_rates()).map(count).sum::<usize>().max(1) as f64;
+        let pct = |hits: usize| 100.0 * hits as f64 / n;
         Rates {
-            episodes: records.len(),
-            no_starts: records.iter().filter(|r| r.outcome == Outcome::NoStart).count(),
-            sim_errors: records.iter().filter(|r| r.outcome == Outcome::SimError).count(),
-            collision: pct(&|o| o == Outcome::Collision),
-            success: pct(&|o| o == Outcome::Success),
-            freezing: pct(&|o| matches!(o, Outcome::Frozen | Outcome::Blocked)),
-            blocked: pct(&|o| o == Outcome::Blocked),
-            mean_reward: valid.iter().map(|r| r.reward).sum::<f64>() / n,
+            episodes: episodes_n,
+            no_starts: count(Outcome::NoStart),
+            sim_errors: count(Outcome::SimError),
+            collision: pct(count(Outcome::Collision)),
+            success: pct(count(Outcome::Success)),
+            freezing: pct(count(Outcome::Frozen) + count(Outcome::Blocked)),
+            blocked: pct(count(Outcome::Blocked)),
+            mean_reward: reward / n,
+        }
+    }
+
+    /// The rates of `records`.
+    pub fn of<'a>(records: impl IntoIterator<Item = &'a EpisodeRecord>) -> Rates {
+        Rates::of_outcomes(records.into_iter().map(|r| (r.outcome, r.summary.reward)))
+    }
+
+    /// The episodes that count in rates.
+    pub fn counted(&self) -> usize {
+        self.episodes - self.no_starts - self.sim_errors
+    }
+
+    /// The rate of `outcome` (frozen: the freezing rate, blocked included); 0 for the outcomes
+    /// that do not count in rates.
+    pub fn percent(&self, outcome: Outcome) -> f64 {
+        match outcome {
+            Outcome::Collision => self.collision,
+            Outcome::Success => self.success,
+            Outcome::Frozen => self.freezing,
+            Outcome::Blocked => self.blocked,
+            Outcome::NoStart | Outcome::SimError => 0.0,
         }
     }
 }
 
-/// Reads an `episodes.parquet` written by [`write_episodes`] back into records.
-pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRecord>, MetricsError> {
-    let file = std::fs::File::open(path)
-        .map_err(|source| MetricsError::Read { path: path.to_owned(), source })?;
-    records_of(&ParquetReader::new(file).finish()?)
+/// The columns without which a table's rates mean nothing: who played (run, scenario,
+/// algorithm, phase), where in the run (seeds, trial, episode, steps: counts that have no
+/// honest empty value), and how it ended (outcome, reward). Refused when missing, and
+/// when a row has no value in one of them.
+pub const REQUIRED: [&str; 12] = [
+    "run_id", "scenario", "algo", "phase", "seed", "sumo_seed", "trial", "episode", "global_step", "steps", "outcome", "reward",
+];
+
+/// The records of one episodes table, and the columns it did not have.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodesTable {
+    pub records: Vec<EpisodeRecord>,
+    /// Columns the table lacks (written before they were added, or by another tool), read as
+    /// empty: NaN for a float figure, `None` for an optional one, "" for a label. In the
+    /// order of `episodes.parquet`.
+    pub missing: Vec<&'static str>,
 }
 
-/// The records of an episodes table.
-pub fn records_of(df: &DataFrame) -> Result<Vec<EpisodeRecord>, MetricsError> {
-    let strings = |name: &str| -> PolarsResult<Vec<Option<String>>> {
-        Ok(df.column(name)?.str()?.iter().map(|s| s.map(str::to_owned)).collect())
-    };
-    let floats = |name: &str| -> PolarsResult<Vec<Option<f64>>> { Ok(df.column(name)?.f64()?.iter().collect()) };
-    let u64s = |name: &str| -> PolarsResult<Vec<u64>> { Ok(df.column(name)?.u64()?.iter().map(Option::unwrap_or_default).collect()) };
-    let u32s = |name: &str| -> PolarsResult<Vec<u32>> { Ok(df.column(name)?.u32()?.iter().map(Option::unwrap_or_default).collect()) };
-    let (run_id, scenario, algo, backend, phase, outcome, collision_with, cosim_version, sumo_version) = (
-        strings("run_id")?,
-        strings("scenario")?,
-        strings("algo")?,
-        strings("backend")?,
-        strings("phase")?,
-        strings("outcome")?,
-        strings("collision_with")?,
-        strings("cosim_version")?,
-        strings("sumo_version")?,
-    );
-    let (seed, sumo_seed, episode, global_step) = (u64s("seed")?, u64s("sumo_seed")?, u64s("episode")?, u64s("global_step")?);
-    let (trial, steps) = (u32s("trial")?, u32s("steps")?);
-    let (sim_time, wall_time, reward, speed, distance) =
-        (floats("sim_time_s")?, floats("wall_time_s")?, floats("reward")?, floats("mean_speed_mps")?, floats("distance_m")?);
-    let (ttc, pet, drac) = (floats("min_ttc_s")?, floats("min_pet_s")?, floats("max_drac_mps2")?);
+/// Reads an `episodes.parquet` (of cosim or of another tool) back into records.
+pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRecord>, MetricsError> {
+    Ok(read_table(path)?.records)
+}
+
+/// Reads an episodes table: integer columns of any width and signedness (and floats holding
+/// whole numbers), strings as String, large strings or Categorical, floats of any float or
+/// integer type. Columns outside [`REQUIRED`] may be missing.
+pub fn read_table(path: &Path) -> Result<EpisodesTable, MetricsError> {
+    let file = std::fs::File::open(path).map_err(|source| MetricsError::Read { path: path.to_owned(), source })?;
+    let df = ParquetReader::new(file).finish();
+    let df = df.map_err(|source| MetricsError::Parquet { path: path.to_owned(), source })?;
+    records_of(&df, path)
+}
+
+/// The records of an episodes table read from `source` (named in errors).
+pub fn records_of(df: &DataFrame, source: &Path) -> Result<EpisodesTable, MetricsError> {
+    let mut t = Columns { df, path: source, missing: Vec::new() };
+    let (run_id, scenario, algo, phase) = (t.text_req("run_id")?, t.text_req("scenario")?, t.text_req("algo")?, t.text_req("phase")?);
+    let (seed, sumo_seed) = (t.u64_req("seed")?, t.u64_req("sumo_seed")?);
+    let (trial, episode, global_step, steps) = (t.u32_req("trial")?, t.u64_req("episode")?, t.u64_req("global_step")?, t.u32_req("steps")?);
+    let outcome = t.text_req("outcome")?;
+    let reward = t.reals("reward", true)?;
+    let reward = t.need("reward", reward)?;
+    let (backend, collision_with) = (t.texts("backend", false)?, t.texts("collision_with", false)?);
+    let (cosim_version, sumo_version) = (t.texts("cosim_version", false)?, t.texts("sumo_version", false)?);
+    let (sim_time, wall_time) = (t.reals("sim_time_s", false)?, t.reals("wall_time_s", false)?);
+    let (speed, distance) = (t.reals("mean_speed_mps", false)?, t.reals("distance_m", false)?);
+    let (ttc, pet, drac) = (t.reals("min_ttc_s", false)?, t.reals("min_pet_s", false)?, t.reals("max_drac_mps2", false)?);
+    let unknown = |row, value| MetricsError::UnknownOutcome { path: source.to_owned(), row, value };
+    let outcome = outcome
+        .into_iter()
+        .enumerate()
+        .map(|(row, value)| Outcome::ALL.into_iter().find(|o| o.as_str() == value).ok_or_else(|| unknown(row, value)))
+        .collect::<Result<Vec<_>, _>>()?;
     let text = |v: &Option<String>| v.clone().unwrap_or_default();
-    Ok((0..df.height())
+    let real = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    let records = (0..df.height())
         .map(|i| EpisodeRecord {
-            run_id: text(&run_id[i]),
-            scenario: text(&scenario[i]),
-            algo: text(&algo[i]),
+            run_id: run_id[i].clone(),
+            scenario: scenario[i].clone(),
+            algo: algo[i].clone(),
             backend: text(&backend[i]),
-            seed: seed[i],
-            sumo_seed: sumo_seed[i],
-            phase: text(&phase[i]),
-            trial: trial[i],
-            episode: episode[i],
-            global_step: global_step[i],
-            steps: steps[i],
-            sim_time_s: sim_time[i].unwrap_or_default(),
-            wall_time_s: wall_time[i].unwrap_or_default(),
-            reward: reward[i].unwrap_or_default(),
-            outcome: Outcome::ALL.into_iter().find(|o| Some(o.as_str()) == outcome[i].as_deref()).unwrap_or(Outcome::SimError),
-            collision_with: collision_with[i].clone(),
-            mean_speed_mps: speed[i].unwrap_or_default(),
-            distance_m: distance[i].unwrap_or_default(),
-            min_ttc_s: ttc[i],
-            min_pet_s: pet[i],
-            max_drac_mps2: drac[i],
+            phase: phase[i].clone(),
+            at: Place { seed: seed[i], sumo_seed: sumo_seed[i], trial: trial[i], episode: episode[i], global_step: global_step[i] },
+            wall_time_s: real(wall_time[i]),
+            outcome: outcome[i],
+            summary: EpisodeSummary {
+                steps: steps[i],
+                sim_time_s: real(sim_time[i]),
+                reward: reward[i],
+                outcome: Some(outcome[i]),
+                collision_with: collision_with[i].clone(),
+                mean_speed_mps: real(speed[i]),
+                distance_m: real(distance[i]),
+                min_ttc_s: ttc[i],
+                min_pet_s: pet[i],
+                max_drac_mps2: drac[i],
+            },
             cosim_version: text(&cosim_version[i]),
             sumo_version: text(&sumo_version[i]),
         })
-        .collect())
+        .collect();
+    let columns = episodes_frame(&[])?;
+    t.missing.sort_by_key(|c| columns.get_column_names().iter().position(|o| o.as_str() == *c));
+    Ok(EpisodesTable { records, missing: t.missing })
+}
+
+/// The columns of a table being read, as the records' types; notes the missing ones.
+struct Columns<'a> {
+    df: &'a DataFrame,
+    path: &'a Path,
+    missing: Vec<&'static str>,
+}
+
+const TEXT: &str = "String, LargeString or Categorical";
+const WHOLE: &str = "an integer type of any width and signedness, or a float type holding whole numbers";
+const REAL: &str = "a float or integer type";
+
+impl Columns<'_> {
+    /// The column `name`; `None` (noted as missing) when the table lacks an optional one.
+    fn get(&mut self, name: &'static str, required: bool) -> Result<Option<&Column>, MetricsError> {
+        match self.df.column(name) {
+            Ok(c) => Ok(Some(c)),
+            Err(_) if required => Err(MetricsError::MissingColumn { path: self.path.to_owned(), column: name }),
+            Err(_) => {
+                self.missing.push(name);
+                Ok(None)
+            }
+        }
+    }
+
+    fn wrong_type(&self, name: &'static str, c: &Column, accepted: &'static str) -> MetricsError {
+        MetricsError::ColumnType { path: self.path.to_owned(), column: name, found: c.dtype().to_string(), accepted }
+    }
+
+    fn cast(&self, name: &'static str, c: &Column, to: &DataType, accepted: &'static str) -> Result<Column, MetricsError> {
+        c.cast(to).map_err(|_| self.wrong_type(name, c, accepted))
+    }
+
+    /// Every row's value; `None` where it is null.
+    fn texts(&mut self, name: &'static str, required: bool) -> Result<Vec<Option<String>>, MetricsError> {
+        let height = self.df.height();
+        let Some(c) = self.get(name, required)? else { return Ok(vec![None; height]) };
+        let c = c.clone();
+        let c = match c.dtype() {
+            DataType::String => c,
+            DataType::Null | DataType::Categorical(..) | DataType::Enum(..) => self.cast(name, &c, &DataType::String, TEXT)?,
+            _ => return Err(self.wrong_type(name, &c, TEXT)),
+        };
+        Ok(c.str().map_err(|_| self.wrong_type(name, &c, TEXT))?.iter().map(|s| s.map(str::to_owned)).collect())
+    }
+
+    fn reals(&mut self, name: &'static str, required: bool) -> Result<Vec<Option<f64>>, MetricsError> {
+        let height = self.df.height();
+        let Some(c) = self.get(name, required)? else { return Ok(vec![None; height]) };
+        let c = c.clone();
+        if !(c.dtype().is_float() || c.dtype().is_integer() || c.dtype() == &DataType::Null) {
+            return Err(self.wrong_type(name, &c, REAL));
+        }
+        let c = self.cast(name, &c, &DataType::Float64, REAL)?;
+        Ok(c.f64().map_err(|_| self.wrong_type(name, &c, REAL))?.iter().collect())
+    }
+
+    /// Whole numbers ≥ 0 up to `max`; a float column's NaN is a missing value.
+    fn wholes(&mut self, name: &'static str, required: bool, max: u64) -> Result<Vec<Option<u64>>, MetricsError> {
+        let height = self.df.height();
+        let Some(c) = self.get(name, required)? else { return Ok(vec![None; height]) };
+        let c = c.clone();
+        let accepted = if max == u64::from(u32::MAX) { "a whole number from 0 to 4294967295" } else { "a whole number ≥ 0" };
+        let path = self.path;
+        let bad = |row: usize, value: String| MetricsError::BadValue { path: path.to_owned(), row, column: name, value, accepted };
+        let dtype = c.dtype().clone();
+        let values: Vec<Option<u64>> = if dtype.is_unsigned_integer() || dtype == DataType::Null {
+            let c = self.cast(name, &c, &DataType::UInt64, WHOLE)?;
+            c.u64().map_err(|_| self.wrong_type(name, &c, WHOLE))?.iter().collect()
+        } else if dtype.is_signed_integer() {
+            let c = self.cast(name, &c, &DataType::Int64, WHOLE)?;
+            let ints = c.i64().map_err(|_| self.wrong_type(name, &c, WHOLE))?;
+            let whole = |row: usize, v: i64| u64::try_from(v).map_err(|_| bad(row, v.to_string()));
+            ints.iter().enumerate().map(|(row, v)| v.map(|v| whole(row, v)).transpose()).collect::<Result<_, _>>()?
+        } else if dtype.is_float() {
+            let c = self.cast(name, &c, &DataType::Float64, WHOLE)?;
+            let floats = c.f64().map_err(|_| self.wrong_type(name, &c, WHOLE))?;
+            let whole = |row: usize, v: f64| {
+                if v.is_nan() {
+                    Ok(None)
+                } else if v >= 0.0 && v.fract() == 0.0 && v <= max as f64 {
+                    Ok(Some(v as u64))
+                } else {
+                    Err(bad(row, v.to_string()))
+                }
+            };
+            floats.iter().enumerate().map(|(row, v)| v.map_or(Ok(None), |v| whole(row, v))).collect::<Result<_, _>>()?
+        } else {
+            return Err(self.wrong_type(name, &c, WHOLE));
+        };
+        match values.iter().position(|v| v.is_some_and(|v| v > max)) {
+            Some(row) => Err(bad(row, values[row].unwrap_or_default().to_string())),
+            None => Ok(values),
+        }
+    }
+
+    /// The values of a column that needs one in every row.
+    fn need<T>(&self, name: &'static str, values: Vec<Option<T>>) -> Result<Vec<T>, MetricsError> {
+        values
+            .into_iter()
+            .enumerate()
+            .map(|(row, v)| v.ok_or(MetricsError::NullValue { path: self.path.to_owned(), row, column: name }))
+            .collect()
+    }
+
+    fn text_req(&mut self, name: &'static str) -> Result<Vec<String>, MetricsError> {
+        let v = self.texts(name, true)?;
+        self.need(name, v)
+    }
+
+    fn u64_req(&mut self, name: &'static str) -> Result<Vec<u64>, MetricsError> {
+        let v = self.wholes(name, true, u64::MAX)?;
+        self.need(name, v)
+    }
+
+    fn u32_req(&mut self, name: &'static str) -> Result<Vec<u32>, MetricsError> {
+        let v = self.wholes(name, true, u32::MAX.into())?;
+        Ok(self.need(name, v)?.into_iter().map(|v| v as u32).collect())
+    }
 }

@@ -11,10 +11,9 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::EpisodeRecord;
+use super::{EpisodeRecord, Rates};
 use super::report::SummaryRow;
-use super::stats::{mean, std, t95};
-use crate::env::outcome::Outcome;
+use super::stats::mean_ci95;
 
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
@@ -28,8 +27,8 @@ pub enum PlotError {
 
 const FONT: &str = "sans-serif";
 
-/// A value of each episode, for a training panel.
-type PerEpisode = dyn Fn(&EpisodeRecord) -> f64;
+/// A figure of the rates of a window of episodes, for a training panel.
+type OfRates = fn(&Rates) -> f64;
 /// A rate (mean, std) of a summary row, for a bar.
 type RateOf = fn(&SummaryRow) -> (f64, f64);
 const WINDOW: usize = 100;
@@ -64,9 +63,9 @@ struct Curve {
     high: Vec<f64>,
 }
 
-/// Per run, the rolling value of `f` over the last WINDOW episodes at every episode; across
-/// runs, mean and band up to the shortest run.
-fn curves(records: &[&EpisodeRecord], f: &dyn Fn(&EpisodeRecord) -> f64) -> Vec<Curve> {
+/// Per run, `f` of the rates of the last WINDOW episodes at every episode; across runs, mean
+/// and band up to the shortest run.
+fn curves(records: &[&EpisodeRecord], f: OfRates) -> Vec<Curve> {
     let mut by_algo: BTreeMap<&str, BTreeMap<&str, Vec<&EpisodeRecord>>> = BTreeMap::new();
     for r in records {
         by_algo.entry(r.algo.as_str()).or_default().entry(r.run_id.as_str()).or_default().push(r);
@@ -77,9 +76,9 @@ fn curves(records: &[&EpisodeRecord], f: &dyn Fn(&EpisodeRecord) -> f64) -> Vec<
             let rolled: Vec<Vec<f64>> = runs
                 .into_values()
                 .map(|mut episodes| {
-                    episodes.sort_by_key(|r| r.episode);
-                    let values: Vec<f64> = episodes.iter().map(|r| f(r)).collect();
-                    (0..values.len()).map(|i| mean(&values[i.saturating_sub(WINDOW - 1)..=i])).collect()
+                    episodes.sort_by_key(|r| r.at.episode);
+                    let window = |i: usize| episodes[i.saturating_sub(WINDOW - 1)..=i].iter().copied();
+                    (0..episodes.len()).map(|i| f(&Rates::of(window(i)))).collect()
                 })
                 .collect();
             let len = rolled.iter().map(Vec::len).min().unwrap_or(0);
@@ -87,7 +86,8 @@ fn curves(records: &[&EpisodeRecord], f: &dyn Fn(&EpisodeRecord) -> f64) -> Vec<
             let (mut m, mut lo, mut hi) = (Vec::with_capacity(len), Vec::with_capacity(len), Vec::with_capacity(len));
             for i in 0..len {
                 let at: Vec<f64> = rolled.iter().map(|r| r[i]).collect();
-                let (mu, half) = (mean(&at), if n > 1 { t95(n as f64 - 1.0) * std(&at) / (n as f64).sqrt() } else { 0.0 });
+                let (mu, half) = mean_ci95(&at);
+                let half = if n > 1 { half } else { 0.0 };
                 m.push(mu);
                 lo.push(mu - half);
                 hi.push(mu + half);
@@ -104,16 +104,16 @@ fn draw_err(path: &Path) -> impl Fn(String) -> PlotError + '_ {
 fn training_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, scenario: &str, records: &[&EpisodeRecord]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let root = root.titled(&format!("{scenario}: training (rolling {WINDOW}-episode window, mean over runs, 95% band)"), (FONT, 22)).map_err(|e| e.to_string())?;
-    let pct = |o: fn(Outcome) -> bool| move |r: &EpisodeRecord| if o(r.outcome) { 100.0 } else { 0.0 };
-    let panels: [(&str, Box<PerEpisode>); 4] = [
-        ("collision rate (%)", Box::new(pct(|o| o == Outcome::Collision))),
-        ("success rate (%)", Box::new(pct(|o| o == Outcome::Success))),
-        ("freezing rate (%)", Box::new(pct(|o| matches!(o, Outcome::Frozen | Outcome::Blocked)))),
-        ("total reward", Box::new(|r: &EpisodeRecord| r.reward)),
+    let panels: [(&str, OfRates); 4] = [
+        ("collision rate (%)", |r| r.collision),
+        ("success rate (%)", |r| r.success),
+        ("freezing rate (%)", |r| r.freezing),
+        ("total reward", |r| r.mean_reward),
     ];
+    // The window runs over the episodes that count in rates.
     let valid: Vec<&EpisodeRecord> = records.iter().copied().filter(|r| r.outcome.counts_in_rates()).collect();
     for (area, (label, f)) in root.split_evenly((2, 2)).into_iter().zip(panels) {
-        let cs = curves(&valid, f.as_ref());
+        let cs = curves(&valid, f);
         let episodes = cs.iter().map(|c| c.mean.len()).max().unwrap_or(1).max(2);
         // The axis follows the means (bands over few runs are wide: they are cut at its ends).
         let (lo, hi) = cs.iter().flat_map(|c| c.mean.iter()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));

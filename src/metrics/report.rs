@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use polars::prelude::*;
 
 use super::stats::{Welch, mean, median, std, welch};
-use super::{EpisodeRecord, MetricsError, records_of};
+use super::{EpisodeRecord, EpisodesTable, MetricsError, Rates, read_table};
 use crate::atomic_file::write_atomically;
 use crate::env::outcome::Outcome;
 
@@ -55,50 +55,27 @@ pub fn find_tables(roots: &[PathBuf]) -> Vec<PathBuf> {
     found
 }
 
-/// The test-phase episodes of `tables`, read with one lazy scan each, concatenated.
-pub fn load_test_episodes(tables: &[PathBuf]) -> Result<Vec<EpisodeRecord>, MetricsError> {
-    if tables.is_empty() {
-        return Ok(Vec::new());
-    }
-    let scans = tables
-        .iter()
-        .map(|p| LazyFrame::scan_parquet(PlRefPath::new(p.to_string_lossy().as_ref()), ScanArgsParquet::default()))
-        .collect::<PolarsResult<Vec<_>>>()?;
-    let frame = concat(scans, UnionArgs::default())?.filter(col("phase").eq(lit("test"))).collect()?;
-    records_of(&frame)
+/// Every table of `tables`, read whole (each error names its file).
+pub fn read_tables(tables: &[PathBuf]) -> Result<Vec<(PathBuf, EpisodesTable)>, MetricsError> {
+    tables.iter().map(|p| Ok((p.clone(), read_table(p)?))).collect()
 }
 
 /// A trial's rates (percent of its episodes that count in rates: not no_start, not
 /// sim_error) and mean reward.
 struct Trial {
     run: String,
-    collision: f64,
-    success: f64,
-    freezing: f64,
-    reward: f64,
+    rates: Rates,
 }
 
 fn trials(records: &[&EpisodeRecord]) -> Vec<Trial> {
     let mut groups: BTreeMap<(&str, u32), Vec<&EpisodeRecord>> = BTreeMap::new();
     for r in records {
-        groups.entry((r.run_id.as_str(), r.trial)).or_default().push(r);
+        groups.entry((r.run_id.as_str(), r.at.trial)).or_default().push(r);
     }
     groups
         .into_iter()
-        .filter_map(|((run, _), episodes)| {
-            let valid: Vec<_> = episodes.into_iter().filter(|r| r.outcome.counts_in_rates()).collect();
-            if valid.is_empty() {
-                return None;
-            }
-            let pct = |f: fn(Outcome) -> bool| 100.0 * valid.iter().filter(|r| f(r.outcome)).count() as f64 / valid.len() as f64;
-            Some(Trial {
-                run: run.to_owned(),
-                collision: pct(|o| o == Outcome::Collision),
-                success: pct(|o| o == Outcome::Success),
-                freezing: pct(|o| matches!(o, Outcome::Frozen | Outcome::Blocked)),
-                reward: valid.iter().map(|r| r.reward).sum::<f64>() / valid.len() as f64,
-            })
-        })
+        .map(|((run, _), episodes)| Trial { run: run.to_owned(), rates: Rates::of(episodes) })
+        .filter(|t| t.rates.counted() > 0)
         .collect()
 }
 
@@ -106,7 +83,7 @@ fn trials(records: &[&EpisodeRecord]) -> Vec<Trial> {
 fn run_rates(trials: &[Trial]) -> Vec<f64> {
     let mut runs: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
     for t in trials {
-        runs.entry(t.run.as_str()).or_default().push(t.collision);
+        runs.entry(t.run.as_str()).or_default().push(t.rates.collision);
     }
     runs.values().map(|v| mean(v)).collect()
 }
@@ -122,8 +99,8 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
         .iter()
         .map(|(&(scenario, algo), episodes)| {
             let t = &by_group[&(scenario, algo)];
-            let stat = |f: fn(&Trial) -> f64| {
-                let v: Vec<f64> = t.iter().map(f).collect();
+            let stat = |f: fn(&Rates) -> f64| {
+                let v: Vec<f64> = t.iter().map(|t| f(&t.rates)).collect();
                 (mean(&v), std(&v))
             };
             let runs: std::collections::BTreeSet<&str> = episodes.iter().map(|r| r.run_id.as_str()).collect();
@@ -137,15 +114,15 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
                 n_runs: runs.len(),
                 n_trials: t.len(),
                 n_episodes: episodes.len(),
-                collision: stat(|t| t.collision),
-                success: stat(|t| t.success),
-                freezing: stat(|t| t.freezing),
+                collision: stat(|r| r.collision),
+                success: stat(|r| r.success),
+                freezing: stat(|r| r.freezing),
                 blocked_count: episodes.iter().filter(|r| r.outcome == Outcome::Blocked).count(),
                 no_start_count: episodes.iter().filter(|r| r.outcome == Outcome::NoStart).count(),
                 sim_error_count: episodes.iter().filter(|r| r.outcome == Outcome::SimError).count(),
-                reward: stat(|t| t.reward),
-                min_ttc_median_s: median(episodes.iter().filter_map(|r| r.min_ttc_s)),
-                min_pet_median_s: median(episodes.iter().filter_map(|r| r.min_pet_s)),
+                reward: stat(|r| r.mean_reward),
+                min_ttc_median_s: median(episodes.iter().filter_map(|r| r.summary.min_ttc_s)),
+                min_pet_median_s: median(episodes.iter().filter_map(|r| r.summary.min_pet_s)),
                 collision_vs_dqn: vs_dqn,
             }
         })

@@ -6,6 +6,7 @@ mod backends;
 mod cli;
 mod config;
 mod env;
+mod episodes_table;
 mod eval;
 mod learners;
 mod nets;

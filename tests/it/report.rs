@@ -3,39 +3,35 @@
 
 use std::process::Command as Process;
 
+use cosim::env::EpisodeSummary;
 use cosim::env::outcome::Outcome;
 use cosim::metrics::report::summarize;
 use cosim::metrics::stats::{mean_ci95, t95, welch};
-use cosim::metrics::{EpisodeRecord, write_episodes};
+use cosim::metrics::{EpisodeRecord, Place, RunLabels, write_episodes};
 
 use crate::support::root;
 
 fn record(run: &str, algo: &str, trial: u32, episode: u64, outcome: Outcome, reward: f64) -> EpisodeRecord {
-    EpisodeRecord {
+    let labels = RunLabels {
         run_id: run.into(),
         scenario: "intersection".into(),
         algo: algo.into(),
         backend: "libsumo".into(),
-        seed: episode,
-        sumo_seed: episode,
         phase: "test".into(),
-        trial,
-        episode,
-        global_step: 0,
+        sumo_version: "1.28.0".into(),
+    };
+    let summary = EpisodeSummary {
         steps: 10,
         sim_time_s: 10.0,
-        wall_time_s: 0.01,
         reward,
-        outcome,
-        collision_with: None,
+        outcome: Some(outcome),
         mean_speed_mps: 5.0,
         distance_m: 50.0,
         min_ttc_s: Some(episode as f64),
-        min_pet_s: None,
-        max_drac_mps2: None,
-        cosim_version: "test".into(),
-        sumo_version: "1.28.0".into(),
-    }
+        ..EpisodeSummary::default()
+    };
+    let at = Place { seed: episode, sumo_seed: episode, trial, episode, global_step: 0 };
+    EpisodeRecord { cosim_version: "test".into(), ..EpisodeRecord::new(&labels, at, 0.01, &summary) }
 }
 
 /// A trial of four episodes with `collisions` collisions (the rest successes).

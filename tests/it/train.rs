@@ -36,13 +36,13 @@ fn every_algorithm_trains_on_both_scenarios_and_writes_its_run_folder() {
                 // The study's A2C budget counts the first of its four environments' episodes,
                 // which plays episodes 0, 4, 8, ... (seeds from the run's first one).
                 let first_seed = cosim::train::train_seed(1, 0);
-                assert_eq!(records.iter().filter(|r| (r.seed - first_seed) % 4 == 0).count(), 6, "{scenario}/{algo}");
+                assert_eq!(records.iter().filter(|r| (r.at.seed - first_seed) % 4 == 0).count(), 6, "{scenario}/{algo}");
                 assert!(records.len() > 6 * 3, "{scenario}/{algo}: {} episodes over four environments", records.len());
             } else {
                 assert_eq!(records.len(), 6, "{scenario}/{algo}");
             }
             assert!(records.iter().all(|r| r.phase == "train" && r.algo == algo && r.scenario == scenario));
-            let episodes: Vec<u64> = records.iter().map(|r| r.episode).collect();
+            let episodes: Vec<u64> = records.iter().map(|r| r.at.episode).collect();
             assert_eq!(episodes, (0..records.len() as u64).collect::<Vec<_>>(), "{scenario}/{algo}: episodes in order");
             assert!(out.join("checkpoints/best.safetensors").is_file(), "{scenario}/{algo}: a best checkpoint");
         }
@@ -63,8 +63,8 @@ fn a_resumed_run_continues_from_its_last_checkpoint() {
     let after = read_episodes(&out.join("episodes.parquet")).unwrap();
     assert_eq!(after.len(), 9);
     assert_eq!(after[..5], before[..], "the first five episodes are kept as they were");
-    assert!(after[5].global_step > before[4].global_step, "environment steps continue");
-    assert_eq!(after.iter().map(|r| r.episode).collect::<Vec<_>>(), (0..9).collect::<Vec<_>>());
+    assert!(after[5].at.global_step > before[4].at.global_step, "environment steps continue");
+    assert_eq!(after.iter().map(|r| r.at.episode).collect::<Vec<_>>(), (0..9).collect::<Vec<_>>());
     let meta = std::fs::read_to_string(out.join("checkpoints/last.toml")).unwrap();
     assert!(meta.contains("episodes = 9"), "{meta}");
 }
@@ -119,7 +119,7 @@ fn a2c_and_ppo_are_tested_by_sampling_their_policy_unless_greedy() {
         let mut args = vec!["eval", "--episodes", "3", "--seed", "4"];
         args.extend_from_slice(extra);
         cosim(&args, &[("--scenario", &roundabout), ("--checkpoint", &weights), ("--out", &folder)]);
-        read_episodes(&folder.join("episodes.parquet")).unwrap().into_iter().map(|r| (r.outcome, r.steps, r.reward)).collect::<Vec<_>>()
+        read_episodes(&folder.join("episodes.parquet")).unwrap().into_iter().map(|r| (r.outcome, r.summary.steps, r.summary.reward)).collect::<Vec<_>>()
     };
     assert_eq!(eval("a", &[]), eval("b", &[]));
     assert_eq!(eval("greedy", &["--greedy"]).len(), 3);
@@ -174,7 +174,7 @@ fn the_same_seed_trains_the_same_episodes_with_prefetch_and_environments_in_step
             })
             .collect();
         assert_eq!(runs[0], runs[1], "{algo} on {backend}");
-        let seeds: std::collections::BTreeSet<u64> = runs[0].iter().map(|r| r.seed).collect();
+        let seeds: std::collections::BTreeSet<u64> = runs[0].iter().map(|r| r.at.seed).collect();
         assert_eq!(seeds.len(), 8, "{algo} on {backend}: every episode a seed of its own");
     }
 }
