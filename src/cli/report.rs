@@ -4,8 +4,7 @@
 
 use std::path::PathBuf;
 
-use crate::metrics::read_episodes;
-use crate::metrics::report::{find_tables, load_test_episodes, summarize, summary_markdown, write_summary};
+use crate::metrics::report::{Report, report, summary_markdown};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -18,28 +17,23 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let tables = find_tables(&args.inputs);
-    anyhow::ensure!(
-        !tables.is_empty(),
-        "no episodes.parquet under {}: pass run folders of cosim train/eval or their sweeps",
-        args.inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
-    );
-    let episodes = load_test_episodes(&tables)?;
-    anyhow::ensure!(!episodes.is_empty(), "{} episodes tables read, but none holds test episodes (phase test)", tables.len());
-    let rows = summarize(&episodes);
-    let out = args.out.unwrap_or_else(|| {
-        let first = &args.inputs[0];
-        if first.is_dir() { first.join("report") } else { first.with_file_name("report") }
-    });
-    write_summary(&out, &rows)?;
-    // The training curves need the training episodes too: every table, whole.
-    let mut all = Vec::new();
-    for table in &tables {
-        all.extend(read_episodes(table)?);
-    }
-    let pictures = crate::metrics::plots::draw_all(&out.join("plots"), &all, &rows)?;
-    print!("{}", summary_markdown(&rows));
-    println!("\nplots: {}", pictures.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
-    println!("\n{} test episodes from {} tables; summary.md and summary.parquet in {}", episodes.len(), tables.len(), out.display());
+    print_report(&report(&args.inputs, args.out.as_deref())?);
     Ok(())
+}
+
+/// The report as `cosim report` prints it (also after `cosim run`).
+pub fn print_report(report: &Report) {
+    // A table of another tool, or written before a column was added: its missing columns are
+    // read as empty, and said once per file.
+    for (path, missing) in report.tables.iter().filter(|(_, m)| !m.is_empty()) {
+        println!("{}: no column {} (read as empty)", path.display(), missing.join(", "));
+    }
+    print!("{}", summary_markdown(&report.rows));
+    println!("\nplots: {}", report.pictures.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
+    println!(
+        "\n{} test episodes from {} tables; summary.md and summary.parquet in {}",
+        report.test_episodes,
+        report.tables.len(),
+        report.out.display()
+    );
 }

@@ -63,7 +63,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let done = train_and_test(&job, &program)?;
     println!("{}", crate::run::eval::summary(job.algo.name(), &name, &job.protocol, job.backend, &done.test.records));
     // The report shows what a user looks at first: the run's training figure beside the test table.
-    super::report::run(super::report::Args { inputs: vec![out.clone()], out: Some(out.join("report")) })?;
+    super::report::print_report(&crate::metrics::report::report(&[out.clone()], Some(&out.join("report")))?);
     println!("\nrun folder {}:", out.display());
     println!("  training episodes   {}", out.join("episodes.parquet").display());
     println!("  checkpoints         {} (tested: {})", out.join("checkpoints").display(), done.tested.display());

@@ -14,7 +14,7 @@ use crate::agent::checkpoint::CheckpointMeta;
 use crate::agent::{Algo, Trained};
 use crate::env::EpisodeSummary;
 use crate::env::outcome::Outcome;
-use crate::metrics::{EpisodeRecord, RunLabels};
+use crate::metrics::{EpisodeRecord, Place, Rates, RunLabels};
 
 /// The window of the rolling rates shown while training.
 pub const ROLLING: usize = 100;
@@ -48,7 +48,8 @@ impl Book {
     pub(super) fn finish_episode(&mut self, learner: &dyn Trained, summary: &EpisodeSummary, seed: u64, sumo_seed: u64, clock: Instant, first_env: bool) -> anyhow::Result<()> {
         self.first_env_episodes += u64::from(first_env);
         let episode = self.records.len() as u64;
-        let record = EpisodeRecord::new(&self.labels, seed, sumo_seed, 0, episode, learner.env_steps(), clock.elapsed().as_secs_f64(), summary);
+        let at = Place { seed, sumo_seed, trial: 0, episode, global_step: learner.env_steps() };
+        let record = EpisodeRecord::new(&self.labels, at, clock.elapsed().as_secs_f64(), summary);
         let outcome = record.outcome;
         self.folder.monitor(&record)?;
         self.records.push(record);
@@ -80,12 +81,7 @@ impl Book {
     }
 
     fn rate(&self, outcome: Outcome) -> f64 {
-        let valid: Vec<_> = self.rolling.iter().filter(|o| o.counts_in_rates()).collect();
-        let hits = valid.iter().filter(|o| match outcome {
-            Outcome::Frozen => matches!(o, Outcome::Frozen | Outcome::Blocked),
-            other => ***o == other,
-        });
-        100.0 * hits.count() as f64 / valid.len().max(1) as f64
+        Rates::of_outcomes(self.rolling.iter().map(|&o| (o, 0.0))).percent(outcome)
     }
 
     /// The progress bar's message (speed, rolling rates) and position.

@@ -14,7 +14,7 @@ use crate::agent::baseline::Baseline;
 use crate::agent::policy::Policy;
 use crate::backend::BackendKind;
 use crate::env::JunctionEnv;
-use crate::metrics::{EpisodeRecord, Rates, RunLabels, stats, write_episodes};
+use crate::metrics::{EpisodeRecord, Place, Rates, RunLabels, stats, write_episodes};
 use crate::scenario::LoadedScenario;
 
 /// How often the table is rewritten during a long evaluation (a crash loses at most these).
@@ -106,7 +106,8 @@ pub fn evaluate(scenario: LoadedScenario, policy: &mut Policy, protocol: &Protoc
             let played = env.play_then(seed, next, &mut player).with_context(|| format!("episode {episode} of trial {trial} (seed {seed})"))?;
             global_step += player.decisions;
             let wall = started.elapsed().as_secs_f64();
-            records.push(EpisodeRecord::new(&labels, seed, played.sumo_seed, trial, episode, global_step, wall, &played.summary));
+            let at = Place { seed, sumo_seed: played.sumo_seed, trial, episode, global_step };
+            records.push(EpisodeRecord::new(&labels, at, wall, &played.summary));
             if records.len().is_multiple_of(FLUSH_EVERY) {
                 write_episodes(&table, &records)?;
             }
@@ -138,7 +139,7 @@ pub fn policy(baseline: Option<Baseline>, checkpoint: Option<&Path>, greedy: boo
 /// The study's table row: each rate as mean (std) over trials, in percent.
 pub fn summary(policy: &str, scenario: &str, protocol: &Protocol, backend: BackendKind, records: &[EpisodeRecord]) -> String {
     let trials: Vec<Rates> = (0..protocol.trials)
-        .map(|t| Rates::of(&records.iter().filter(|r| r.trial == t).cloned().collect::<Vec<_>>()))
+        .map(|t| Rates::of(records.iter().filter(|r| r.at.trial == t)))
         .collect();
     let all = Rates::of(records);
     let stat = |f: fn(&Rates) -> f64| {

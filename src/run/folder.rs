@@ -106,7 +106,7 @@ impl RunFolder {
             writeln!(file, "r,l,t,outcome,episode,seed")?;
         }
         let t = unix_now() - self.started_unix;
-        writeln!(file, "{},{},{t:.3},{},{},{}", r.reward, r.steps, r.outcome.as_str(), r.episode, r.seed)?;
+        writeln!(file, "{},{},{t:.3},{},{},{}", r.summary.reward, r.summary.steps, r.outcome.as_str(), r.at.episode, r.at.seed)?;
         Ok(())
     }
 }

@@ -96,7 +96,7 @@ impl Trainer {
             let (shape, actions) = shape_of(&scenario);
             let meta = learner.load(&last, config.run.algo, shape, actions)?;
             // Episodes after the last checkpoint are not in the network: train them again.
-            records.retain(|r| r.episode < meta.episodes);
+            records.retain(|r| r.at.episode < meta.episodes);
         } else {
             records.clear();
         }
@@ -134,12 +134,12 @@ impl Trainer {
             sumo_version: crate::sumo::binary::sumo_version(),
         };
         let rolling = records.iter().rev().take(ROLLING).rev().map(|r| r.outcome).collect();
-        let counted: Vec<f64> = records.iter().filter(|r| r.outcome.counts_in_rates()).map(|r| r.reward).collect();
+        let counted: Vec<f64> = records.iter().filter(|r| r.outcome.counts_in_rates()).map(|r| r.summary.reward).collect();
         let rewards = counted[counted.len().saturating_sub(BEST_WINDOW)..].iter().copied().collect();
         // Environment i of n plays the episodes i, i + n, ... counted from the run's first seed.
         let n = config.agent.envs(run.algo) as u64;
         let first_seed = train_seed(run.seed, 0);
-        let first_env_episodes = records.iter().filter(|r| r.seed.wrapping_sub(first_seed) % n == 0).count() as u64;
+        let first_env_episodes = records.iter().filter(|r| r.at.seed.wrapping_sub(first_seed) % n == 0).count() as u64;
         let progress = ProgressBar::new(run.episodes).with_style(
             ProgressStyle::with_template("{msg} [{bar:25}] {pos}/{len} episodes, eta {eta}")
                 .expect("a valid template")
