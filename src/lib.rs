@@ -23,6 +23,7 @@
 //! - [`pool`]: persistent threads pinned to CPUs, each owning one member (a backend, an
 //!   environment), for vectors of simulations and of environments.
 //! - [`atomic_file`]: output files written whole or not at all.
+//! - [`progress`]: the progress of long work: a bar on a terminal, plain log lines elsewhere.
 //!
 //! # Data flow
 //!
@@ -41,6 +42,7 @@ pub mod interrupt;
 pub mod manifest;
 pub mod metrics;
 pub mod pool;
+pub mod progress;
 pub mod render;
 pub mod scenario;
 pub mod sumo;

@@ -188,7 +188,7 @@ struct Running {
 }
 
 /// Runs the sweep's unfinished cells (of `shard`), `jobs` at a time; returns how many ran.
-pub fn run(program: &Path, spec: &SweepSpec, cells: &[Cell], out: &Path, jobs: usize, shard: Option<Shard>, bar: &indicatif::ProgressBar) -> anyhow::Result<usize> {
+pub fn run(program: &Path, spec: &SweepSpec, cells: &[Cell], out: &Path, jobs: usize, shard: Option<Shard>, bar: &crate::progress::Progress) -> anyhow::Result<usize> {
     let mine: Vec<&Cell> = cells.iter().enumerate().filter(|(i, _)| shard.is_none_or(|s| s.contains(*i))).map(|(_, c)| c).collect();
     let todo: Vec<&Cell> = mine.iter().copied().filter(|c| !is_done(out, c)).collect();
     bar.set_length(mine.len() as u64);

@@ -13,7 +13,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use tch::Tensor;
 
@@ -27,6 +26,7 @@ use crate::env::outcome::Outcome;
 use crate::env::{EnvError, EpisodeSummary, JunctionEnv, Player, ResetInfo, Step};
 use crate::metrics::{EpisodeRecord, RunLabels, read_episodes, write_episodes};
 use crate::pool::Pool;
+use crate::progress::Progress;
 use crate::scenario::{LoadedScenario, Scenario};
 
 /// How a run trains; written to `config.toml` with the agent's settings.
@@ -238,11 +238,7 @@ impl Trainer {
     /// Trains until the run has its configured number of episodes.
     pub fn run(&mut self) -> anyhow::Result<()> {
         let total = self.config.run.episodes;
-        let bar = ProgressBar::new(total).with_style(
-            ProgressStyle::with_template("{msg} [{bar:25}] {pos}/{len} episodes, eta {eta}")
-                .expect("a valid template")
-                .progress_chars("=> "),
-        );
+        let bar = Progress::new(total, "train", "episodes", "{msg} [{bar:25}] {pos}/{len} episodes, eta {eta}");
         bar.set_position(self.records.len() as u64);
         let started = Instant::now();
         let steps_before = self.learner.env_steps();
@@ -280,7 +276,7 @@ impl Trainer {
         Ok(())
     }
 
-    fn run_dqn(&mut self, bar: &ProgressBar, started: Instant, steps_before: u64) -> anyhow::Result<()> {
+    fn run_dqn(&mut self, bar: &Progress, started: Instant, steps_before: u64) -> anyhow::Result<()> {
         while (self.records.len() as u64) < self.config.run.episodes && !crate::interrupt::requested() {
             let episode = self.records.len() as u64;
             let seed = train_seed(self.config.run.seed, episode);
@@ -335,7 +331,7 @@ impl Trainer {
     /// before its start (no_start, or a simulation lost while resetting) is recorded and that
     /// environment's next one (`+ n`) started instead, until each has started or the run has
     /// all its episodes.
-    fn start_episodes(&mut self, slots: &mut [Option<Slot>], mut starts: Vec<Option<u64>>, progress: (&ProgressBar, Instant, u64)) -> anyhow::Result<()> {
+    fn start_episodes(&mut self, slots: &mut [Option<Slot>], mut starts: Vec<Option<u64>>, progress: (&Progress, Instant, u64)) -> anyhow::Result<()> {
         let n = slots.len() as u64;
         while starts.iter().any(Option::is_some) && self.budget_left() {
             let resets = self.reset_some(&starts);
@@ -358,7 +354,7 @@ impl Trainer {
         Ok(())
     }
 
-    fn run_on_policy(&mut self, bar: &ProgressBar, started: Instant, steps_before: u64) -> anyhow::Result<()> {
+    fn run_on_policy(&mut self, bar: &Progress, started: Instant, steps_before: u64) -> anyhow::Result<()> {
         let n = self.pool().len();
         let first = self.records.len() as u64;
         let mut slots: Vec<Option<Slot>> = (0..n).map(|_| None).collect();
@@ -478,7 +474,7 @@ impl Trainer {
         100.0 * hits.count() as f64 / valid.len().max(1) as f64
     }
 
-    fn report(&self, bar: &ProgressBar, started: Instant, steps_before: u64) {
+    fn report(&self, bar: &Progress, started: Instant, steps_before: u64) {
         let rate = (self.learner.env_steps() - steps_before) as f64 / started.elapsed().as_secs_f64().max(1e-9);
         bar.set_message(format!(
             "{} {:.0} steps/s, last {}: collision {:.0}% success {:.0}%",

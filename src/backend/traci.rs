@@ -80,8 +80,8 @@ impl TraciBackend {
 
     /// A backend over a SUMO that is already running and serving TraCI at `addr`; its
     /// simulation counts as loaded (a later `load` replaces it).
-    pub fn connect(addr: std::net::SocketAddr) -> Result<TraciBackend, BackendError> {
-        let mut backend = TraciBackend::new(ConnectOptions::default())?;
+    pub fn connect(addr: std::net::SocketAddr, options: ConnectOptions) -> Result<TraciBackend, BackendError> {
+        let mut backend = TraciBackend::new(options)?;
         let client = backend.runtime.block_on(Client::connect(addr, &backend.options)).map_err(lost)?;
         let client = backend.client.insert(client);
         backend.step_length_s = backend.runtime.block_on(client.get(simulation::delta_t())).map_err(classify)?;

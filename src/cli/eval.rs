@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 
 use crate::agent::baseline::Baseline;
@@ -18,6 +17,7 @@ use crate::backend::BackendKind;
 use crate::config::Override;
 use crate::env::{JunctionEnv, Player};
 use crate::metrics::{EpisodeRecord, Rates, RunLabels, write_episodes};
+use crate::progress::Progress;
 use crate::scenario::Scenario;
 
 #[derive(Debug, clap::Args)]
@@ -163,11 +163,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         env = env.with_sumo_driver();
     }
     let total = args.episodes * u64::from(args.trials);
-    let bar = ProgressBar::new(total).with_style(
-        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} episodes, {per_sec}, eta {eta}")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
+    let bar = Progress::new(total, "eval", "episodes", "{msg} [{bar:30}] {pos}/{len} episodes, {per_sec}, eta {eta}");
     bar.set_message(format!("eval {} on {name}", policy.name()));
     let path = args.out.join("episodes.parquet");
     let labels = RunLabels {

@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::progress::Progress;
 use crate::sweep::{self, Shard};
 
 #[derive(Debug, clap::Args)]
@@ -28,11 +28,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let shard = args.shard.or_else(Shard::from_environment);
     let program = std::env::current_exe().context("locating the cosim binary")?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let bar = ProgressBar::new(cells.len() as u64).with_style(
-        ProgressStyle::with_template("sweep [{bar:30}] {pos}/{len} cells, elapsed {elapsed}, eta {eta}")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
+    let template = "sweep [{bar:30}] {pos}/{len} cells, elapsed {elapsed}, eta {eta}";
+    let bar = Progress::new(cells.len() as u64, "sweep", "cells", template);
     let ran = sweep::run(&program, &spec, &cells, &args.out, args.jobs, shard, &bar)?;
     bar.finish_and_clear();
     let done = cells.iter().filter(|c| sweep::is_done(&args.out, c)).count();

@@ -3,6 +3,7 @@
 //! be compared value for value.
 
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use anyhow::Context;
 
@@ -11,6 +12,7 @@ use crate::backend::traci::TraciBackend;
 use crate::backend::{Backend, BackendKind, Control};
 use crate::sumo::SumoArgs;
 use crate::sumo::args::DEFAULT_STEP_LENGTH_S;
+use crate::traci::ConnectOptions;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -21,6 +23,11 @@ pub struct Args {
     /// over TraCI instead of starting one; no arguments file is written then.
     #[arg(long, value_name = "HOST:PORT", conflicts_with_all = ["sumocfg", "backend"])]
     pub connect: Option<std::net::SocketAddr>,
+    /// With --connect: how long to wait for the server to answer TraCI's version handshake
+    /// once it accepted the connection, seconds. A SUMO serving TraCI answers at once; one
+    /// started with --num-clients N answers only when all N clients are connected [default: 5].
+    #[arg(long, value_name = "SECS", requires = "connect", conflicts_with = "sumocfg")]
+    pub timeout: Option<f64>,
     /// SUMO's random seed.
     #[arg(long, default_value_t = 42)]
     pub seed: u64,
@@ -65,7 +72,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             backend.load(&sumo_args).context("starting SUMO")?;
             (backend, Some(sumo_args))
         }
-        (None, Some(addr)) => (Box::new(TraciBackend::connect(addr)?), None),
+        (None, Some(addr)) => {
+            let mut options = ConnectOptions::default();
+            if let Some(timeout) = args.timeout {
+                anyhow::ensure!(timeout.is_finite() && timeout > 0.0, "--timeout {timeout}: not a positive duration");
+                options.handshake_timeout = Duration::from_secs_f64(timeout);
+            }
+            (Box::new(TraciBackend::connect(addr, options)?), None)
+        }
         (None, None) => unreachable!("clap requires --sumocfg or --connect"),
     };
     let rows = trace(backend.as_mut(), &args)?;

@@ -34,8 +34,11 @@ pub struct ConnectOptions {
     pub connect_within: Duration,
     /// Pause between connection attempts.
     pub retry_every: Duration,
-    /// How long to wait for any one reply.
+    /// How long to wait for any one reply after the handshake (a step may take long).
     pub reply_timeout: Duration,
+    /// How long to wait for the answer to the version handshake. A SUMO that accepted a client
+    /// answers it at once; a peer that accepts and stays silent is not serving TraCI to us.
+    pub handshake_timeout: Duration,
     /// Run a launched SUMO on this CPU. See [`ConnectOptions::co_located`].
     pub cpu: Option<usize>,
 }
@@ -46,6 +49,7 @@ impl Default for ConnectOptions {
             connect_within: Duration::from_secs(30),
             retry_every: Duration::from_millis(20),
             reply_timeout: Duration::from_secs(60),
+            handshake_timeout: Duration::from_secs(5),
             cpu: None,
         }
     }
@@ -110,7 +114,7 @@ impl Client {
         options: &ConnectOptions,
         process: Option<SumoProcess>,
     ) -> Result<Client, FatalError> {
-        let conn = Connection::new(stream, options.reply_timeout)?;
+        let conn = Connection::new(stream, options.handshake_timeout)?;
         let peer = conn.peer();
         let mut client = Client { conn, api_version: 0, sumo_version: String::new(), process, given_up: None };
         let not_sumo = |detail: String| FatalError::NotSumo { peer, detail };
@@ -119,8 +123,10 @@ impl Client {
         let replies = match client.execute(batch).await {
             Ok(replies) => replies,
             Err(FatalError::Protocol { detail, .. }) => return Err(not_sumo(detail)),
+            Err(FatalError::Timeout { timeout, .. }) => return Err(FatalError::NoHandshake { peer, timeout }),
             Err(e) => return Err(e),
         };
+        client.conn.set_timeout(options.reply_timeout);
         let (api, version) = replies.take(&slot).map_err(|e| not_sumo(e.to_string()))?;
         if api != SUPPORTED_API {
             return Err(FatalError::Version { peer, found: api, sumo: version, supported: SUPPORTED_API });

@@ -70,6 +70,12 @@ pub enum FatalError {
          (SUMO 1.28). Use the SUMO of the project's set-up (make setup)"
     )]
     Version { peer: SocketAddr, found: i32, sumo: String, supported: i32 },
+    #[error(
+        "the server at {peer} accepted the connection but did not answer TraCI's version handshake within {} s; \
+         is it SUMO serving TraCI (--remote-port), and not another program or a SUMO still waiting for other clients?",
+        timeout.as_secs_f64()
+    )]
+    NoHandshake { peer: SocketAddr, timeout: Duration },
     #[error("the server at {peer} does not answer like SUMO's TraCI server ({detail}); is another program on that port?")]
     NotSumo { peer: SocketAddr, detail: String },
     /// An earlier fatal error left the connection out of step (a late reply may still be on

@@ -155,3 +155,68 @@ fn an_error_quoting_its_cause_is_printed_once() {
     assert!(stderr.contains("cannot read scenarios/intersection.toml"), "{stderr}");
     assert_eq!(stderr.matches("No such file or directory").count(), 1, "{stderr}");
 }
+
+#[test]
+fn trace_connect_to_a_silent_server_fails_after_its_handshake_timeout() {
+    // Accepts every connection and never answers.
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    std::thread::spawn(move || {
+        let mut held = Vec::new();
+        for stream in listener.incoming() {
+            held.push(stream);
+        }
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let out = cosim()
+        .args(["trace", "--connect", &addr.to_string(), "--timeout", "1", "--steps", "5", "--out"])
+        .arg(dir.path().join("trace.csv"))
+        .timeout(std::time::Duration::from_secs(50))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    for part in [&addr.to_string(), "accepted the connection", "did not answer TraCI's version handshake within 1 s"] {
+        assert!(stderr.contains(part), "{part:?} in {stderr}");
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!dir.path().join("trace.csv").exists());
+}
+
+/// `cosim eval` of the idle policy with stderr piped (not a terminal), the progress interval
+/// from `every` (unset: the default); returns stderr.
+fn eval_without_a_terminal(episodes: u64, every: Option<&str>) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let mut cmd = cosim();
+    cmd.args(["eval", "--policy", "idle", "--episodes", &episodes.to_string()])
+        .args(["--scenario", "scenarios/intersection.toml", "--out"])
+        .arg(dir.path().join("eval"))
+        .env_remove("RUST_LOG");
+    match every {
+        Some(every) => cmd.env(cosim::progress::EVERY_VAR, every),
+        None => cmd.env_remove(cosim::progress::EVERY_VAR),
+    };
+    let out = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{}\n{stderr}", String::from_utf8_lossy(&out.stdout));
+    stderr
+}
+
+#[test]
+fn eval_without_a_terminal_logs_progress_lines() {
+    let stderr = eval_without_a_terminal(30, Some("0"));
+    for done in 1..=30 {
+        let line = format!("eval: {done}/30 episodes, ");
+        let logged = stderr.lines().any(|l| l.contains(&line) && l.contains("episodes/") && l.contains("left"));
+        assert!(logged, "{line:?} in {stderr}");
+    }
+    let last = stderr.lines().find(|l| l.contains("eval: finished 30/30 episodes in "));
+    let last = last.unwrap_or_else(|| panic!("no last line in {stderr}"));
+    assert!(last.contains("| eval idle on intersection"), "{last}");
+}
+
+#[test]
+fn eval_without_a_terminal_logs_a_last_progress_line_by_default() {
+    let stderr = eval_without_a_terminal(2, None);
+    assert!(stderr.contains("eval: finished 2/2 episodes in "), "{stderr}");
+}

@@ -69,6 +69,8 @@ fn step_reply(count: i32) -> Vec<u8> {
 enum Step {
     /// Reads one request and writes these bytes.
     Answer(Vec<u8>),
+    /// Reads one request, waits this long, then writes these bytes.
+    AnswerAfter(Duration, Vec<u8>),
     /// Reads one request, writes these bytes and closes the connection.
     AnswerAndClose(Vec<u8>),
     /// Reads only the request's length prefix and drops the socket with the rest unread, so
@@ -102,6 +104,10 @@ async fn serve(script: Vec<Step>) -> (SocketAddr, JoinHandle<Vec<Vec<u8>>>) {
             requests.push(read_request(&mut socket).await);
             match step {
                 Step::Answer(bytes) => socket.write_all(&bytes).await.unwrap(),
+                Step::AnswerAfter(delay, bytes) => {
+                    tokio::time::sleep(delay).await;
+                    socket.write_all(&bytes).await.unwrap();
+                }
                 Step::AnswerAndClose(bytes) => {
                     socket.write_all(&bytes).await.unwrap();
                     return requests;
@@ -245,6 +251,34 @@ async fn garbage_handshake_reply_is_not_sumo() {
             (_, other) => panic!("{case}: expected NotSumo, got {other:?}"),
         }
     }
+}
+
+#[tokio::test]
+async fn accepted_but_silent_fails_the_handshake_in_the_handshake_timeout() {
+    // Accepts, reads the getVersion and never answers.
+    let (addr, _server) = serve(Vec::new()).await;
+    // A reply timeout far beyond the test's patience: only the handshake timeout may end the wait.
+    let (handshake_timeout, reply_timeout) = (Duration::from_millis(300), Duration::from_secs(600));
+    let options = ConnectOptions { handshake_timeout, reply_timeout, ..options() };
+    let e = match tokio::time::timeout(Duration::from_secs(30), Client::connect(addr, &options)).await {
+        Err(_) => panic!("still waiting for the handshake after 30 s: the handshake timeout was not used"),
+        Ok(Ok(_)) => panic!("connected to a server that never answered"),
+        Ok(Err(e)) => e,
+    };
+    let timed_out = matches!(e, FatalError::NoHandshake { peer, timeout } if peer == addr && timeout == handshake_timeout);
+    assert!(timed_out, "{e:?}");
+    let text = e.to_string();
+    assert_mentions(&text, &["accepted the connection", "did not answer TraCI's version handshake within 0.3 s"]);
+    assert_mentions(&text, &[&addr.to_string()]);
+}
+
+#[tokio::test]
+async fn the_handshake_timeout_is_for_the_handshake_only() {
+    let (handshake_timeout, reply_timeout) = (Duration::from_millis(200), Duration::from_secs(5));
+    let options = ConnectOptions { handshake_timeout, reply_timeout, ..options() };
+    let slow_reply = Step::AnswerAfter(Duration::from_millis(700), speed_reply(VAR_SPEED, "ego", 2.5));
+    let (mut client, _server) = connected(vec![slow_reply], &options).await;
+    assert_eq!(client.get(vehicle::speed("ego")).await.unwrap(), 2.5);
 }
 
 // ---------------------------------------------------------------------------------------
