@@ -30,6 +30,7 @@
 //!   pinned threads.
 //! - [`atomic_file`]: output files written whole or not at all.
 //! - [`interrupt`]: Ctrl-C as a request to stop after the current episode.
+//! - [`progress`]: the progress of long work: a bar on a terminal, plain log lines elsewhere.
 //!
 //! # Data flow
 //!
@@ -48,6 +49,7 @@ pub mod env;
 pub mod exec;
 pub mod interrupt;
 pub mod metrics;
+pub mod progress;
 pub mod render;
 pub mod run;
 pub mod scenario;

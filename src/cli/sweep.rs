@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::progress::Progress;
 use crate::run::sweep::{self, Shard};
 
 #[derive(Debug, clap::Args)]
@@ -35,11 +35,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return sweep::run_cell(&spec, cell, &args.out.join("cells").join(id), &program);
     }
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let bar = ProgressBar::new(cells.len() as u64).with_style(
-        ProgressStyle::with_template("sweep [{bar:30}] {pos}/{len} cells, elapsed {elapsed}, eta {eta}")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
+    let template = "sweep [{bar:30}] {pos}/{len} cells, elapsed {elapsed}, eta {eta}";
+    let bar = Progress::new(cells.len() as u64, "sweep", "cells", template);
     let ran = sweep::run(&program, &args.file, &cells, &args.out, args.jobs, shard, &bar)?;
     bar.finish_and_clear();
     let done = cells.iter().filter(|c| sweep::is_done(&args.out, c)).count();

@@ -7,7 +7,7 @@
 use std::collections::VecDeque;
 use std::time::Instant;
 
-use indicatif::ProgressBar;
+use crate::progress::Progress;
 
 use super::folder::{RunFolder, TrainConfig};
 use crate::agent::checkpoint::CheckpointMeta;
@@ -36,7 +36,7 @@ pub(super) struct Book {
     pub(super) best_reward: f64,
     /// Episodes the first environment has finished (A2C's budget, as the study counted it).
     pub(super) first_env_episodes: u64,
-    pub(super) progress: ProgressBar,
+    pub(super) progress: Progress,
     pub(super) started: Instant,
     pub(super) steps_before: u64,
 }

@@ -7,13 +7,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
 
 use super::seeds::test_seed;
 use crate::agent::baseline::Baseline;
 use crate::agent::policy::Policy;
 use crate::backend::BackendKind;
 use crate::env::JunctionEnv;
+use crate::progress::Progress;
 use crate::metrics::{EpisodeRecord, Place, Rates, RunLabels, stats, write_episodes};
 use crate::scenario::LoadedScenario;
 
@@ -75,11 +75,7 @@ pub fn evaluate(scenario: LoadedScenario, policy: &mut Policy, protocol: &Protoc
         env = env.with_sumo_driver();
     }
     let total = protocol.episodes_per_trial * u64::from(protocol.trials);
-    let bar = ProgressBar::new(total).with_style(
-        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} episodes, {per_sec}, eta {eta}")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
+    let bar = Progress::new(total, "eval", "episodes", "{msg} [{bar:30}] {pos}/{len} episodes, {per_sec}, eta {eta}");
     bar.set_message(format!("eval {} on {name}", policy.name()));
     let table = out.join("episodes.parquet");
     let labels = RunLabels {

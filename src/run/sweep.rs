@@ -187,7 +187,7 @@ struct Running {
 /// Runs the unfinished cells (of `shard`) of the sweep file `file`, `jobs` at a time; returns
 /// how many ran.
 #[allow(clippy::too_many_arguments)]
-pub fn run(program: &Path, file: &Path, cells: &[Cell], out: &Path, jobs: usize, shard: Option<Shard>, bar: &indicatif::ProgressBar) -> anyhow::Result<usize> {
+pub fn run(program: &Path, file: &Path, cells: &[Cell], out: &Path, jobs: usize, shard: Option<Shard>, bar: &crate::progress::Progress) -> anyhow::Result<usize> {
     let mine: Vec<&Cell> = cells.iter().enumerate().filter(|(i, _)| shard.is_none_or(|s| s.contains(*i))).map(|(_, c)| c).collect();
     let todo: Vec<&Cell> = mine.iter().copied().filter(|c| !is_done(out, c)).collect();
     bar.set_length(mine.len() as u64);

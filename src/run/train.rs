@@ -8,7 +8,6 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
 use tch::Tensor;
 
 use super::folder::{RunFolder, TrainConfig};
@@ -21,6 +20,7 @@ use crate::env::observation::Observation;
 use crate::env::vector::{Reset, VecEnv};
 use crate::env::{JunctionEnv, Player, Step};
 use crate::metrics::{EpisodeRecord, Rates, RunLabels};
+use crate::progress::Progress;
 use crate::scenario::LoadedScenario;
 
 pub use super::book::{BEST_WINDOW, ROLLING};
@@ -140,11 +140,7 @@ impl Trainer {
         let n = config.agent.envs(run.algo) as u64;
         let first_seed = train_seed(run.seed, 0);
         let first_env_episodes = records.iter().filter(|r| r.at.seed.wrapping_sub(first_seed) % n == 0).count() as u64;
-        let progress = ProgressBar::new(run.episodes).with_style(
-            ProgressStyle::with_template("{msg} [{bar:25}] {pos}/{len} episodes, eta {eta}")
-                .expect("a valid template")
-                .progress_chars("=> "),
-        );
+        let progress = Progress::new(run.episodes, "train", "episodes", "{msg} [{bar:25}] {pos}/{len} episodes, eta {eta}");
         let book = Book {
             folder,
             config,
