@@ -27,7 +27,9 @@ fn both_networks_run_120_s_with_traffic_on_every_arm() {
         }
         assert_eq!(r.teleports, 0, "{name}: {r:?}");
         assert_eq!(r.collisions, 0, "{name}: {r:?}");
-        assert_eq!(r.waiting, 0, "{name}: insertion backed up: {r:?}");
+        // Random arrivals may leave a vehicle or two waiting for its insertion at any moment;
+        // a backed-up arm leaves a growing queue of them.
+        assert!(r.waiting <= 2, "{name}: insertion backed up: {r:?}");
         assert!(r.warnings.is_empty(), "{name}: SUMO warned: {:?}", r.warnings);
         assert_eq!(r.by_vtype.keys().collect::<Vec<_>>(), ["car"], "{name}: {r:?}");
     }
@@ -112,5 +114,25 @@ fn ego_routes_are_drivable_in_sumo() {
         let r = headless::run(&args, 120.0).unwrap();
         let goal = ego.route.last().unwrap();
         assert_eq!(r.arrived_by_edge.get(goal), Some(&1), "{name}: the ego did not arrive on {goal}: {r:?}");
+    }
+}
+
+#[test]
+fn the_intersection_carries_the_studys_demand_evenly() {
+    // The study spawns 0.6 vehicles a second spread over the four arms; SUMO's drivers here
+    // carry that across the junction on every arm, the minor ones included. The minor arms run
+    // close to what they can take: a few vehicles may wait for their insertion at times, but
+    // no queue grows without end.
+    let scenario = load("intersection");
+    for seed in [3, 11] {
+        let r = run(&scenario, seed, 1800.0);
+        let per_s = |n: u64| n as f64 / 1800.0;
+        for arm in ARMS {
+            let departed = per_s(r.departed_by_edge.get(&format!("{arm}_in")).copied().unwrap_or(0));
+            assert!((0.12..0.19).contains(&departed), "seed {seed}: {arm}_in inserted {departed:.3} veh/s: {r:?}");
+        }
+        let arrived = per_s(r.arrived_by_edge.values().sum());
+        assert!((0.5..0.66).contains(&arrived), "seed {seed}: {arrived:.3} veh/s crossed: {r:?}");
+        assert!(r.waiting * 30 < r.loaded, "seed {seed}: insertion backed up: {r:?}");
     }
 }

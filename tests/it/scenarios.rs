@@ -152,7 +152,7 @@ fn bad_overrides_are_refused() {
 
 #[test]
 fn options_cosim_manages_may_not_be_repeated() {
-    let (_dir, path) = variant("intersection", |t| t.replace("extra_args = []", "extra_args = [\"--seed\", \"7\"]"));
+    let (_dir, path) = variant("roundabout", |t| t.replace("extra_args = []", "extra_args = [\"--seed\", \"7\"]"));
     assert_mentions(&load_error(&path, &[]), &["sumo.extra_args", "--seed", "set by cosim"]);
 }
 
