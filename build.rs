@@ -19,7 +19,10 @@ fn main() {
                 .find_map(|l| l.strip_prefix("__version__ = "))
                 .map(|v| v.trim_matches(|c| c == '\'' || c == '"').to_owned())
         });
-        println!("cargo:rustc-env=COSIM_LIBTORCH_VERSION={}", version.as_deref().unwrap_or("unknown"));
+        println!(
+            "cargo:rustc-env=COSIM_LIBTORCH_VERSION={}",
+            version.as_deref().unwrap_or("unknown")
+        );
     }
 
     // Keep the symbols of static archives out of the binary's dynamic symbol table. torch-sys's
@@ -35,11 +38,14 @@ fn main() {
                   print(sys.base_prefix); \
                   print(sysconfig.get_config_var('LIBDIR')); \
                   print(sysconfig.get_paths()['purelib'])";
-    let output = Command::new(&python)
-        .args(["-c", script])
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {python} (PYO3_PYTHON): {e}; run scripts/setup.sh first"));
-    assert!(output.status.success(), "{python} failed: {}", String::from_utf8_lossy(&output.stderr));
+    let output = Command::new(&python).args(["-c", script]).output().unwrap_or_else(|e| {
+        panic!("cannot run {python} (PYO3_PYTHON): {e}; run scripts/setup.sh first")
+    });
+    assert!(
+        output.status.success(),
+        "{python} failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let text = String::from_utf8(output.stdout).expect("python printed UTF-8");
     let mut lines = text.lines();
     let (home, libdir, site) = (lines.next(), lines.next(), lines.next());

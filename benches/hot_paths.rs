@@ -11,7 +11,16 @@ use cosim::traci::constants::*;
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 
-const VARS: [u8; 8] = [VAR_POSITION, VAR_SPEED, VAR_ANGLE, VAR_LANE_ID, VAR_LANE_INDEX, VAR_LANEPOSITION, VAR_LENGTH, VAR_DISTANCE];
+const VARS: [u8; 8] = [
+    VAR_POSITION,
+    VAR_SPEED,
+    VAR_ANGLE,
+    VAR_LANE_ID,
+    VAR_LANE_INDEX,
+    VAR_LANEPOSITION,
+    VAR_LENGTH,
+    VAR_DISTANCE,
+];
 
 /// A simulationStep reply: OK status, one context response of 15 vehicles × 8 variables.
 fn step_reply() -> BytesMut {
@@ -63,7 +72,10 @@ fn decode(c: &mut Criterion) {
 
 fn observation(c: &mut Criterion) {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let config = Scenario::load(&root.join("scenarios/intersection.toml"), &[]).unwrap().scenario.observation;
+    let config = Scenario::load(&root.join("scenarios/intersection.toml"), &[])
+        .unwrap()
+        .scenario
+        .observation;
     let vehicles: Vec<VehicleState> = (0..30)
         .map(|i| VehicleState {
             id: format!("v{i}"),
@@ -80,7 +92,9 @@ fn observation(c: &mut Criterion) {
         })
         .collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    c.bench_function("observation/15x7_from_30_vehicles", |b| b.iter(|| std::hint::black_box(observe(&config, &vehicles[0], &vehicles, &mut rng))));
+    c.bench_function("observation/15x7_from_30_vehicles", |b| {
+        b.iter(|| std::hint::black_box(observe(&config, &vehicles[0], &vehicles, &mut rng)))
+    });
 }
 
 criterion_group!(benches, decode, observation);

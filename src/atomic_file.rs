@@ -35,20 +35,36 @@ pub struct WriteError {
 /// Writes `path` with what `fill` writes to a buffered writer, by the module's rule: renamed
 /// into place for a new path or a regular file (missing folders are created), written directly
 /// for a FIFO or a device, through to the target for a symbolic link.
-pub fn write_atomically(path: &Path, fill: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<(), WriteError> {
+pub fn write_atomically(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> Result<(), WriteError> {
     let fail = |step: String| move |source| WriteError { path: path.to_owned(), step, source };
     let target = resolve_links(path).map_err(fail("cannot resolve its symbolic link".into()))?;
-    let it = if target == path { "it".to_owned() } else { format!("the target of its link, {},", target.display()) };
+    let it = if target == path {
+        "it".to_owned()
+    } else {
+        format!("the target of its link, {},", target.display())
+    };
     let rejoin = |(step, source)| WriteError { path: path.to_owned(), step, source };
     match fs::metadata(&target) {
-        Ok(meta) if meta.is_dir() => Err(fail(format!("{it} is a folder"))(io::ErrorKind::IsADirectory.into())),
+        Ok(meta) if meta.is_dir() => {
+            Err(fail(format!("{it} is a folder"))(io::ErrorKind::IsADirectory.into()))
+        }
         Ok(meta) if !meta.is_file() => {
-            let file = OpenOptions::new().write(true).open(&target).map_err(fail(format!("cannot open {it} for writing")))?;
+            let file = OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .map_err(fail(format!("cannot open {it} for writing")))?;
             let mut writer = BufWriter::new(file);
-            fill(&mut writer).and_then(|()| writer.flush()).map_err(fail(format!("writing to {}", it.trim_end_matches(','))))
+            fill(&mut writer)
+                .and_then(|()| writer.flush())
+                .map_err(fail(format!("writing to {}", it.trim_end_matches(','))))
         }
         Ok(meta) => replace(&target, Some(meta.permissions()), fill).map_err(rejoin),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => replace(&target, None, fill).map_err(rejoin),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {
+            replace(&target, None, fill).map_err(rejoin)
+        }
         Err(e) => Err(fail(format!("cannot inspect {it}"))(e)),
     }
 }
@@ -56,7 +72,11 @@ pub fn write_atomically(path: &Path, fill: impl FnOnce(&mut dyn Write) -> io::Re
 /// Writes `path` with a file that `produce` makes at the scratch path it is given (in a private
 /// temporary folder, named `scratch.EXT` for libraries that choose the format by extension),
 /// then copies it through [`write_atomically`]. `produce`'s own error is returned as is.
-pub fn write_via_scratch<E: From<WriteError>>(path: &Path, extension: &str, produce: impl FnOnce(&Path) -> Result<(), E>) -> Result<(), E> {
+pub fn write_via_scratch<E: From<WriteError>>(
+    path: &Path,
+    extension: &str,
+    produce: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), E> {
     let scratch_dir = tempfile::tempdir().map_err(|source| WriteError {
         path: path.to_owned(),
         step: format!("cannot create a scratch folder in {}", std::env::temp_dir().display()),
@@ -105,13 +125,16 @@ fn replace(
         _ => Path::new("."),
     };
     let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    fs::create_dir_all(folder).map_err(|e| (format!("cannot create its folder {}", folder.display()), e))?;
+    fs::create_dir_all(folder)
+        .map_err(|e| (format!("cannot create its folder {}", folder.display()), e))?;
     let tmp = tempfile::Builder::new()
         .prefix(&format!(".{name}."))
         .suffix(".tmp")
         .permissions(fs::Permissions::from_mode(0o666))
         .tempfile_in(folder)
-        .map_err(|e| (format!("cannot create a temporary file in its folder {}", folder.display()), e))?;
+        .map_err(|e| {
+            (format!("cannot create a temporary file in its folder {}", folder.display()), e)
+        })?;
     let writing = |e| (format!("writing its temporary file {}", tmp.path().display()), e);
     if let Some(permissions) = permissions {
         tmp.as_file().set_permissions(permissions).map_err(writing)?;
@@ -122,6 +145,8 @@ fn replace(
         writer.flush().map_err(writing)?;
     }
     tmp.as_file().sync_all().map_err(writing)?;
-    tmp.persist(target).map_err(|e| (format!("cannot rename its temporary file into place in {}", folder.display()), e.error))?;
+    tmp.persist(target).map_err(|e| {
+        (format!("cannot rename its temporary file into place in {}", folder.display()), e.error)
+    })?;
     Ok(())
 }

@@ -37,9 +37,9 @@ impl FromStr for Override {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, String> {
-        let (key, value) = s
-            .split_once('=')
-            .ok_or_else(|| format!("{s:?} is not key=value (for example observation.vehicles=10)"))?;
+        let (key, value) = s.split_once('=').ok_or_else(|| {
+            format!("{s:?} is not key=value (for example observation.vehicles=10)")
+        })?;
         let key: Vec<String> = key.trim().split('.').map(|k| k.trim().to_owned()).collect();
         if key.iter().any(String::is_empty) {
             return Err(format!("{s:?}: the key must be dotted names such as traffic.density"));
@@ -79,17 +79,23 @@ impl<T> Loaded<T> {
 }
 
 /// Reads `path` as TOML into `T`, applying `overrides` first.
-pub fn load<T: DeserializeOwned>(path: &Path, overrides: &[Override]) -> Result<Loaded<T>, ConfigError> {
+pub fn load<T: DeserializeOwned>(
+    path: &Path,
+    overrides: &[Override],
+) -> Result<Loaded<T>, ConfigError> {
     let source = std::fs::read_to_string(path)
         .map_err(|source| ConfigError::Read { path: path.to_owned(), source })?;
     // The file alone first, so that its own mistakes come with toml's line and column.
     let parsed: Result<T, _> = toml::from_str(&source);
     let value = match (parsed, overrides.is_empty()) {
         (Ok(value), true) => value,
-        (Err(e), _) => return Err(ConfigError::Parse { path: path.to_owned(), message: e.to_string() }),
+        (Err(e), _) => {
+            return Err(ConfigError::Parse { path: path.to_owned(), message: e.to_string() });
+        }
         (Ok(_), false) => {
-            let mut table: toml::Table = toml::from_str(&source)
-                .map_err(|e| ConfigError::Parse { path: path.to_owned(), message: e.to_string() })?;
+            let mut table: toml::Table = toml::from_str(&source).map_err(|e| {
+                ConfigError::Parse { path: path.to_owned(), message: e.to_string() }
+            })?;
             let listed = overrides.iter().map(Override::to_string).collect::<Vec<_>>().join(", ");
             for o in overrides {
                 apply(&mut table, o).map_err(|message| ConfigError::ParseOverridden {
@@ -111,16 +117,28 @@ pub fn load<T: DeserializeOwned>(path: &Path, overrides: &[Override]) -> Result<
 /// Splits `--set` overrides into the agent's (keys under `agent.`, given without that
 /// prefix) and the scenario's (all others).
 pub fn split_agent(overrides: &[Override]) -> (Vec<Override>, Vec<Override>) {
-    let (agent, scenario): (Vec<&Override>, Vec<&Override>) = overrides.iter().partition(|o| o.key.first().is_some_and(|k| k == "agent") && o.key.len() > 1);
-    let agent = agent.into_iter().map(|o| Override { key: o.key[1..].to_vec(), ..o.clone() }).collect();
+    let (agent, scenario): (Vec<&Override>, Vec<&Override>) = overrides
+        .iter()
+        .partition(|o| o.key.first().is_some_and(|k| k == "agent") && o.key.len() > 1);
+    let agent =
+        agent.into_iter().map(|o| Override { key: o.key[1..].to_vec(), ..o.clone() }).collect();
     (agent, scenario.into_iter().cloned().collect())
 }
 
 /// `value` (called `what` in errors) with `overrides` applied, keys relative to it; keys it
 /// does not have are refused as its type refuses them.
-pub fn with_overrides<T: serde::Serialize + DeserializeOwned>(value: &T, overrides: &[Override], what: &str) -> Result<T, ConfigError> {
-    let failed = |o: String, message: String| ConfigError::Overridden { what: what.to_owned(), overrides: o, message };
-    let mut table = toml::Table::try_from(value).map_err(|e| failed(String::new(), e.to_string()))?;
+pub fn with_overrides<T: serde::Serialize + DeserializeOwned>(
+    value: &T,
+    overrides: &[Override],
+    what: &str,
+) -> Result<T, ConfigError> {
+    let failed = |o: String, message: String| ConfigError::Overridden {
+        what: what.to_owned(),
+        overrides: o,
+        message,
+    };
+    let mut table =
+        toml::Table::try_from(value).map_err(|e| failed(String::new(), e.to_string()))?;
     for o in overrides {
         apply(&mut table, o).map_err(|message| failed(o.to_string(), message))?;
     }
@@ -132,9 +150,14 @@ fn apply(table: &mut toml::Table, o: &Override) -> Result<(), String> {
     let (last, parents) = o.key.split_last().expect("an override key has at least one part");
     let mut here = table;
     for (i, part) in parents.iter().enumerate() {
-        let entry = here.entry(part.clone()).or_insert_with(|| toml::Value::Table(Default::default()));
+        let entry =
+            here.entry(part.clone()).or_insert_with(|| toml::Value::Table(Default::default()));
         here = entry.as_table_mut().ok_or_else(|| {
-            format!("{} is a value, not a table, so it has no key {:?}", o.key[..=i].join("."), o.key[i + 1])
+            format!(
+                "{} is a value, not a table, so it has no key {:?}",
+                o.key[..=i].join("."),
+                o.key[i + 1]
+            )
         })?;
     }
     here.insert(last.clone(), o.value.clone());
@@ -152,9 +175,10 @@ pub fn line_of_key(source: &str, dotted: &str) -> Option<usize> {
             current = header.trim().trim_matches(|c| c == '[' || c == ']').to_owned();
         } else if current == table
             && let Some((k, _)) = line.split_once('=')
-                && k.trim() == key {
-                    return Some(n + 1);
-                }
+            && k.trim() == key
+        {
+            return Some(n + 1);
+        }
     }
     // A table that is wholly wrong (e.g. a missing file named in it) is reported at its header.
     source.lines().position(|l| l.trim() == format!("[{dotted}]")).map(|n| n + 1)

@@ -49,7 +49,9 @@ impl Progress {
     /// indicatif `template`; elsewhere: plain lines that start with `label`.
     pub fn new(total: u64, label: &str, unit: &str, template: &str) -> Progress {
         if std::io::stderr().is_terminal() {
-            let style = ProgressStyle::with_template(template).expect("a valid template").progress_chars("=> ");
+            let style = ProgressStyle::with_template(template)
+                .expect("a valid template")
+                .progress_chars("=> ");
             return Progress(Kind::Bar(ProgressBar::new(total).with_style(style)));
         }
         let state = Arc::new(Mutex::new(State {
@@ -166,7 +168,10 @@ fn every() -> Duration {
     match text.trim().parse::<f64>() {
         Ok(s) if s.is_finite() && s >= 0.0 => Duration::from_secs_f64(s),
         _ => {
-            tracing::warn!("{EVERY_VAR}={text:?} is not a number of seconds: progress every {}", hms(DEFAULT_EVERY));
+            tracing::warn!(
+                "{EVERY_VAR}={text:?} is not a number of seconds: progress every {}",
+                hms(DEFAULT_EVERY)
+            );
             DEFAULT_EVERY
         }
     }
@@ -195,7 +200,9 @@ impl State {
 
     fn line(&self) -> String {
         let left = match self.rate() {
-            Some(r) => hms(Duration::from_secs_f64(self.length.saturating_sub(self.position) as f64 / r)),
+            Some(r) => {
+                hms(Duration::from_secs_f64(self.length.saturating_sub(self.position) as f64 / r))
+            }
             None => "?".into(),
         };
         format!(

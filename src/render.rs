@@ -12,15 +12,16 @@ use rand::SeedableRng;
 
 use crate::agent::policy::Policy;
 use crate::backend::VehicleState;
+use crate::env::observation::Kinematics;
 use crate::env::{EnvError, JunctionEnv};
 use crate::metrics::plots::{PlotError, save_png, save_svg};
-use crate::env::observation::Kinematics;
 use crate::sumo::net::Net;
 
 /// Frame size, pixels.
 pub const FRAME: (u32, u32) = (900, 900);
 const FONT: &str = "sans-serif";
-const HEADS: [RGBColor; 4] = [RGBColor(230, 25, 75), RGBColor(0, 130, 200), RGBColor(60, 180, 75), RGBColor(245, 130, 48)];
+const HEADS: [RGBColor; 4] =
+    [RGBColor(230, 25, 75), RGBColor(0, 130, 200), RGBColor(60, 180, 75), RGBColor(245, 130, 48)];
 
 /// What one frame shows.
 pub struct Frame {
@@ -45,7 +46,11 @@ pub enum Output {
 
 impl Output {
     pub fn for_path(path: &Path) -> Output {
-        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif")) { Output::Gif(path.to_owned()) } else { Output::Frames(path.to_owned()) }
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif")) {
+            Output::Gif(path.to_owned())
+        } else {
+            Output::Frames(path.to_owned())
+        }
     }
 }
 
@@ -61,9 +66,15 @@ pub struct Scene<'a> {
 impl<'a> Scene<'a> {
     /// A square view of `half_extent_m` metres around the junction centre (the origin), so
     /// that metres are the same both ways; `None` shows the whole network.
-    pub fn new(net: &'a Net, route: &'a [String], ego: &'a str, half_extent_m: Option<f64>) -> Scene<'a> {
+    pub fn new(
+        net: &'a Net,
+        route: &'a [String],
+        ego: &'a str,
+        half_extent_m: Option<f64>,
+    ) -> Scene<'a> {
         let half = half_extent_m.unwrap_or_else(|| {
-            let points = net.edges.values().flat_map(|e| e.lanes.iter()).flat_map(|l| l.shape.iter());
+            let points =
+                net.edges.values().flat_map(|e| e.lanes.iter()).flat_map(|l| l.shape.iter());
             points.fold(0.0f64, |m, (x, y)| m.max(x.abs()).max(y.abs())) * 1.05 + 5.0
         });
         Scene { net, route, ego, x: (-half, half), y: (-half, half) }
@@ -74,7 +85,11 @@ impl<'a> Scene<'a> {
         self.net.edges.values().map(|e| e.lanes.len()).sum()
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, frame: &Frame) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        frame: &Frame,
+    ) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         area.fill(&RGBColor(245, 245, 240)).map_err(e)?;
         let caption = format!(
@@ -85,7 +100,11 @@ impl<'a> Scene<'a> {
             frame.reward_so_far,
             frame.outcome.as_ref().map(|o| format!("   outcome: {o}")).unwrap_or_default()
         );
-        let mut chart = ChartBuilder::on(area).caption(caption, (FONT, 20)).margin(8).build_cartesian_2d(self.x.0..self.x.1, self.y.0..self.y.1).map_err(e)?;
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, (FONT, 20))
+            .margin(8)
+            .build_cartesian_2d(self.x.0..self.x.1, self.y.0..self.y.1)
+            .map_err(e)?;
         let (px_per_m, _) = {
             let (w, _) = chart.plotting_area().dim_in_pixel();
             (w as f64 / (self.x.1 - self.x.0), ())
@@ -93,11 +112,21 @@ impl<'a> Scene<'a> {
         // The road: every lane as a grey band of its width; the ego's route on top.
         for lane in self.net.edges.values().flat_map(|e| e.lanes.iter()) {
             let width = ((lane.width * px_per_m).round() as u32).max(1);
-            chart.draw_series(std::iter::once(PathElement::new(lane.shape.clone(), RGBColor(170, 170, 170).stroke_width(width)))).map_err(e)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    lane.shape.clone(),
+                    RGBColor(170, 170, 170).stroke_width(width),
+                )))
+                .map_err(e)?;
         }
         for edge in self.route.iter().filter_map(|id| self.net.edges.get(id)) {
             for lane in &edge.lanes {
-                chart.draw_series(std::iter::once(PathElement::new(lane.shape.clone(), RGBColor(120, 170, 230).stroke_width(2)))).map_err(e)?;
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        lane.shape.clone(),
+                        RGBColor(120, 170, 230).stroke_width(2),
+                    )))
+                    .map_err(e)?;
             }
         }
         // Attention lines under the vehicles: ego centre to each attended vehicle's centre.
@@ -115,38 +144,64 @@ impl<'a> Scene<'a> {
                         continue;
                     }
                     let width = (1.0 + 14.0 * w).round() as u32;
-                    chart.draw_series(std::iter::once(PathElement::new(vec![centre(ego), centre(other)], colour.mix(0.7).stroke_width(width)))).map_err(e)?;
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![centre(ego), centre(other)],
+                            colour.mix(0.7).stroke_width(width),
+                        )))
+                        .map_err(e)?;
                 }
                 chart
-                    .draw_series(std::iter::once(PathElement::new(Vec::<(f64, f64)>::new(), colour)))
+                    .draw_series(std::iter::once(PathElement::new(
+                        Vec::<(f64, f64)>::new(),
+                        colour,
+                    )))
                     .map_err(e)?
                     .label(format!("attention head {}", h + 1))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(4)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(4))
+                    });
             }
         }
         // Vehicles as oriented rectangles at their true size.
         for v in &frame.vehicles {
             let k = Kinematics::of(v);
             let (hl, hw) = (v.length / 2.0, v.width.max(0.5) / 2.0);
-            let corner = |a: f64, b: f64| (k.x + a * k.cos_h - b * k.sin_h, k.y + a * k.sin_h + b * k.cos_h);
+            let corner =
+                |a: f64, b: f64| (k.x + a * k.cos_h - b * k.sin_h, k.y + a * k.sin_h + b * k.cos_h);
             let body = vec![corner(hl, hw), corner(hl, -hw), corner(-hl, -hw), corner(-hl, hw)];
-            let colour = if v.id == self.ego { RGBColor(220, 30, 30) } else { RGBColor(40, 60, 90) };
+            let colour =
+                if v.id == self.ego { RGBColor(220, 30, 30) } else { RGBColor(40, 60, 90) };
             chart.draw_series(std::iter::once(Polygon::new(body, colour.filled()))).map_err(e)?;
         }
         if !frame.attention.is_empty() {
-            chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.9)).border_style(BLACK).label_font((FONT, 16)).draw().map_err(e)?;
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.9))
+                .border_style(BLACK)
+                .label_font((FONT, 16))
+                .draw()
+                .map_err(e)?;
         }
         Ok(())
     }
 
     /// Draws `frames` to `output`; returns the files written.
-    pub fn render(&self, frames: &[Frame], output: &Output, frame_delay_ms: u32) -> Result<Vec<PathBuf>, String> {
+    pub fn render(
+        &self,
+        frames: &[Frame],
+        output: &Output,
+        frame_delay_ms: u32,
+    ) -> Result<Vec<PathBuf>, String> {
         crate::metrics::plots::load_font().map_err(|e| e.to_string())?;
         match output {
             Output::Gif(path) => {
                 crate::atomic_file::write_via_scratch(path, "gif", |scratch| {
                     let failed = |message| PlotError::Draw { path: path.clone(), message };
-                    let root = BitMapBackend::gif(scratch, FRAME, frame_delay_ms).map_err(|e| failed(e.to_string()))?.into_drawing_area();
+                    let root = BitMapBackend::gif(scratch, FRAME, frame_delay_ms)
+                        .map_err(|e| failed(e.to_string()))?
+                        .into_drawing_area();
                     for frame in frames {
                         self.draw(&root, frame).map_err(failed)?;
                         root.present().map_err(|e| failed(e.to_string()))?;
@@ -159,9 +214,14 @@ impl<'a> Scene<'a> {
             Output::Frames(dir) => {
                 let mut files = Vec::new();
                 for (i, frame) in frames.iter().enumerate() {
-                    let (png, svg) = (dir.join(format!("frame-{i:03}.png")), dir.join(format!("frame-{i:03}.svg")));
-                    save_png(&png, FRAME, |area| self.draw(&area, frame)).map_err(|e| e.to_string())?;
-                    save_svg(&svg, FRAME, |area| self.draw(&area, frame)).map_err(|e| e.to_string())?;
+                    let (png, svg) = (
+                        dir.join(format!("frame-{i:03}.png")),
+                        dir.join(format!("frame-{i:03}.svg")),
+                    );
+                    save_png(&png, FRAME, |area| self.draw(&area, frame))
+                        .map_err(|e| e.to_string())?;
+                    save_svg(&svg, FRAME, |area| self.draw(&area, frame))
+                        .map_err(|e| e.to_string())?;
                     files.extend([png, svg]);
                 }
                 Ok(files)
@@ -171,7 +231,11 @@ impl<'a> Scene<'a> {
 }
 
 /// Plays one episode of `seed` with `policy` and records a frame per decision, plus the last.
-pub fn record(env: &mut JunctionEnv, policy: &mut Policy, seed: u64) -> Result<Vec<Frame>, EnvError> {
+pub fn record(
+    env: &mut JunctionEnv,
+    policy: &mut Policy,
+    seed: u64,
+) -> Result<Vec<Frame>, EnvError> {
     let actions = env.scenario().scenario.actions.set.clone();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let (mut obs, _) = env.reset(seed)?;
@@ -183,7 +247,16 @@ pub fn record(env: &mut JunctionEnv, policy: &mut Policy, seed: u64) -> Result<V
         let attention = policy
             .attention(&obs)
             .map(|heads| {
-                heads.into_iter().map(|w| obs.ids.iter().zip(w).filter_map(|(id, w)| id.clone().map(|id| (id, w))).collect()).collect()
+                heads
+                    .into_iter()
+                    .map(|w| {
+                        obs.ids
+                            .iter()
+                            .zip(w)
+                            .filter_map(|(id, w)| id.clone().map(|id| (id, w)))
+                            .collect()
+                    })
+                    .collect()
             })
             .unwrap_or_default();
         frames.push(Frame {
@@ -215,4 +288,3 @@ pub fn record(env: &mut JunctionEnv, policy: &mut Policy, seed: u64) -> Result<V
         }
     }
 }
-

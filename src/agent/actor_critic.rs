@@ -109,7 +109,12 @@ impl OnPolicyConfig {
 }
 
 /// PPO's clipped surrogate (to minimise): −mean(min(r·A, clip(r, 1 ± ε)·A)), r = exp(logπ − logπ_old).
-pub fn clipped_policy_loss(log_probs: &Tensor, old_log_probs: &Tensor, advantages: &Tensor, clip: f64) -> Tensor {
+pub fn clipped_policy_loss(
+    log_probs: &Tensor,
+    old_log_probs: &Tensor,
+    advantages: &Tensor,
+    clip: f64,
+) -> Tensor {
     let ratio = (log_probs - old_log_probs).exp();
     let unclipped = &ratio * advantages;
     let clipped = ratio.clamp(1.0 - clip, 1.0 + clip) * advantages;
@@ -139,14 +144,25 @@ pub struct OnPolicy {
 }
 
 impl OnPolicy {
-    pub fn new(config: OnPolicyConfig, shape: [i64; 2], actions: i64, total_steps: u64, seed: u64) -> Result<OnPolicy, tch::TchError> {
+    pub fn new(
+        config: OnPolicyConfig,
+        shape: [i64; 2],
+        actions: i64,
+        total_steps: u64,
+        seed: u64,
+    ) -> Result<OnPolicy, tch::TchError> {
         tch::manual_seed(seed as i64);
         let vs = nn::VarStore::new(Device::Cpu);
         let net = ActorCritic::new(&vs.root(), shape[0] * shape[1], &config.hidden, actions);
         let optimizer = match config.optimizer {
-            OptimizerKind::RmsProp => nn::RmsProp { alpha: config.rmsprop_alpha, eps: config.optimizer_eps, ..Default::default() }
+            OptimizerKind::RmsProp => nn::RmsProp {
+                alpha: config.rmsprop_alpha,
+                eps: config.optimizer_eps,
+                ..Default::default()
+            }
+            .build(&vs, config.learning_rate)?,
+            OptimizerKind::Adam => nn::Adam { eps: config.optimizer_eps, ..Default::default() }
                 .build(&vs, config.learning_rate)?,
-            OptimizerKind::Adam => nn::Adam { eps: config.optimizer_eps, ..Default::default() }.build(&vs, config.learning_rate)?,
         };
         Ok(OnPolicy {
             rollout: Rollout::new(config.envs),
@@ -175,13 +191,16 @@ impl OnPolicy {
     }
 
     fn value_of(&self, obs: &Tensor) -> Vec<f64> {
-        tch::no_grad(|| Vec::<f64>::try_from(self.net.forward(obs).1.to_kind(Kind::Double)).expect("values"))
+        tch::no_grad(|| {
+            Vec::<f64>::try_from(self.net.forward(obs).1.to_kind(Kind::Double)).expect("values")
+        })
     }
 
     /// The policy's action probabilities for one observation `[rows, features]`.
     pub fn probabilities(&self, obs: &Tensor) -> Vec<f64> {
         let logits = tch::no_grad(|| self.net.forward(&obs.unsqueeze(0)).0);
-        Vec::<f64>::try_from(logits.softmax(-1, Kind::Double).squeeze_dim(0)).expect("probabilities")
+        Vec::<f64>::try_from(logits.softmax(-1, Kind::Double).squeeze_dim(0))
+            .expect("probabilities")
     }
 
     /// Actions for a batch of observations `[envs, rows, features]`: sampled from the policy
@@ -193,14 +212,21 @@ impl OnPolicy {
         }
         let probs = logits.softmax(-1, Kind::Float);
         let actions = probs.multinomial(1, true).squeeze_dim(1);
-        let log_probs = logits.log_softmax(-1, Kind::Float).gather(1, &actions.unsqueeze(1), false).squeeze_dim(1);
+        let log_probs = logits
+            .log_softmax(-1, Kind::Float)
+            .gather(1, &actions.unsqueeze(1), false)
+            .squeeze_dim(1);
         let actions_vec = Vec::<i64>::try_from(&actions).expect("actions");
         for e in 0..obs.size()[0] {
             self.rollout.observations.push(obs.get(e));
         }
         self.rollout.actions.extend_from_slice(&actions_vec);
-        self.rollout.log_probs.extend(Vec::<f64>::try_from(log_probs.to_kind(Kind::Double)).expect("log-probs"));
-        self.rollout.values.extend(Vec::<f64>::try_from(values.to_kind(Kind::Double)).expect("values"));
+        self.rollout
+            .log_probs
+            .extend(Vec::<f64>::try_from(log_probs.to_kind(Kind::Double)).expect("log-probs"));
+        self.rollout
+            .values
+            .extend(Vec::<f64>::try_from(values.to_kind(Kind::Double)).expect("values"));
         actions_vec
     }
 
@@ -231,7 +257,11 @@ impl OnPolicy {
 
     fn update(&mut self) -> UpdateStats {
         let c = self.config.clone();
-        let progress = if self.total_steps > 0 { self.env_steps as f64 / self.total_steps as f64 } else { 0.0 };
+        let progress = if self.total_steps > 0 {
+            self.env_steps as f64 / self.total_steps as f64
+        } else {
+            0.0
+        };
         let (lr, clip) = if c.linear_decay {
             (linear(c.learning_rate, progress), c.clip_range.map(|r| linear(r, progress)))
         } else {
@@ -256,17 +286,27 @@ impl OnPolicy {
                 let index = Tensor::from_slice(chunk);
                 let (logits, values) = self.net.forward(&obs.index_select(0, &index));
                 let log_all = logits.log_softmax(-1, Kind::Float);
-                let log_probs = log_all.gather(1, &actions.index_select(0, &index).unsqueeze(1), false).squeeze_dim(1);
-                let entropy = -(log_all.exp() * &log_all).sum_dim_intlist(-1, false, Kind::Float).mean(Kind::Float);
+                let log_probs = log_all
+                    .gather(1, &actions.index_select(0, &index).unsqueeze(1), false)
+                    .squeeze_dim(1);
+                let entropy = -(log_all.exp() * &log_all)
+                    .sum_dim_intlist(-1, false, Kind::Float)
+                    .mean(Kind::Float);
                 let mut adv = advantages.index_select(0, &index);
                 if c.normalize_advantages && chunk.len() > 1 {
                     adv = (&adv - adv.mean(Kind::Float)) / (adv.std(true) + 1e-8);
                 }
                 let policy_loss = match clip {
-                    Some(clip) => clipped_policy_loss(&log_probs, &old_log_probs.index_select(0, &index), &adv, clip),
+                    Some(clip) => clipped_policy_loss(
+                        &log_probs,
+                        &old_log_probs.index_select(0, &index),
+                        &adv,
+                        clip,
+                    ),
                     None => -(&log_probs * &adv).mean(Kind::Float),
                 };
-                let value_loss = values.mse_loss(&returns.index_select(0, &index), tch::Reduction::Mean);
+                let value_loss =
+                    values.mse_loss(&returns.index_select(0, &index), tch::Reduction::Mean);
                 let loss = &policy_loss + c.value_coef * &value_loss - c.entropy_coef * &entropy;
                 self.optimizer.zero_grad();
                 loss.backward();

@@ -51,10 +51,15 @@ pub fn sidecar(weights: &Path) -> PathBuf {
 }
 
 /// Saves `vs` to `weights` and `meta` beside it, each written whole or not at all.
-pub fn save(vs: &tch::nn::VarStore, weights: &Path, meta: &CheckpointMeta) -> Result<(), CheckpointError> {
+pub fn save(
+    vs: &tch::nn::VarStore,
+    weights: &Path,
+    meta: &CheckpointMeta,
+) -> Result<(), CheckpointError> {
     // tch picks the format by extension: the scratch file's name ends in .safetensors too.
     write_via_scratch(weights, "safetensors", |scratch| {
-        vs.save(scratch).map_err(|source| CheckpointError::SaveWeights { path: weights.to_owned(), source })
+        vs.save(scratch)
+            .map_err(|source| CheckpointError::SaveWeights { path: weights.to_owned(), source })
     })?;
     let text = toml::to_string(meta).expect("a checkpoint sidecar serialises");
     write_atomically(&sidecar(weights), |w| w.write_all(text.as_bytes()))?;
@@ -64,14 +69,25 @@ pub fn save(vs: &tch::nn::VarStore, weights: &Path, meta: &CheckpointMeta) -> Re
 /// Reads the sidecar of `weights`.
 pub fn read_meta(weights: &Path) -> Result<CheckpointMeta, CheckpointError> {
     let path = sidecar(weights);
-    let text = std::fs::read_to_string(&path).map_err(|source| CheckpointError::ReadMeta { path: path.clone(), source })?;
+    let text = std::fs::read_to_string(&path)
+        .map_err(|source| CheckpointError::ReadMeta { path: path.clone(), source })?;
     toml::from_str(&text).map_err(|e| CheckpointError::BadMeta { path, message: e.to_string() })
 }
 
 /// Refuses `meta` unless it is of `algo` with these shapes.
-pub fn check(weights: &Path, meta: &CheckpointMeta, algo: &str, rows: i64, features: i64, actions: i64) -> Result<(), CheckpointError> {
-    let describe = |a: &str, r: i64, f: i64, n: i64| format!("{a} on {r}×{f} observations with {n} actions");
-    if (meta.algo.as_str(), meta.rows, meta.features, meta.actions) != (algo, rows, features, actions) {
+pub fn check(
+    weights: &Path,
+    meta: &CheckpointMeta,
+    algo: &str,
+    rows: i64,
+    features: i64,
+    actions: i64,
+) -> Result<(), CheckpointError> {
+    let describe =
+        |a: &str, r: i64, f: i64, n: i64| format!("{a} on {r}×{f} observations with {n} actions");
+    if (meta.algo.as_str(), meta.rows, meta.features, meta.actions)
+        != (algo, rows, features, actions)
+    {
         return Err(CheckpointError::Mismatch {
             path: weights.to_owned(),
             found: describe(&meta.algo, meta.rows, meta.features, meta.actions),

@@ -61,7 +61,13 @@ impl Default for DqnConfig {
 }
 
 /// The double-DQN target: r + γ · (1 − terminated) · Q_target(s', argmax_a Q_online(s', a)).
-pub fn double_dqn_target(rewards: &Tensor, terminated: &Tensor, next_online: &Tensor, next_target: &Tensor, gamma: f64) -> Tensor {
+pub fn double_dqn_target(
+    rewards: &Tensor,
+    terminated: &Tensor,
+    next_online: &Tensor,
+    next_target: &Tensor,
+    gamma: f64,
+) -> Tensor {
     let best = next_online.argmax(-1, true);
     let next = next_target.gather(1, &best, false).squeeze_dim(1);
     rewards + (1.0 - terminated) * gamma * next
@@ -84,7 +90,13 @@ pub struct Dqn {
     pub gradient_steps: u64,
 }
 
-fn build(kind: QNetKind, config: &DqnConfig, p: &nn::Path<'_>, [rows, features]: [i64; 2], actions: i64) -> QNet {
+fn build(
+    kind: QNetKind,
+    config: &DqnConfig,
+    p: &nn::Path<'_>,
+    [rows, features]: [i64; 2],
+    actions: i64,
+) -> QNet {
     match kind {
         QNetKind::Mlp => QNet::mlp(p, rows, features, &config.mlp_hidden, actions),
         QNetKind::Attention | QNetKind::MultiQuery => QNet::attention(
@@ -104,7 +116,13 @@ fn build(kind: QNetKind, config: &DqnConfig, p: &nn::Path<'_>, [rows, features]:
 
 impl Dqn {
     /// A fresh learner for observations of `shape` ([rows, features]) and `actions` actions.
-    pub fn new(kind: QNetKind, config: DqnConfig, shape: [i64; 2], actions: i64, seed: u64) -> Result<Dqn, tch::TchError> {
+    pub fn new(
+        kind: QNetKind,
+        config: DqnConfig,
+        shape: [i64; 2],
+        actions: i64,
+        seed: u64,
+    ) -> Result<Dqn, tch::TchError> {
         tch::manual_seed(seed as i64);
         let vs = nn::VarStore::new(Device::Cpu);
         let q = build(kind, &config, &vs.root(), shape, actions);
@@ -165,7 +183,14 @@ impl Dqn {
 
     /// Stores a transition and, once the buffer holds a batch, takes one gradient step;
     /// returns its loss.
-    pub fn observe(&mut self, obs: &Tensor, action: i64, reward: f64, next_obs: &Tensor, terminated: bool) -> Option<f64> {
+    pub fn observe(
+        &mut self,
+        obs: &Tensor,
+        action: i64,
+        reward: f64,
+        next_obs: &Tensor,
+        terminated: bool,
+    ) -> Option<f64> {
         self.env_steps += 1;
         self.replay.push(obs, action, reward, next_obs, terminated);
         if self.replay.len() < self.config.batch_size {
@@ -181,7 +206,8 @@ impl Dqn {
                 self.config.gamma,
             )
         });
-        let q = self.q.forward(&batch.obs).gather(1, &batch.actions.unsqueeze(1), false).squeeze_dim(1);
+        let q =
+            self.q.forward(&batch.obs).gather(1, &batch.actions.unsqueeze(1), false).squeeze_dim(1);
         let loss = q.mse_loss(&target, tch::Reduction::Mean);
         self.optimizer.backward_step_clip(&loss, self.config.gradient_clamp);
         self.gradient_steps += 1;

@@ -16,10 +16,10 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use actor_critic::{OnPolicy, OnPolicyConfig};
-use checkpoint::{CheckpointError, CheckpointMeta};
 use crate::env::Step;
 use crate::env::outcome::Outcome;
+use actor_critic::{OnPolicy, OnPolicyConfig};
+use checkpoint::{CheckpointError, CheckpointMeta};
 use dqn::{Dqn, DqnConfig, QNetKind};
 
 /// The learning algorithms (`--algo`).
@@ -48,7 +48,9 @@ impl Algo {
     }
 
     pub fn from_name(name: &str) -> Option<Algo> {
-        [Algo::Dqn, Algo::AttnDqn, Algo::MultiqDqn, Algo::A2c, Algo::Ppo].into_iter().find(|a| a.name() == name)
+        [Algo::Dqn, Algo::AttnDqn, Algo::MultiqDqn, Algo::A2c, Algo::Ppo]
+            .into_iter()
+            .find(|a| a.name() == name)
     }
 
     fn q_net(self) -> Option<QNetKind> {
@@ -76,7 +78,12 @@ pub struct AgentConfig {
 
 impl Default for AgentConfig {
     fn default() -> Self {
-        AgentConfig { bootstrap_time_limit: false, dqn: DqnConfig::default(), a2c: OnPolicyConfig::a2c(), ppo: OnPolicyConfig::ppo() }
+        AgentConfig {
+            bootstrap_time_limit: false,
+            dqn: DqnConfig::default(),
+            a2c: OnPolicyConfig::a2c(),
+            ppo: OnPolicyConfig::ppo(),
+        }
     }
 }
 
@@ -85,7 +92,10 @@ impl AgentConfig {
     /// collision or a success that ended it, and the time limit unless `bootstrap_time_limit`.
     /// A lost simulation is never terminal.
     pub fn terminal(&self, step: &Step) -> bool {
-        step.terminated || (step.truncated && !self.bootstrap_time_limit && step.info.outcome != Some(Outcome::SimError))
+        step.terminated
+            || (step.truncated
+                && !self.bootstrap_time_limit
+                && step.info.outcome != Some(Outcome::SimError))
     }
 
     /// How many environments the algorithm steps at once.
@@ -140,14 +150,33 @@ impl Learner {
     /// A fresh learner for observations `[rows, features]` and `actions` actions;
     /// `total_steps` (the run's planned steps) sizes PPO's linear decay unless its
     /// `decay_horizon_steps` is set.
-    pub fn new(algo: Algo, config: &AgentConfig, shape: [i64; 2], actions: i64, total_steps: u64, seed: u64) -> Result<Learner, tch::TchError> {
+    pub fn new(
+        algo: Algo,
+        config: &AgentConfig,
+        shape: [i64; 2],
+        actions: i64,
+        total_steps: u64,
+        seed: u64,
+    ) -> Result<Learner, tch::TchError> {
         Ok(match (algo.q_net(), algo) {
-            (Some(kind), _) => Learner::Dqn(Box::new(Dqn::new(kind, config.dqn.clone(), shape, actions, seed)?)),
+            (Some(kind), _) => {
+                Learner::Dqn(Box::new(Dqn::new(kind, config.dqn.clone(), shape, actions, seed)?))
+            }
             (None, algo) => {
                 let config = if algo == Algo::A2c { &config.a2c } else { &config.ppo };
                 // The decay runs over the configured horizon (the study's), else over the run.
-                let horizon = if config.decay_horizon_steps > 0 { config.decay_horizon_steps } else { total_steps };
-                Learner::OnPolicy(Box::new(OnPolicy::new(config.clone(), shape, actions, horizon, seed)?))
+                let horizon = if config.decay_horizon_steps > 0 {
+                    config.decay_horizon_steps
+                } else {
+                    total_steps
+                };
+                Learner::OnPolicy(Box::new(OnPolicy::new(
+                    config.clone(),
+                    shape,
+                    actions,
+                    horizon,
+                    seed,
+                )?))
             }
         })
     }
@@ -190,7 +219,13 @@ impl Learner {
 
     /// Loads weights saved by [`Learner::save`] (its sidecar checked first), and the step
     /// counters they were saved at.
-    pub fn load(&mut self, weights: &Path, algo: Algo, shape: [i64; 2], actions: i64) -> Result<CheckpointMeta, CheckpointError> {
+    pub fn load(
+        &mut self,
+        weights: &Path,
+        algo: Algo,
+        shape: [i64; 2],
+        actions: i64,
+    ) -> Result<CheckpointMeta, CheckpointError> {
         let meta = checkpoint::read_meta(weights)?;
         checkpoint::check(weights, &meta, algo.name(), shape[0], shape[1], actions)?;
         let fail = |source| CheckpointError::Weights { path: weights.to_owned(), source };

@@ -36,7 +36,12 @@ impl Activation {
 
 impl Mlp {
     /// Layers of `sizes[0] → sizes[1] → … → sizes[n]`.
-    pub fn new(p: &nn::Path<'_>, sizes: &[i64], activation: Activation, activate_last: bool) -> Mlp {
+    pub fn new(
+        p: &nn::Path<'_>,
+        sizes: &[i64],
+        activation: Activation,
+        activate_last: bool,
+    ) -> Mlp {
         let layers = sizes
             .windows(2)
             .enumerate()
@@ -80,8 +85,21 @@ struct Projections {
 
 impl Projections {
     fn new(p: &nn::Path<'_>, features: i64, heads: i64) -> Projections {
-        let linear = |name: &str| nn::linear(p / name, features, features, nn::LinearConfig { bias: false, ..Default::default() });
-        Projections { query: linear("query"), key: linear("key"), value: linear("value"), combine: linear("combine"), heads }
+        let linear = |name: &str| {
+            nn::linear(
+                p / name,
+                features,
+                features,
+                nn::LinearConfig { bias: false, ..Default::default() },
+            )
+        };
+        Projections {
+            query: linear("query"),
+            key: linear("key"),
+            value: linear("value"),
+            combine: linear("combine"),
+            heads,
+        }
     }
 
     /// `x: [batch, n, features]` → `[batch, heads, n, features / heads]`.
@@ -96,8 +114,12 @@ impl Projections {
         let (b, q, f) = queries.size3().expect("[batch, queries, features]");
         let n = all.size()[1];
         let mask = absent.view([b, 1, 1, n]);
-        let (out, weights) =
-            attention(&self.split(&queries.apply(&self.query)), &self.split(&all.apply(&self.key)), &self.split(&all.apply(&self.value)), &mask);
+        let (out, weights) = attention(
+            &self.split(&queries.apply(&self.query)),
+            &self.split(&all.apply(&self.key)),
+            &self.split(&all.apply(&self.value)),
+            &mask,
+        );
         let out = out.permute([0, 2, 1, 3]).contiguous().view([b, q, f]);
         (out.apply(&self.combine), weights)
     }
@@ -133,12 +155,29 @@ impl EgoAttentionNet {
     pub fn new(p: &nn::Path<'_>, c: AttentionConfig) -> EgoAttentionNet {
         let e = c.embedding;
         EgoAttentionNet {
-            ego_embedding: Mlp::new(&(p / "ego_embedding"), &[c.features, e, e], Activation::Relu, true),
-            others_embedding: Mlp::new(&(p / "others_embedding"), &[c.features, e, e], Activation::Relu, true),
-            self_attention: c.multi_query.then(|| Projections::new(&(p / "self_attention"), e, c.heads)),
+            ego_embedding: Mlp::new(
+                &(p / "ego_embedding"),
+                &[c.features, e, e],
+                Activation::Relu,
+                true,
+            ),
+            others_embedding: Mlp::new(
+                &(p / "others_embedding"),
+                &[c.features, e, e],
+                Activation::Relu,
+                true,
+            ),
+            self_attention: c
+                .multi_query
+                .then(|| Projections::new(&(p / "self_attention"), e, c.heads)),
             ego_attention: Projections::new(&(p / "ego_attention"), e, c.heads),
             norm: nn::layer_norm(p / "norm", vec![e], Default::default()),
-            output: Mlp::new(&(p / "output"), &[e, c.output_hidden, c.output_hidden, c.actions], Activation::Relu, false),
+            output: Mlp::new(
+                &(p / "output"),
+                &[e, c.output_hidden, c.output_hidden, c.actions],
+                Activation::Relu,
+                false,
+            ),
             presence_index: c.presence_index,
         }
     }

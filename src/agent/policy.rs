@@ -27,17 +27,27 @@ pub enum PolicyError {
 pub enum Policy {
     Baseline(Baseline),
     /// `sampled`: actions drawn from the policy (A2C, PPO by default), else the greedy ones.
-    Trained { learner: Box<Learner>, algo: Algo, sampled: bool },
+    Trained {
+        learner: Box<Learner>,
+        algo: Algo,
+        sampled: bool,
+    },
 }
 
 impl Policy {
     /// The trained agent of checkpoint `weights` with the architecture of `agent`, refused
     /// unless it fits the scenario. DQN variants act greedily; A2C and PPO sample their
     /// policy, as the study tested them.
-    pub fn trained(weights: &Path, agent: &AgentConfig, scenario: &LoadedScenario) -> Result<Policy, PolicyError> {
+    pub fn trained(
+        weights: &Path,
+        agent: &AgentConfig,
+        scenario: &LoadedScenario,
+    ) -> Result<Policy, PolicyError> {
         let meta = checkpoint::read_meta(weights)?;
-        let algo = Algo::from_name(&meta.algo)
-            .ok_or_else(|| PolicyError::UnknownAlgo { sidecar: checkpoint::sidecar(weights), algo: meta.algo.clone() })?;
+        let algo = Algo::from_name(&meta.algo).ok_or_else(|| PolicyError::UnknownAlgo {
+            sidecar: checkpoint::sidecar(weights),
+            algo: meta.algo.clone(),
+        })?;
         let o = &scenario.scenario.observation;
         let shape = [o.vehicles as i64, o.features.len() as i64];
         let actions = scenario.scenario.actions.set.len() as i64;
@@ -51,7 +61,9 @@ impl Policy {
     /// The same policy taking its most likely action (`--greedy`).
     pub fn greedy(self) -> Policy {
         match self {
-            Policy::Trained { learner, algo, .. } => Policy::Trained { learner, algo, sampled: false },
+            Policy::Trained { learner, algo, .. } => {
+                Policy::Trained { learner, algo, sampled: false }
+            }
             baseline => baseline,
         }
     }
@@ -68,11 +80,17 @@ impl Policy {
         matches!(self, Policy::Baseline(Baseline::Sumo))
     }
 
-    pub fn act(&mut self, actions: &[Action], obs: &Observation, rng: &mut impl rand::Rng) -> usize {
+    pub fn act(
+        &mut self,
+        actions: &[Action],
+        obs: &Observation,
+        rng: &mut impl rand::Rng,
+    ) -> usize {
         match self {
             Policy::Baseline(b) => b.act(actions, rng),
             Policy::Trained { learner, sampled, .. } => {
-                let obs = tch::Tensor::from_slice(&obs.values).view([obs.rows as i64, obs.features as i64]);
+                let obs = tch::Tensor::from_slice(&obs.values)
+                    .view([obs.rows as i64, obs.features as i64]);
                 (if *sampled { learner.sample(&obs, rng) } else { learner.greedy(&obs) }) as usize
             }
         }
@@ -83,15 +101,23 @@ impl Policy {
     pub fn attention(&self, obs: &Observation) -> Option<Vec<Vec<f64>>> {
         let Policy::Trained { learner, .. } = self else { return None };
         let Learner::Dqn(dqn) = learner.as_ref() else { return None };
-        let x = tch::Tensor::from_slice(&obs.values).view([1, obs.rows as i64, obs.features as i64]);
-        let weights = tch::no_grad(|| dqn.network().attention_weights(&x))?.squeeze_dim(0).to_kind(tch::Kind::Double);
+        let x =
+            tch::Tensor::from_slice(&obs.values).view([1, obs.rows as i64, obs.features as i64]);
+        let weights = tch::no_grad(|| dqn.network().attention_weights(&x))?
+            .squeeze_dim(0)
+            .to_kind(tch::Kind::Double);
         let heads = weights.size()[0];
         Some((0..heads).map(|h| Vec::<f64>::try_from(weights.get(h)).unwrap_or_default()).collect())
     }
 
     /// This policy playing the episode of `seed` (its random numbers seeded from it).
     pub fn playing<'a>(&'a mut self, actions: &'a [Action], seed: u64) -> Playing<'a> {
-        Playing { policy: self, actions, rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed), decisions: 0 }
+        Playing {
+            policy: self,
+            actions,
+            rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
+            decisions: 0,
+        }
     }
 }
 

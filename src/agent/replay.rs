@@ -53,7 +53,14 @@ impl Replay {
 
     /// Stores one transition, overwriting the oldest when full. `obs` and `next_obs` are
     /// tensors of the buffer's observation shape.
-    pub fn push(&mut self, obs: &Tensor, action: i64, reward: f64, next_obs: &Tensor, terminated: bool) {
+    pub fn push(
+        &mut self,
+        obs: &Tensor,
+        action: i64,
+        reward: f64,
+        next_obs: &Tensor,
+        terminated: bool,
+    ) {
         let i = self.next;
         self.obs.get(i).copy_(obs);
         self.next_obs.get(i).copy_(next_obs);

@@ -18,13 +18,14 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
 use super::python::{PythonError, with_python};
-use super::{Backend, BackendError, Collision, Control, EVENT_VARS, StepReport, VEHICLE_VARS, VehicleState};
+use super::{
+    Backend, BackendError, Collision, Control, EVENT_VARS, StepReport, VEHICLE_VARS, VehicleState,
+};
 use crate::sumo::SumoArgs;
 use crate::traci::constants::*;
 
 /// Whether this process holds a libsumo simulation (libsumo allows one).
 static IN_USE: AtomicBool = AtomicBool::new(false);
-
 
 pub struct LibsumoBackend {
     started: bool,
@@ -140,7 +141,10 @@ impl Backend for LibsumoBackend {
     fn step(&mut self, target_time: f64) -> Result<StepReport, BackendError> {
         let pending = std::mem::take(&mut self.pending);
         let watched = self.watched.clone();
-        let calls = self.calls.as_ref().ok_or_else(|| BackendError::Unavailable("the simulation is not loaded".into()))?;
+        let calls = self
+            .calls
+            .as_ref()
+            .ok_or_else(|| BackendError::Unavailable("the simulation is not loaded".into()))?;
         with_python(|py| {
             let vehicle = calls.vehicle.bind(py);
             let mut refusal = None;
@@ -169,9 +173,18 @@ impl Backend for LibsumoBackend {
                 }
             }
             // A watched vehicle that arrived during the advance has no surroundings any more.
-            if let Some((id, radius)) = watched.as_ref().filter(|(id, _)| !report.arrived.contains(id)) {
+            if let Some((id, radius)) =
+                watched.as_ref().filter(|(id, _)| !report.arrived.contains(id))
+            {
                 let (vars, now) = (calls.context_vars.bind(py), report.time);
-                calls.subscribe_context.bind(py).call1((id, CMD_GET_VEHICLE_VARIABLE, *radius, vars, now, now))?;
+                calls.subscribe_context.bind(py).call1((
+                    id,
+                    CMD_GET_VEHICLE_VARIABLE,
+                    *radius,
+                    vars,
+                    now,
+                    now,
+                ))?;
                 let context = calls.context_results.bind(py).call1((id,))?;
                 let context = context.cast::<PyDict>()?;
                 let mut states = Vec::with_capacity(context.len());
@@ -230,7 +243,10 @@ impl Backend for LibsumoBackend {
     }
 
     fn vehicle_parameter(&mut self, id: &str, key: &str) -> Result<String, BackendError> {
-        with_python(|py| libsumo(py)?.getattr("vehicle")?.call_method1("getParameter", (id, key))?.extract()).map_err(failed)
+        with_python(|py| {
+            libsumo(py)?.getattr("vehicle")?.call_method1("getParameter", (id, key))?.extract()
+        })
+        .map_err(failed)
     }
 
     fn close(&mut self) -> Result<(), BackendError> {
@@ -276,7 +292,19 @@ fn apply(py: Python<'_>, vehicle: &Bound<'_, PyAny>, control: &Control) -> PyRes
 /// A vehicle's state from one entry of a context subscription's results ({variable: value}),
 /// read in one pass over the entry.
 fn state_from_results(id: String, values: &Bound<'_, PyDict>) -> PyResult<VehicleState> {
-    let mut v = VehicleState { id, x: 0.0, y: 0.0, speed: 0.0, angle: 0.0, lane: String::new(), lane_index: 0, lane_position: 0.0, length: 0.0, width: 0.0, distance: 0.0 };
+    let mut v = VehicleState {
+        id,
+        x: 0.0,
+        y: 0.0,
+        speed: 0.0,
+        angle: 0.0,
+        lane: String::new(),
+        lane_index: 0,
+        lane_position: 0.0,
+        length: 0.0,
+        width: 0.0,
+        distance: 0.0,
+    };
     let mut seen = 0;
     for (var, value) in values.iter() {
         match var.extract::<u8>()? {
@@ -294,7 +322,11 @@ fn state_from_results(id: String, values: &Bound<'_, PyDict>) -> PyResult<Vehicl
         seen += 1;
     }
     if seen != VEHICLE_VARS.len() {
-        return Err(pyo3::exceptions::PyKeyError::new_err(format!("{}: {seen} of {} variables in its context results", v.id, VEHICLE_VARS.len())));
+        return Err(pyo3::exceptions::PyKeyError::new_err(format!(
+            "{}: {seen} of {} variables in its context results",
+            v.id,
+            VEHICLE_VARS.len()
+        )));
     }
     Ok(v)
 }

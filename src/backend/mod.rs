@@ -18,8 +18,17 @@ pub mod worker;
 /// every watched vehicle (a context subscription), and the step's events (libsumo subscribes
 /// to them, as it evaluates subscriptions once an advance; TraCI, which would evaluate them
 /// after every internal step, reads them with getters).
-pub(crate) const VEHICLE_VARS: [u8; 9] =
-    [VAR_POSITION, VAR_SPEED, VAR_ANGLE, VAR_LANE_ID, VAR_LANE_INDEX, VAR_LANEPOSITION, VAR_LENGTH, VAR_WIDTH, VAR_DISTANCE];
+pub(crate) const VEHICLE_VARS: [u8; 9] = [
+    VAR_POSITION,
+    VAR_SPEED,
+    VAR_ANGLE,
+    VAR_LANE_ID,
+    VAR_LANE_INDEX,
+    VAR_LANEPOSITION,
+    VAR_LENGTH,
+    VAR_WIDTH,
+    VAR_DISTANCE,
+];
 pub(crate) const EVENT_VARS: [u8; 5] = [
     VAR_TIME,
     VAR_DEPARTED_VEHICLES_IDS,
@@ -79,14 +88,36 @@ pub struct StepReport {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Control {
     /// Inserts a vehicle on a new route made of `route`'s edges (route id = vehicle id).
-    AddVehicle { id: String, route: Vec<String>, vtype: String, depart_lane: String, depart_pos: f64, depart_speed: f64 },
-    SetSpeed { id: String, speed: f64 },
-    SetSpeedMode { id: String, mode: i32 },
-    SetLaneChangeMode { id: String, mode: i32 },
+    AddVehicle {
+        id: String,
+        route: Vec<String>,
+        vtype: String,
+        depart_lane: String,
+        depart_pos: f64,
+        depart_speed: f64,
+    },
+    SetSpeed {
+        id: String,
+        speed: f64,
+    },
+    SetSpeedMode {
+        id: String,
+        mode: i32,
+    },
+    SetLaneChangeMode {
+        id: String,
+        mode: i32,
+    },
     /// Changes to lane `lane` of the current edge and stays there for `duration` seconds.
-    ChangeLane { id: String, lane: i8, duration: f64 },
+    ChangeLane {
+        id: String,
+        lane: i8,
+        duration: f64,
+    },
     /// Takes a vehicle out of the simulation (SUMO's reason: vaporized).
-    Remove { id: String },
+    Remove {
+        id: String,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error, Serialize, Deserialize)]
@@ -155,8 +186,12 @@ impl BackendKind {
     /// from `program` (the cosim binary) for libsumo. One of several at once.
     pub fn open_apart(self, program: &std::path::Path) -> Result<Box<dyn Backend>, BackendError> {
         Ok(match self {
-            BackendKind::Libsumo => Box::new(worker::WorkerBackend::new(program, BackendKind::Libsumo)),
-            BackendKind::Traci => Box::new(traci::TraciBackend::new(crate::traci::ConnectOptions::default())?),
+            BackendKind::Libsumo => {
+                Box::new(worker::WorkerBackend::new(program, BackendKind::Libsumo))
+            }
+            BackendKind::Traci => {
+                Box::new(traci::TraciBackend::new(crate::traci::ConnectOptions::default())?)
+            }
         })
     }
 }

@@ -71,12 +71,14 @@ fn initialize() -> Result<(), PythonError> {
     // config is cleared on every path, and the GIL is released for pyo3 afterwards.
     unsafe {
         if ffi::Py_IsInitialized() == 0 {
-            let c_home = CString::new(home.clone()).map_err(|_| fail("the home path contains a NUL byte".into()))?;
+            let c_home = CString::new(home.clone())
+                .map_err(|_| fail("the home path contains a NUL byte".into()))?;
             let mut config = MaybeUninit::<ffi::PyConfig>::uninit();
             ffi::PyConfig_InitPythonConfig(config.as_mut_ptr());
             let mut config = config.assume_init();
             config.install_signal_handlers = 0;
-            let status = ffi::PyConfig_SetBytesString(&mut config, &mut config.home, c_home.as_ptr());
+            let status =
+                ffi::PyConfig_SetBytesString(&mut config, &mut config.home, c_home.as_ptr());
             if ffi::PyStatus_Exception(status) != 0 {
                 ffi::PyConfig_Clear(&mut config);
                 return Err(fail(status_message(&status)));
@@ -118,7 +120,8 @@ pub struct LibsumoInfo {
 pub fn probe_libsumo() -> Result<LibsumoInfo, PythonError> {
     let site = site_packages().display().to_string();
     with_python(|py| {
-        let python_version = Python::version_str().split_whitespace().next().unwrap_or_default().to_owned();
+        let python_version =
+            Python::version_str().split_whitespace().next().unwrap_or_default().to_owned();
         let libsumo = py.import("libsumo")?;
         Ok(LibsumoInfo {
             libsumo_version: libsumo.getattr("__version__")?.extract()?,

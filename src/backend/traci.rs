@@ -20,7 +20,6 @@ use crate::traci::constants::*;
 use crate::traci::domain::{Domain, Subscription, route, simulation, vehicle};
 use crate::traci::{Batch, Client, ConnectOptions, Error};
 
-
 pub struct TraciBackend {
     runtime: tokio::runtime::Runtime,
     options: ConnectOptions,
@@ -68,7 +67,8 @@ impl TraciBackend {
     /// `delay_ms` between steps, quits at the end, and its view follows the watched vehicle.
     pub fn gui(delay_ms: f64) -> Result<TraciBackend, BackendError> {
         let mut backend = TraciBackend::new(ConnectOptions::default())?;
-        backend.program = binary::find("sumo-gui").map_err(|e| BackendError::Unavailable(e.to_string()))?;
+        backend.program =
+            binary::find("sumo-gui").map_err(|e| BackendError::Unavailable(e.to_string()))?;
         backend.gui_delay_ms = Some(delay_ms);
         Ok(backend)
     }
@@ -80,11 +80,16 @@ impl TraciBackend {
 
     /// A backend over a SUMO that is already running and serving TraCI at `addr`; its
     /// simulation counts as loaded (a later `load` replaces it).
-    pub fn connect(addr: std::net::SocketAddr, options: ConnectOptions) -> Result<TraciBackend, BackendError> {
+    pub fn connect(
+        addr: std::net::SocketAddr,
+        options: ConnectOptions,
+    ) -> Result<TraciBackend, BackendError> {
         let mut backend = TraciBackend::new(options)?;
-        let client = backend.runtime.block_on(Client::connect(addr, &backend.options)).map_err(lost)?;
+        let client =
+            backend.runtime.block_on(Client::connect(addr, &backend.options)).map_err(lost)?;
         let client = backend.client.insert(client);
-        backend.step_length_s = backend.runtime.block_on(client.get(simulation::delta_t())).map_err(classify)?;
+        backend.step_length_s =
+            backend.runtime.block_on(client.get(simulation::delta_t())).map_err(classify)?;
         Ok(backend)
     }
 }
@@ -98,7 +103,10 @@ impl Backend for TraciBackend {
         let gui_args;
         let args = match self.gui_delay_ms {
             Some(delay) => {
-                gui_args = args.clone().with(["--start", "true", "--quit-on-end", "true", "--delay", &delay.to_string()].map(String::from));
+                gui_args = args.clone().with(
+                    ["--start", "true", "--quit-on-end", "true", "--delay", &delay.to_string()]
+                        .map(String::from),
+                );
                 &gui_args
             }
             None => args,
@@ -116,7 +124,9 @@ impl Backend for TraciBackend {
             }
         }
         if self.client.is_none() {
-            let launched = runtime.block_on(Client::launch(&self.program, args, &self.options)).map_err(lost)?;
+            let launched = runtime
+                .block_on(Client::launch(&self.program, args, &self.options))
+                .map_err(lost)?;
             self.client = Some(launched);
         }
         self.step_length_s = args.step_length_s;
@@ -126,7 +136,10 @@ impl Backend for TraciBackend {
     fn watch(&mut self, vehicle: &str, radius_m: f64) -> Result<(), BackendError> {
         self.watched = Some((vehicle.to_owned(), radius_m));
         if self.gui_delay_ms.is_some() {
-            self.pending.set(crate::traci::domain::gui::track_vehicle(crate::traci::domain::gui::DEFAULT_VIEW, vehicle));
+            self.pending.set(crate::traci::domain::gui::track_vehicle(
+                crate::traci::domain::gui::DEFAULT_VIEW,
+                vehicle,
+            ));
         }
         Ok(())
     }
@@ -134,7 +147,14 @@ impl Backend for TraciBackend {
     fn apply(&mut self, controls: &[Control]) -> Result<(), BackendError> {
         for control in controls {
             match control {
-                Control::AddVehicle { id, route: edges, vtype, depart_lane, depart_pos, depart_speed } => {
+                Control::AddVehicle {
+                    id,
+                    route: edges,
+                    vtype,
+                    depart_lane,
+                    depart_pos,
+                    depart_speed,
+                } => {
                     self.pending.set(route::add(id, edges));
                     let add = vehicle::AddVehicle {
                         route: id.clone(),
@@ -159,7 +179,8 @@ impl Backend for TraciBackend {
                     self.pending.set(vehicle::change_lane(id, *lane, *duration));
                 }
                 Control::Remove { id } => {
-                    self.pending.set(vehicle::remove(id, crate::traci::constants::REMOVE_VAPORIZED as i8));
+                    self.pending
+                        .set(vehicle::remove(id, crate::traci::constants::REMOVE_VAPORIZED as i8));
                 }
             }
         }
@@ -169,7 +190,8 @@ impl Backend for TraciBackend {
     fn step(&mut self, target_time: f64) -> Result<StepReport, BackendError> {
         let controls = std::mem::take(&mut self.pending);
         let runtime = &self.runtime;
-        let client = self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        let client =
+            self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
         if !controls.is_empty() {
             let replies = runtime.block_on(client.execute(controls)).map_err(lost)?;
             // Every command's status: the first refusal is reported (the rest still ran).
@@ -177,13 +199,29 @@ impl Backend for TraciBackend {
         }
         runtime.block_on(client.step(target_time)).map_err(classify)?;
         let mut after = Batch::new();
-        let (time, departed, arrived) = (after.get(simulation::time()), after.get(simulation::departed_ids()), after.get(simulation::arrived_ids()));
-        let (colliding, teleporting) = (after.get(simulation::colliding_ids()), after.get(simulation::teleport_starting_ids()));
+        let (time, departed, arrived) = (
+            after.get(simulation::time()),
+            after.get(simulation::departed_ids()),
+            after.get(simulation::arrived_ids()),
+        );
+        let (colliding, teleporting) = (
+            after.get(simulation::colliding_ids()),
+            after.get(simulation::teleport_starting_ids()),
+        );
         let collisions = after.get(simulation::collisions());
         // For this moment alone: half a step on, so that rounding cannot end it before it began.
         let moment = target_time + self.step_length_s / 2.0;
         let context = self.watched.as_ref().map(|(id, radius)| {
-            after.subscribe(&Subscription::context(Domain::VEHICLE, id, Domain::VEHICLE, *radius, &VEHICLE_VARS).between(moment, moment))
+            after.subscribe(
+                &Subscription::context(
+                    Domain::VEHICLE,
+                    id,
+                    Domain::VEHICLE,
+                    *radius,
+                    &VEHICLE_VARS,
+                )
+                .between(moment, moment),
+            )
         });
         let replies = runtime.block_on(client.execute(after)).map_err(lost)?;
         let mut report = StepReport {
@@ -199,10 +237,17 @@ impl Backend for TraciBackend {
                 .take(&collisions)
                 .map_err(classify)?
                 .into_iter()
-                .map(|c| Collision { collider: c.collider, victim: c.victim, kind: c.kind, lane: c.lane })
+                .map(|c| Collision {
+                    collider: c.collider,
+                    victim: c.victim,
+                    kind: c.kind,
+                    lane: c.lane,
+                })
                 .collect();
         }
-        let (Some(slots), Some((id, _))) = (context, self.watched.as_ref()) else { return Ok(report) };
+        let (Some(slots), Some((id, _))) = (context, self.watched.as_ref()) else {
+            return Ok(report);
+        };
         // A watched vehicle that arrived during the advance has no surroundings any more (and
         // SUMO refuses the subscription).
         if report.arrived.contains(id) {
@@ -215,7 +260,11 @@ impl Backend for TraciBackend {
             if let SubscriptionResult::Context(c) = result
                 && c.object == *id
             {
-                report.watched = c.objects.into_iter().map(|(id, values)| vehicle_state(id, &values)).collect::<Result<_, _>>()?;
+                report.watched = c
+                    .objects
+                    .into_iter()
+                    .map(|(id, values)| vehicle_state(id, &values))
+                    .collect::<Result<_, _>>()?;
                 // The watched vehicle first, the others in SUMO's order.
                 if let Some(i) = report.watched.iter().position(|v| v.id == *id) {
                     let own = report.watched.remove(i);
@@ -228,7 +277,8 @@ impl Backend for TraciBackend {
 
     fn vehicles(&mut self) -> Result<Vec<VehicleState>, BackendError> {
         let runtime = &self.runtime;
-        let client = self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        let client =
+            self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
         let mut ids = runtime.block_on(client.get(vehicle::id_list())).map_err(classify)?;
         ids.sort();
         if ids.is_empty() {
@@ -237,7 +287,16 @@ impl Backend for TraciBackend {
         let mut batch = Batch::new();
         let slots: Vec<_> = ids
             .iter()
-            .map(|id| VEHICLE_VARS.map(|var| batch.get(crate::traci::domain::Get::<Value>::new(Domain::VEHICLE, var, id, None))))
+            .map(|id| {
+                VEHICLE_VARS.map(|var| {
+                    batch.get(crate::traci::domain::Get::<Value>::new(
+                        Domain::VEHICLE,
+                        var,
+                        id,
+                        None,
+                    ))
+                })
+            })
             .collect();
         let replies = runtime.block_on(client.execute(batch)).map_err(lost)?;
         ids.into_iter()
@@ -255,7 +314,8 @@ impl Backend for TraciBackend {
 
     fn vehicle_parameter(&mut self, id: &str, key: &str) -> Result<String, BackendError> {
         let runtime = &self.runtime;
-        let client = self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        let client =
+            self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
         runtime.block_on(client.get(vehicle::parameter(id, key))).map_err(classify)
     }
 

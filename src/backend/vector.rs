@@ -26,7 +26,10 @@ impl VecBackend {
     }
 
     /// `n` members made by `make(index, cpu)` on their own threads (see [`Pool::new`]).
-    pub fn with(n: usize, make: impl Fn(usize, Option<usize>) -> Member + Send + Sync + 'static) -> VecBackend {
+    pub fn with(
+        n: usize,
+        make: impl Fn(usize, Option<usize>) -> Member + Send + Sync + 'static,
+    ) -> VecBackend {
         // A member that cannot be made answers every request with the reason.
         let pool = Pool::new(n, move |i, cpu| Ok::<Member, std::convert::Infallible>(make(i, cpu)));
         VecBackend { pool: pool.unwrap_or_else(|never| match never {}) }
@@ -63,7 +66,10 @@ impl VecBackend {
 
     /// Runs `f(i, member)` on every member at once, each on its own thread; a member that
     /// could not be made answers with the reason.
-    pub fn each<R: Send + 'static>(&mut self, f: impl Fn(usize, &mut dyn Backend) -> Result<R, BackendError> + Send + Sync + 'static) -> Vec<Result<R, BackendError>> {
+    pub fn each<R: Send + 'static>(
+        &mut self,
+        f: impl Fn(usize, &mut dyn Backend) -> Result<R, BackendError> + Send + Sync + 'static,
+    ) -> Vec<Result<R, BackendError>> {
         self.pool
             .each(move |i, member: &mut Member| match member {
                 Ok(backend) => f(i, backend.as_mut()),
@@ -81,13 +87,21 @@ impl VecBackend {
     }
 
     pub fn watch_all(&mut self, vehicle: &str, radius_m: f64) -> Vec<Result<(), BackendError>> {
-        let requests = (0..self.len()).map(|_| Request::Watch { vehicle: vehicle.to_owned(), radius_m }).collect();
+        let requests = (0..self.len())
+            .map(|_| Request::Watch { vehicle: vehicle.to_owned(), radius_m })
+            .collect();
         self.call_all(requests).into_iter().map(done).collect()
     }
 
     /// Member `i` applies `steps[i].0`, then advances to `steps[i].1`.
-    pub fn step_all(&mut self, steps: Vec<(Vec<Control>, f64)>) -> Vec<Result<StepReport, BackendError>> {
-        let requests = steps.into_iter().map(|(controls, target_time)| Request::Step { controls, target_time }).collect();
+    pub fn step_all(
+        &mut self,
+        steps: Vec<(Vec<Control>, f64)>,
+    ) -> Vec<Result<StepReport, BackendError>> {
+        let requests = steps
+            .into_iter()
+            .map(|(controls, target_time)| Request::Step { controls, target_time })
+            .collect();
         self.call_all(requests)
             .into_iter()
             .map(|r| match r {

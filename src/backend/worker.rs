@@ -20,11 +20,20 @@ const MAX_MESSAGE_BYTES: usize = 64 << 20;
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub enum Request {
     Load(SumoArgs),
-    Watch { vehicle: String, radius_m: f64 },
+    Watch {
+        vehicle: String,
+        radius_m: f64,
+    },
     /// The controls of a decision, then its advance.
-    Step { controls: Vec<Control>, target_time: f64 },
+    Step {
+        controls: Vec<Control>,
+        target_time: f64,
+    },
     Vehicles,
-    VehicleParameter { vehicle: String, key: String },
+    VehicleParameter {
+        vehicle: String,
+        key: String,
+    },
     Close,
 }
 
@@ -44,10 +53,12 @@ pub fn serve(backend: &mut dyn Backend, request: Request) -> Response {
     match request {
         Request::Load(args) => done(backend.load(&args)),
         Request::Watch { vehicle, radius_m } => done(backend.watch(&vehicle, radius_m)),
-        Request::Step { controls, target_time } => match backend.apply(&controls).and_then(|()| backend.step(target_time)) {
-            Ok(report) => Response::Step(report),
-            Err(e) => Response::Failed(e),
-        },
+        Request::Step { controls, target_time } => {
+            match backend.apply(&controls).and_then(|()| backend.step(target_time)) {
+                Ok(report) => Response::Step(report),
+                Err(e) => Response::Failed(e),
+            }
+        }
         Request::Vehicles => backend.vehicles().map_or_else(Response::Failed, Response::Vehicles),
         Request::VehicleParameter { vehicle, key } => {
             backend.vehicle_parameter(&vehicle, &key).map_or_else(Response::Failed, Response::Text)
@@ -74,11 +85,16 @@ pub fn read_message<T: for<'de> Deserialize<'de>>(r: &mut impl Read) -> std::io:
     }
     let len = u32::from_le_bytes(len) as usize;
     if len > MAX_MESSAGE_BYTES {
-        return Err(std::io::Error::new(std::io::ErrorKind::InvalidData, format!("a {len}-byte message")));
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("a {len}-byte message"),
+        ));
     }
     let mut bytes = vec![0; len];
     r.read_exact(&mut bytes)?;
-    postcard::from_bytes(&bytes).map(Some).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+    postcard::from_bytes(&bytes)
+        .map(Some)
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
 }
 
 /// The body of `cosim worker`: serves requests from stdin on one backend of `kind` until
@@ -130,11 +146,14 @@ impl Worker {
             BackendKind::Libsumo => "libsumo",
             BackendKind::Traci => "traci",
         };
-        command.args(["worker", "--backend", kind_name]).stdin(Stdio::piped()).stdout(Stdio::piped());
+        command
+            .args(["worker", "--backend", kind_name])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped());
         crate::exec::child::dies_with_parent(&mut command, crate::exec::child::Group::Parent);
-        let mut child = command
-            .spawn()
-            .map_err(|e| BackendError::Unavailable(format!("cannot start the worker {}: {e}", program.display())))?;
+        let mut child = command.spawn().map_err(|e| {
+            BackendError::Unavailable(format!("cannot start the worker {}: {e}", program.display()))
+        })?;
         let input = BufWriter::new(child.stdin.take().expect("piped stdin"));
         let output = BufReader::new(child.stdout.take().expect("piped stdout"));
         tracing::debug!(pid = child.id(), "started a {kind_name} worker");
@@ -171,9 +190,12 @@ impl WorkerBackend {
 
     fn call(&mut self, request: &Request) -> Result<Response, BackendError> {
         let Some(worker) = self.worker.as_mut() else {
-            return Err(BackendError::Lost("the worker process is not running (it died); load again".into()));
+            return Err(BackendError::Lost(
+                "the worker process is not running (it died); load again".into(),
+            ));
         };
-        let exchange = write_message(&mut worker.input, request).and_then(|()| read_message::<Response>(&mut worker.output));
+        let exchange = write_message(&mut worker.input, request)
+            .and_then(|()| read_message::<Response>(&mut worker.output));
         match exchange {
             Ok(Some(Response::Failed(e))) => Err(e),
             Ok(Some(response)) => Ok(response),
@@ -181,7 +203,9 @@ impl WorkerBackend {
                 let mut worker = self.worker.take().expect("checked above");
                 let status = worker.child.try_wait().ok().flatten();
                 Err(BackendError::Lost(match status {
-                    Some(status) => format!("the worker process {} died ({status})", worker.child.id()),
+                    Some(status) => {
+                        format!("the worker process {} died ({status})", worker.child.id())
+                    }
                     None => format!("the worker process {} stopped answering", worker.child.id()),
                 }))
             }
@@ -191,7 +215,9 @@ impl WorkerBackend {
     fn expect_done(&mut self, request: &Request) -> Result<(), BackendError> {
         match self.call(request)? {
             Response::Done => Ok(()),
-            other => Err(BackendError::Lost(format!("the worker answered {other:?} where Done was expected"))),
+            other => Err(BackendError::Lost(format!(
+                "the worker answered {other:?} where Done was expected"
+            ))),
         }
     }
 }
@@ -225,14 +251,20 @@ impl Backend for WorkerBackend {
     fn vehicles(&mut self) -> Result<Vec<VehicleState>, BackendError> {
         match self.call(&Request::Vehicles)? {
             Response::Vehicles(vehicles) => Ok(vehicles),
-            other => Err(BackendError::Lost(format!("the worker answered {other:?} to a vehicle list"))),
+            other => {
+                Err(BackendError::Lost(format!("the worker answered {other:?} to a vehicle list")))
+            }
         }
     }
 
     fn vehicle_parameter(&mut self, vehicle: &str, key: &str) -> Result<String, BackendError> {
-        match self.call(&Request::VehicleParameter { vehicle: vehicle.to_owned(), key: key.to_owned() })? {
+        match self
+            .call(&Request::VehicleParameter { vehicle: vehicle.to_owned(), key: key.to_owned() })?
+        {
             Response::Text(text) => Ok(text),
-            other => Err(BackendError::Lost(format!("the worker answered {other:?} to a parameter"))),
+            other => {
+                Err(BackendError::Lost(format!("the worker answered {other:?} to a parameter")))
+            }
         }
     }
 

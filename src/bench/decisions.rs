@@ -46,14 +46,18 @@ pub(super) fn backend_decisions<B: Backend>(
         for k in 0..DECISIONS_PER_EPISODE.min(n - done) {
             let cpu_before = sumo_cpu(backend);
             let started = Instant::now();
-            backend.apply(&[Control::SetSpeed { id: EGO.into(), speed: SPEEDS[k as usize % 3] }])?;
+            backend
+                .apply(&[Control::SetSpeed { id: EGO.into(), speed: SPEEDS[k as usize % 3] }])?;
             now += 1.0;
             let report = backend.step(now)?;
             timing.wall += started.elapsed();
-            timing.sumo_cpu = match (timing.sumo_cpu.or(Some(Duration::ZERO)), cpu_before, sumo_cpu(backend)) {
-                (Some(total), Some(before), Some(after)) => Some(total + after.saturating_sub(before)),
-                _ => None,
-            };
+            timing.sumo_cpu =
+                match (timing.sumo_cpu.or(Some(Duration::ZERO)), cpu_before, sumo_cpu(backend)) {
+                    (Some(total), Some(before), Some(after)) => {
+                        Some(total + after.saturating_sub(before))
+                    }
+                    _ => None,
+                };
             done += 1;
             if report.watched.is_empty() {
                 break;
@@ -64,20 +68,31 @@ pub(super) fn backend_decisions<B: Backend>(
 }
 
 /// Seconds for `rounds` decisions of every member of `vec` at once.
-pub(super) fn vector_decisions(vec: &mut VecBackend, scenario: &LoadedScenario, rounds: u64) -> anyhow::Result<Duration> {
+pub(super) fn vector_decisions(
+    vec: &mut VecBackend,
+    scenario: &LoadedScenario,
+    rounds: u64,
+) -> anyhow::Result<Duration> {
     let n = vec.len();
     let (mut timed, mut done, mut seed) = (Duration::ZERO, 0, 1);
     while done < rounds {
         let first = seed;
         seed += n as u64;
         let scenario_of = scenario.clone();
-        let starts = vec.each(move |i, backend| start(backend, &scenario_of, first + i as u64).map_err(|e| BackendError::Refused(e.to_string())));
+        let starts = vec.each(move |i, backend| {
+            start(backend, &scenario_of, first + i as u64)
+                .map_err(|e| BackendError::Refused(e.to_string()))
+        });
         let times = starts.into_iter().collect::<Result<Vec<f64>, _>>()?;
         let start = times.iter().copied().fold(f64::NAN, f64::max);
-        anyhow::ensure!(times.iter().all(|t| *t == start), "the members' episodes started at different times: {times:?}");
+        anyhow::ensure!(
+            times.iter().all(|t| *t == start),
+            "the members' episodes started at different times: {times:?}"
+        );
         let mut now = start;
         for k in 0..DECISIONS_PER_EPISODE.min(rounds - done) {
-            let controls = vec![Control::SetSpeed { id: EGO.into(), speed: SPEEDS[k as usize % 3] }];
+            let controls =
+                vec![Control::SetSpeed { id: EGO.into(), speed: SPEEDS[k as usize % 3] }];
             now += 1.0;
             let started = Instant::now();
             let reports = vec.step_all(vec![(controls, now); n]);
@@ -90,4 +105,3 @@ pub(super) fn vector_decisions(vec: &mut VecBackend, scenario: &LoadedScenario, 
     }
     Ok(timed)
 }
-

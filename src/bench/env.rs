@@ -14,14 +14,21 @@ use crate::env::vector::VecEnv;
 /// them: `rounds` rounds of a random action for every member at once, a member whose
 /// episode ended starting its next one (member `i` of `n` plays seeds `i`, `i + n`, …, each
 /// prefetched) before the next round. `seed` is the next round of seeds.
-pub(super) fn vector_rate(envs: &mut VecEnv, rounds: u64, actions: usize, rng: &mut rand_chacha::ChaCha8Rng, seed: &mut u64) -> anyhow::Result<f64> {
+pub(super) fn vector_rate(
+    envs: &mut VecEnv,
+    rounds: u64,
+    actions: usize,
+    rng: &mut rand_chacha::ChaCha8Rng,
+    seed: &mut u64,
+) -> anyhow::Result<f64> {
     let n = envs.len() as u64;
     // Member i's next episode (its seed), and whether it is to start it before this round.
     let mut seeds: Vec<u64> = (0..n).map(|i| *seed + i).collect();
     let mut over = vec![true; n as usize];
     let started = Instant::now();
     for _ in 0..rounds {
-        let starts: Vec<Option<(u64, u64)>> = seeds.iter().zip(&over).map(|(&s, &start)| start.then_some((s, s + n))).collect();
+        let starts: Vec<Option<(u64, u64)>> =
+            seeds.iter().zip(&over).map(|(&s, &start)| start.then_some((s, s + n))).collect();
         if starts.iter().any(Option::is_some) {
             for reset in envs.reset_some(&starts).into_iter().flatten() {
                 reset?;
@@ -56,4 +63,3 @@ pub(super) fn env_rate(env: &mut JunctionEnv, n: u64, seed: &mut u64) -> anyhow:
     }
     Ok(decisions as f64 / started.elapsed().as_secs_f64())
 }
-

@@ -15,11 +15,20 @@ use crate::run::train::Trainer;
 use crate::scenario::LoadedScenario;
 
 /// One DQN gradient step (MLP and attention) and one PPO rollout with its update.
-pub(super) fn learners(scenario: &LoadedScenario, options: &BenchOptions, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+pub(super) fn learners(
+    scenario: &LoadedScenario,
+    options: &BenchOptions,
+    figures: &mut Vec<Figure>,
+) -> anyhow::Result<()> {
     let n = options.decisions;
-    let shape = [scenario.scenario.observation.vehicles as i64, scenario.scenario.observation.features.len() as i64];
+    let shape = [
+        scenario.scenario.observation.vehicles as i64,
+        scenario.scenario.observation.features.len() as i64,
+    ];
     let actions = scenario.scenario.actions.set.len() as i64;
-    for (label, kind) in [("dqn_step_mlp", QNetKind::Mlp), ("dqn_step_attention", QNetKind::Attention)] {
+    for (label, kind) in
+        [("dqn_step_mlp", QNetKind::Mlp), ("dqn_step_attention", QNetKind::Attention)]
+    {
         let mut dqn = Dqn::new(kind, DqnConfig::default(), shape, actions, 0)?;
         let obs = || Tensor::rand(shape, (Kind::Float, Device::Cpu));
         for _ in 0..dqn.config.batch_size {
@@ -27,13 +36,17 @@ pub(super) fn learners(scenario: &LoadedScenario, options: &BenchOptions, figure
         }
         let (s, s2) = (obs(), obs());
         let steps = (n / 4).max(8);
-        figures.push(Figure::new(label, "µs/gradient step (batch 64)", repeat(options, || {
-            let started = Instant::now();
-            for _ in 0..steps {
-                dqn.observe(&s, 1, 0.5, &s2, false);
-            }
-            Ok(started.elapsed().as_secs_f64() * 1e6 / steps as f64)
-        })?));
+        figures.push(Figure::new(
+            label,
+            "µs/gradient step (batch 64)",
+            repeat(options, || {
+                let started = Instant::now();
+                for _ in 0..steps {
+                    dqn.observe(&s, 1, 0.5, &s2, false);
+                }
+                Ok(started.elapsed().as_secs_f64() * 1e6 / steps as f64)
+            })?,
+        ));
     }
     let config = OnPolicyConfig::ppo();
     let (envs, n_steps) = (config.envs, config.n_steps);
@@ -41,26 +54,43 @@ pub(super) fn learners(scenario: &LoadedScenario, options: &BenchOptions, figure
     let batch = Tensor::rand([envs as i64, shape[0], shape[1]], (Kind::Float, Device::Cpu));
     let finals: Vec<Option<Tensor>> = (0..envs).map(|_| None).collect();
     let (rewards, flags) = (vec![0.1; envs], vec![false; envs]);
-    figures.push(Figure::new("ppo_rollout_and_update", "ms/rollout (4 × 128 steps)", repeat(options, || {
-        let started = Instant::now();
-        for _ in 0..n_steps {
-            ppo.act(&batch, true);
-            ppo.observe(&rewards, &flags, &flags, &batch, &finals);
-        }
-        Ok(started.elapsed().as_secs_f64() * 1e3)
-    })?));
+    figures.push(Figure::new(
+        "ppo_rollout_and_update",
+        "ms/rollout (4 × 128 steps)",
+        repeat(options, || {
+            let started = Instant::now();
+            for _ in 0..n_steps {
+                ppo.act(&batch, true);
+                ppo.observe(&rewards, &flags, &flags, &batch, &finals);
+            }
+            Ok(started.elapsed().as_secs_f64() * 1e3)
+        })?,
+    ));
     Ok(())
 }
 
-
 /// Environment steps per second of `cosim train` itself over a few episodes (TraCI backend).
-pub(super) fn train_rate(scenario: &LoadedScenario, options: &BenchOptions, algo: Algo) -> anyhow::Result<f64> {
+pub(super) fn train_rate(
+    scenario: &LoadedScenario,
+    options: &BenchOptions,
+    algo: Algo,
+) -> anyhow::Result<f64> {
     let dir = tempfile::tempdir()?;
-    let run = RunConfig { algo, episodes: options.train_episodes, seed: 1, backend: BackendKind::Traci, checkpoint_every: u64::MAX };
-    let mut trainer = Trainer::create(scenario.clone(), TrainConfig { run, agent: AgentConfig::default() }, dir.path(), &options.program)?;
+    let run = RunConfig {
+        algo,
+        episodes: options.train_episodes,
+        seed: 1,
+        backend: BackendKind::Traci,
+        checkpoint_every: u64::MAX,
+    };
+    let mut trainer = Trainer::create(
+        scenario.clone(),
+        TrainConfig { run, agent: AgentConfig::default() },
+        dir.path(),
+        &options.program,
+    )?;
     let started = Instant::now();
     trainer.run()?;
     let steps: u64 = trainer.records().iter().map(|r| u64::from(r.summary.steps)).sum();
     Ok(steps as f64 / started.elapsed().as_secs_f64())
 }
-

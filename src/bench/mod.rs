@@ -110,14 +110,24 @@ fn machine() -> Machine {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
     Machine {
         cpus: crate::exec::cpu::cpu_count(),
-        cpu_model: cpuinfo.lines().find_map(|l| l.strip_prefix("model name")).map(|l| l.trim_start_matches([' ', '\t', ':']).to_owned()).unwrap_or_default(),
-        kernel: std::fs::read_to_string("/proc/sys/kernel/osrelease").unwrap_or_default().trim().to_owned(),
+        cpu_model: cpuinfo
+            .lines()
+            .find_map(|l| l.strip_prefix("model name"))
+            .map(|l| l.trim_start_matches([' ', '\t', ':']).to_owned())
+            .unwrap_or_default(),
+        kernel: std::fs::read_to_string("/proc/sys/kernel/osrelease")
+            .unwrap_or_default()
+            .trim()
+            .to_owned(),
         cosim_version: env!("CARGO_PKG_VERSION").into(),
         sumo_version: crate::sumo::binary::sumo_version(),
     }
 }
 
-pub(crate) fn repeat<T>(options: &BenchOptions, mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow::Result<Vec<T>> {
+pub(crate) fn repeat<T>(
+    options: &BenchOptions,
+    mut f: impl FnMut() -> anyhow::Result<T>,
+) -> anyhow::Result<Vec<T>> {
     (0..options.repeats.max(1)).map(|_| f()).collect()
 }
 
@@ -128,16 +138,25 @@ fn per_decision_us(d: Duration, n: u64) -> f64 {
 /// A decision loop's figures: `name` (µs per decision in all) and, where SUMO's CPU time was
 /// read, `name_client` (what the client added: in all less SUMO's CPU time).
 fn decision_figures(name: &str, timings: &[Timing], n: u64) -> Vec<Figure> {
-    let (all, client): (Vec<f64>, Vec<Option<f64>>) = timings.iter().map(|t| t.per_decision_us(n)).unzip();
+    let (all, client): (Vec<f64>, Vec<Option<f64>>) =
+        timings.iter().map(|t| t.per_decision_us(n)).unzip();
     let mut figures = vec![Figure::new(name, "µs/decision", all)];
     if let Some(client) = client.into_iter().collect::<Option<Vec<f64>>>() {
-        figures.push(Figure::new(&format!("{name}_client"), "µs/decision (less SUMO's CPU)", client));
+        figures.push(Figure::new(
+            &format!("{name}_client"),
+            "µs/decision (less SUMO's CPU)",
+            client,
+        ));
     }
     figures
 }
 
 /// Every figure, in order, with progress on `progress`.
-pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(&str)) -> anyhow::Result<BenchReport> {
+pub fn run(
+    scenario: &LoadedScenario,
+    options: &BenchOptions,
+    progress: &dyn Fn(&str),
+) -> anyhow::Result<BenchReport> {
     tch::set_num_threads(1);
     let n = options.decisions;
     let mut figures = Vec::new();
@@ -147,12 +166,21 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
         progress("raw SUMO");
         // Long enough that the run-to-run noise of process start-up stays small beside it.
         let raw_n = n.max(300);
-        figures.push(Figure::new("raw_sumo", "µs/decision", repeat(options, || Ok(per_decision_us(raw_sumo(scenario, raw_n)?, raw_n)))?));
+        figures.push(Figure::new(
+            "raw_sumo",
+            "µs/decision",
+            repeat(options, || Ok(per_decision_us(raw_sumo(scenario, raw_n)?, raw_n)))?,
+        ));
     }
     if options.wants("backends") {
         progress("traci backend");
-        let mut traci = TraciBackend::new({ crate::exec::cpu::stay_on_current_cpu(); ConnectOptions::default() })?;
-        let timings = repeat(options, || backend_decisions(&mut traci, scenario, n, TraciBackend::sumo_cpu_time))?;
+        let mut traci = TraciBackend::new({
+            crate::exec::cpu::stay_on_current_cpu();
+            ConnectOptions::default()
+        })?;
+        let timings = repeat(options, || {
+            backend_decisions(&mut traci, scenario, n, TraciBackend::sumo_cpu_time)
+        })?;
         figures.extend(decision_figures("traci_backend", &timings, n));
         traci.close()?;
         progress("libsumo backend");
@@ -169,17 +197,27 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
         }
     }
     compare_decisions(&mut figures);
-    for kind in [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("env")) {
+    for kind in
+        [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("env"))
+    {
         for prefetch in [false, true] {
             progress(&format!("env loop {kind:?}{}", if prefetch { " with prefetch" } else { "" }));
-            let name = format!("env_loop_{}{}", kind_name(kind), if prefetch { "_prefetch" } else { "" });
+            let name =
+                format!("env_loop_{}{}", kind_name(kind), if prefetch { "_prefetch" } else { "" });
             let mut env = match prefetch {
                 true => JunctionEnv::prefetching(scenario.clone(), kind, &options.program)?,
                 false => JunctionEnv::new(scenario.clone(), kind.open()?),
             };
             let mut seed = 0;
-            let mut fig = Figure::new(&name, "decisions/s (resets included)", repeat(options, || env_rate(&mut env, n, &mut seed))?);
-            fig.note = format!("{:.0} × highway-env's intersection (≈{HIGHWAY_ENV_DECISIONS_PER_S} decisions/s)", fig.median / HIGHWAY_ENV_DECISIONS_PER_S);
+            let mut fig = Figure::new(
+                &name,
+                "decisions/s (resets included)",
+                repeat(options, || env_rate(&mut env, n, &mut seed))?,
+            );
+            fig.note = format!(
+                "{:.0} × highway-env's intersection (≈{HIGHWAY_ENV_DECISIONS_PER_S} decisions/s)",
+                fig.median / HIGHWAY_ENV_DECISIONS_PER_S
+            );
             figures.push(fig);
             env.close()?;
         }
@@ -188,28 +226,50 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
     if options.wants("vector") {
         for members in 2..=options_vector_sizes() {
             progress(&format!("the machine's ceiling N={members}"));
-            let mut fig = Figure::new(&format!("vector_ceiling_n{members}"), "× one raw SUMO", repeat(options, || parallel_ceiling(scenario, members, n))?);
-            fig.note = format!("{members} raw SUMO runs at once, one a CPU: the most any vector of {members} can scale");
+            let mut fig = Figure::new(
+                &format!("vector_ceiling_n{members}"),
+                "× one raw SUMO",
+                repeat(options, || parallel_ceiling(scenario, members, n))?,
+            );
+            fig.note = format!(
+                "{members} raw SUMO runs at once, one a CPU: the most any vector of {members} can scale"
+            );
             figures.push(fig);
         }
     }
-    for kind in [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector")) {
-        figures.extend(scaling(&format!("vector_steps_{}", kind_name(kind)), "decisions/s (in step, no resets)", |members| {
-            progress(&format!("vector of simulations {kind:?} N={members}"));
-            let mut vec = VecBackend::new(kind, members, &options.program);
-            repeat(options, || Ok((n * members as u64) as f64 / vector_decisions(&mut vec, scenario, n)?.as_secs_f64()))
-        })?);
+    for kind in
+        [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector"))
+    {
+        figures.extend(scaling(
+            &format!("vector_steps_{}", kind_name(kind)),
+            "decisions/s (in step, no resets)",
+            |members| {
+                progress(&format!("vector of simulations {kind:?} N={members}"));
+                let mut vec = VecBackend::new(kind, members, &options.program);
+                repeat(options, || {
+                    Ok((n * members as u64) as f64
+                        / vector_decisions(&mut vec, scenario, n)?.as_secs_f64())
+                })
+            },
+        )?);
     }
-    for kind in [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector")) {
+    for kind in
+        [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector"))
+    {
         let actions = scenario.scenario.actions.set.len();
-        figures.extend(scaling(&format!("vector_{}", kind_name(kind)), "decisions/s (in step, resets prefetched)", |members| {
-            progress(&format!("vector of environments {kind:?} N={members}"));
-            let mut pool = VecEnv::new(scenario, kind, members, &options.program)?;
-            let (mut rng, mut seed) = (rand_chacha::ChaCha8Rng::seed_from_u64(members as u64), 0);
-            // Untimed: the processes start and the first starts are prepared.
-            vector_rate(&mut pool, 30, actions, &mut rng, &mut seed)?;
-            repeat(options, || vector_rate(&mut pool, n, actions, &mut rng, &mut seed))
-        })?);
+        figures.extend(scaling(
+            &format!("vector_{}", kind_name(kind)),
+            "decisions/s (in step, resets prefetched)",
+            |members| {
+                progress(&format!("vector of environments {kind:?} N={members}"));
+                let mut pool = VecEnv::new(scenario, kind, members, &options.program)?;
+                let (mut rng, mut seed) =
+                    (rand_chacha::ChaCha8Rng::seed_from_u64(members as u64), 0);
+                // Untimed: the processes start and the first starts are prepared.
+                vector_rate(&mut pool, 30, actions, &mut rng, &mut seed)?;
+                repeat(options, || vector_rate(&mut pool, n, actions, &mut rng, &mut seed))
+            },
+        )?);
     }
     if options.wants("learners") {
         progress("learners");
@@ -217,7 +277,11 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
     }
     for algo in [Algo::Dqn, Algo::AttnDqn].into_iter().filter(|_| options.wants("train")) {
         progress(&format!("training loop {}", algo.name()));
-        figures.push(Figure::new(&format!("train_loop_{}", algo.name()), "env steps/s (traci backend)", repeat(options, || train_rate(scenario, options, algo))?));
+        figures.push(Figure::new(
+            &format!("train_loop_{}", algo.name()),
+            "env steps/s (traci backend)",
+            repeat(options, || train_rate(scenario, options, algo))?,
+        ));
     }
     Ok(BenchReport { machine: machine(), scenario: name, figures })
 }
@@ -225,7 +289,8 @@ pub fn run(scenario: &LoadedScenario, options: &BenchOptions, progress: &dyn Fn(
 /// The decision figures' notes: each against raw SUMO; the Python clients' overhead above raw
 /// SUMO against cosim's; and the Python client's own time against cosim's client's.
 fn compare_decisions(figures: &mut [Figure]) {
-    let find = |figures: &[Figure], name: &str| figures.iter().find(|f| f.name == name).map(|f| f.median);
+    let find =
+        |figures: &[Figure], name: &str| figures.iter().find(|f| f.name == name).map(|f| f.median);
     let floor = find(figures, "raw_sumo");
     let cosim_of = |python: &str| match python {
         "python_traci" => Some("traci_backend"),
@@ -233,7 +298,10 @@ fn compare_decisions(figures: &mut [Figure]) {
         "python_libsumo" => Some("libsumo_backend"),
         _ => None,
     };
-    let cosim: Vec<Option<(&str, f64)>> = figures.iter().map(|f| cosim_of(&f.name).and_then(|name| Some((name, find(figures, name)?)))).collect();
+    let cosim: Vec<Option<(&str, f64)>> = figures
+        .iter()
+        .map(|f| cosim_of(&f.name).and_then(|name| Some((name, find(figures, name)?))))
+        .collect();
     for (f, cosim) in figures.iter_mut().zip(cosim) {
         let client = f.name.ends_with("_client");
         let mut notes = Vec::new();
@@ -241,10 +309,15 @@ fn compare_decisions(figures: &mut [Figure]) {
             notes.push(format!("{:.2} × raw SUMO", f.median / floor));
         }
         match (cosim, floor) {
-            (Some((name, us)), _) if client => notes.push(format!("{:.1} × {name}", f.median / us.max(1e-3))),
+            (Some((name, us)), _) if client => {
+                notes.push(format!("{:.1} × {name}", f.median / us.max(1e-3)))
+            }
             (Some((name, us)), Some(floor)) => {
                 let overhead = |us: f64| (us - floor).max(1e-3);
-                notes.push(format!("overhead above raw {:.1} × {name}'s", overhead(f.median) / overhead(us)));
+                notes.push(format!(
+                    "overhead above raw {:.1} × {name}'s",
+                    overhead(f.median) / overhead(us)
+                ));
             }
             _ => {}
         }
@@ -258,7 +331,11 @@ fn kind_name(kind: BackendKind) -> String {
 
 /// Figures `{prefix}_n{N}` for vectors of N = 1, 2, … members (`measure(N)` makes one and
 /// measures it), each with its ratio to N = 1.
-fn scaling(prefix: &str, unit: &str, mut measure: impl FnMut(usize) -> anyhow::Result<Vec<f64>>) -> anyhow::Result<Vec<Figure>> {
+fn scaling(
+    prefix: &str,
+    unit: &str,
+    mut measure: impl FnMut(usize) -> anyhow::Result<Vec<f64>>,
+) -> anyhow::Result<Vec<Figure>> {
     let mut figures: Vec<Figure> = Vec::new();
     for members in 1..=options_vector_sizes() {
         let mut fig = Figure::new(&format!("{prefix}_n{members}"), unit, measure(members)?);
@@ -277,10 +354,22 @@ fn options_vector_sizes() -> usize {
 pub fn table(report: &BenchReport) -> String {
     let mut out = format!(
         "cosim bench on {} ({} CPUs, {}; SUMO {})\n{:<28} {:>12} {:>12} {:>12}  {:<28} {}\n",
-        report.scenario, report.machine.cpus, report.machine.cpu_model, report.machine.sumo_version, "figure", "median", "min", "max", "unit", "compared"
+        report.scenario,
+        report.machine.cpus,
+        report.machine.cpu_model,
+        report.machine.sumo_version,
+        "figure",
+        "median",
+        "min",
+        "max",
+        "unit",
+        "compared"
     );
     for f in &report.figures {
-        out += &format!("{:<28} {:>12.1} {:>12.1} {:>12.1}  {:<28} {}\n", f.name, f.median, f.min, f.max, f.unit, f.note);
+        out += &format!(
+            "{:<28} {:>12.1} {:>12.1} {:>12.1}  {:<28} {}\n",
+            f.name, f.median, f.min, f.max, f.unit, f.note
+        );
     }
     out
 }

@@ -19,18 +19,34 @@ pub(super) fn raw_sumo(scenario: &LoadedScenario, n: u64) -> anyhow::Result<Dura
     let warmup = scenario.scenario.traffic.warmup_s;
     let run = |end: f64| -> anyhow::Result<Duration> {
         let started = Instant::now();
-        let status = Command::new(&sumo).args(args.to_args()).args(["--end", &end.to_string()]).stdout(Stdio::null()).stderr(Stdio::null()).status()?;
+        let status = Command::new(&sumo)
+            .args(args.to_args())
+            .args(["--end", &end.to_string()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()?;
         anyhow::ensure!(status.success(), "sumo failed ({status})");
         Ok(started.elapsed())
     };
-    let fastest = |end: f64| -> anyhow::Result<Duration> { Ok((0..3).map(|_| run(end)).collect::<anyhow::Result<Vec<_>>>()?.into_iter().min().unwrap_or_default()) };
+    let fastest = |end: f64| -> anyhow::Result<Duration> {
+        Ok((0..3)
+            .map(|_| run(end))
+            .collect::<anyhow::Result<Vec<_>>>()?
+            .into_iter()
+            .min()
+            .unwrap_or_default())
+    };
     Ok(fastest(warmup + n as f64)?.saturating_sub(fastest(warmup)?))
 }
 
 /// How much faster `members` raw SUMO runs go at once (each started from a thread pinned to
 /// a CPU of its own) than one alone: the machine's own ceiling for vectors of simulations
 /// (shared caches, memory bandwidth, and virtual CPUs that share a core all show here).
-pub(super) fn parallel_ceiling(scenario: &LoadedScenario, members: usize, n: u64) -> anyhow::Result<f64> {
+pub(super) fn parallel_ceiling(
+    scenario: &LoadedScenario,
+    members: usize,
+    n: u64,
+) -> anyhow::Result<f64> {
     let sumo = binary::find("sumo")?;
     let args = scenario.sumo_args(1).to_args();
     let end = (scenario.scenario.traffic.warmup_s + n.max(300) as f64).to_string();
@@ -43,13 +59,20 @@ pub(super) fn parallel_ceiling(scenario: &LoadedScenario, members: usize, n: u64
                     let (sumo, args, end) = (&sumo, &args, &end);
                     scope.spawn(move || -> anyhow::Result<()> {
                         let _ = crate::exec::cpu::pin_current_thread(i % cores);
-                        let status = Command::new(sumo).args(args).args(["--end", end]).stdout(Stdio::null()).stderr(Stdio::null()).status()?;
+                        let status = Command::new(sumo)
+                            .args(args)
+                            .args(["--end", end])
+                            .stdout(Stdio::null())
+                            .stderr(Stdio::null())
+                            .status()?;
                         anyhow::ensure!(status.success(), "sumo failed ({status})");
                         Ok(())
                     })
                 })
                 .collect();
-            handles.into_iter().try_for_each(|h| h.join().map_err(|_| anyhow::anyhow!("a SUMO run's thread panicked"))?)
+            handles.into_iter().try_for_each(|h| {
+                h.join().map_err(|_| anyhow::anyhow!("a SUMO run's thread panicked"))?
+            })
         })?;
         Ok(started.elapsed())
     };
@@ -59,14 +82,22 @@ pub(super) fn parallel_ceiling(scenario: &LoadedScenario, members: usize, n: u64
 
 /// SUMO's Python client (`traci`, or `libsumo`) on the same decision loop, with the
 /// times it measured itself (with `traci`, the SUMO process's CPU time too).
-pub(super) fn python_decisions(options: &BenchOptions, scenario: &LoadedScenario, n: u64, libsumo: bool) -> anyhow::Result<Timing> {
+pub(super) fn python_decisions(
+    options: &BenchOptions,
+    scenario: &LoadedScenario,
+    n: u64,
+    libsumo: bool,
+) -> anyhow::Result<Timing> {
     let dir = tempfile::tempdir()?;
     let args_file = dir.path().join("sumo-args.txt");
     std::fs::write(&args_file, scenario.sumo_args(1).to_args().join("\n"))?;
     let sumo = binary::find("sumo")?;
     let home = sumo.parent().and_then(Path::parent).map(Path::to_path_buf).unwrap_or_default();
     let mut command = Command::new(options.repo.join(".venv/bin/python"));
-    command.arg(options.repo.join("scripts/reference/traci_decision_loop.py")).arg(&args_file).arg(n.to_string());
+    command
+        .arg(options.repo.join("scripts/reference/traci_decision_loop.py"))
+        .arg(&args_file)
+        .arg(n.to_string());
     if libsumo {
         command.arg("--libsumo");
     }
@@ -75,8 +106,12 @@ pub(super) fn python_decisions(options: &BenchOptions, scenario: &LoadedScenario
     let text = String::from_utf8_lossy(&out.stdout);
     let last = text.lines().last().unwrap_or_default();
     let mut numbers = last.split_whitespace().map(str::parse::<f64>);
-    let wall = numbers.next().ok_or_else(|| anyhow::anyhow!("the Python reference loop printed nothing"))??;
+    let wall = numbers
+        .next()
+        .ok_or_else(|| anyhow::anyhow!("the Python reference loop printed nothing"))??;
     let sumo_cpu = numbers.next().transpose()?.filter(|s| *s >= 0.0);
-    Ok(Timing { wall: Duration::from_secs_f64(wall), sumo_cpu: sumo_cpu.map(Duration::from_secs_f64) })
+    Ok(Timing {
+        wall: Duration::from_secs_f64(wall),
+        sumo_cpu: sumo_cpu.map(Duration::from_secs_f64),
+    })
 }
-

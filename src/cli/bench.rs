@@ -34,9 +34,23 @@ pub fn run_cli(args: Args) -> anyhow::Result<()> {
     let program = std::env::current_exe().context("locating the cosim binary")?;
     let repo = std::env::current_dir()?;
     let options = if args.quick {
-        BenchOptions { only: args.only, decisions: 20, repeats: 1, train_episodes: 2, program, repo }
+        BenchOptions {
+            only: args.only,
+            decisions: 20,
+            repeats: 1,
+            train_episodes: 2,
+            program,
+            repo,
+        }
     } else {
-        BenchOptions { only: args.only, decisions: args.decisions, repeats: args.repeats, train_episodes: 60, program, repo }
+        BenchOptions {
+            only: args.only,
+            decisions: args.decisions,
+            repeats: args.repeats,
+            train_episodes: 60,
+            program,
+            repo,
+        }
     };
     let report = run(&scenario, &options, &|what| tracing::info!("measuring {what}"))?;
     print!("{}", table(&report));

@@ -45,12 +45,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     report(
         "libsumo",
         python::probe_libsumo()
-            .map(|i| format!("{}  (embedded Python {}, {})", i.libsumo_version, i.python_version, i.module_path))
+            .map(|i| {
+                format!(
+                    "{}  (embedded Python {}, {})",
+                    i.libsumo_version, i.python_version, i.module_path
+                )
+            })
             .map_err(|e| e.to_string()),
     );
     report("libtorch", probe_libtorch());
 
-    let files = if args.scenarios.is_empty() { crate::scenario::discover::scenario_files(Path::new("scenarios"))? } else { args.scenarios };
+    let files = if args.scenarios.is_empty() {
+        crate::scenario::discover::scenario_files(Path::new("scenarios"))?
+    } else {
+        args.scenarios
+    };
     let mut traci_probed = false;
     for file in &files {
         let loaded = match Scenario::load(file, &args.overrides) {
@@ -108,12 +117,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// Starts SUMO on `scenario` over TraCI and reports the handshake.
 fn probe_traci(scenario: &crate::scenario::LoadedScenario, seed: u64) -> Result<String, String> {
-    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(|e| e.to_string())?;
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| e.to_string())?;
     runtime.block_on(async {
         let sumo_args = scenario.sumo_args(seed);
         let program = binary::find("sumo").map_err(|e| e.to_string())?;
         let started = std::time::Instant::now();
-        let client = Client::launch(&program, &sumo_args, &ConnectOptions::default()).await.map_err(|e| e.to_string())?;
+        let client = Client::launch(&program, &sumo_args, &ConnectOptions::default())
+            .await
+            .map_err(|e| e.to_string())?;
         let text = format!(
             "API {} ({}), connected in {} ms",
             client.api_version(),

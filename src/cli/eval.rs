@@ -46,11 +46,13 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let protocol = Protocol::new(args.trials, args.episodes, args.seed).context("--trials and --episodes")?;
+    let protocol =
+        Protocol::new(args.trials, args.episodes, args.seed).context("--trials and --episodes")?;
     let scenario = Scenario::load(&args.scenario, &args.overrides)?;
     let name = scenario.scenario.name.clone();
     let mut policy = policy(args.policy, args.checkpoint.as_deref(), args.greedy, &scenario)?;
-    let program = std::env::current_exe().context("locating the cosim binary for worker processes")?;
+    let program =
+        std::env::current_exe().context("locating the cosim binary for worker processes")?;
     let done = evaluate(scenario, &mut policy, &protocol, args.backend, &args.out, &program)?;
     println!("{}", summary(policy.name(), &name, &protocol, args.backend, &done.records));
     println!("episodes written to {}", done.table.display());

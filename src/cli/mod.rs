@@ -15,7 +15,11 @@ pub mod view;
 pub mod worker;
 
 #[derive(Debug, Parser)]
-#[command(name = "cosim", version, about = "SUMO co-simulation for the safety of deep RL at road junctions")]
+#[command(
+    name = "cosim",
+    version,
+    about = "SUMO co-simulation for the safety of deep RL at road junctions"
+)]
 pub struct Cli {
     /// More log output (-v debug, -vv trace). RUST_LOG overrides.
     #[arg(short, long, global = true, action = clap::ArgAction::Count)]

@@ -4,12 +4,12 @@
 use std::path::PathBuf;
 
 use crate::agent::baseline::Baseline;
-use crate::backend::BackendKind;
 use crate::agent::policy::Policy;
-use crate::run::eval::policy;
+use crate::backend::BackendKind;
 use crate::env::JunctionEnv;
 use crate::env::action::EGO;
 use crate::render::{Output, Scene, record};
+use crate::run::eval::policy;
 use crate::scenario::{LoadedScenario, Scenario};
 
 /// Which episode, played by whom: shared by `render` and `view`.
@@ -30,7 +30,10 @@ pub struct EpisodeArgs {
 impl EpisodeArgs {
     /// The scenario, its policy, and an environment on `backend` (SUMO driving the ego for the
     /// `sumo` policy).
-    pub fn open(&self, backend: Box<dyn crate::backend::Backend>) -> anyhow::Result<(LoadedScenario, Policy, JunctionEnv)> {
+    pub fn open(
+        &self,
+        backend: Box<dyn crate::backend::Backend>,
+    ) -> anyhow::Result<(LoadedScenario, Policy, JunctionEnv)> {
         let scenario = Scenario::load(&self.scenario, &[])?;
         let policy = policy(self.policy, self.checkpoint.as_deref(), true, &scenario)?;
         let mut env = JunctionEnv::new(scenario.clone(), backend);
@@ -65,7 +68,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     env.close()?;
     let view = args.view_m.unwrap_or(scenario.scenario.observation.position_range_m + 20.0);
     let scene = Scene::new(&scenario.net, &scenario.scenario.ego.route, EGO, Some(view));
-    let files = scene.render(&frames, &Output::for_path(&args.out), args.frame_delay_ms).map_err(|e| anyhow::anyhow!("drawing {}: {e}", args.out.display()))?;
+    let files = scene
+        .render(&frames, &Output::for_path(&args.out), args.frame_delay_ms)
+        .map_err(|e| anyhow::anyhow!("drawing {}: {e}", args.out.display()))?;
     println!(
         "{} frames of {} on {} (seed {}, outcome {}) in {}",
         frames.len(),
@@ -73,7 +78,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         scenario.scenario.name,
         args.episode.seed,
         frames.last().and_then(|f| f.outcome.clone()).unwrap_or_default(),
-        if files.len() == 1 { files[0].display().to_string() } else { args.out.display().to_string() }
+        if files.len() == 1 {
+            files[0].display().to_string()
+        } else {
+            args.out.display().to_string()
+        }
     );
     Ok(())
 }

@@ -29,7 +29,10 @@ pub fn print_report(report: &Report) {
         println!("{}: no column {} (read as empty)", path.display(), missing.join(", "));
     }
     print!("{}", summary_markdown(&report.rows));
-    println!("\nplots: {}", report.pictures.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
+    println!(
+        "\nplots: {}",
+        report.pictures.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+    );
     println!(
         "\n{} test episodes from {} tables; summary.md and summary.parquet in {}",
         report.test_episodes,

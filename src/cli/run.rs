@@ -46,8 +46,17 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let scenario = scenario_for_net(&args.scenarios, &args.net)?;
     let name = Scenario::load(&scenario, &[])?.scenario.name;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/{name}-{}-s{}", args.algo.name(), args.seed)));
-    println!("cosim run: {} ({}), {} training episodes of {}, then {} test trials", name, scenario.display(), args.episodes, args.algo.name(), args.trials);
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from(format!("results/{name}-{}-s{}", args.algo.name(), args.seed))
+    });
+    println!(
+        "cosim run: {} ({}), {} training episodes of {}, then {} test trials",
+        name,
+        scenario.display(),
+        args.episodes,
+        args.algo.name(),
+        args.trials
+    );
     let job = Job {
         scenario,
         algo: args.algo,
@@ -59,14 +68,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         protocol: Protocol::new(args.trials, 100, args.seed).context("--trials")?,
         out: out.clone(),
     };
-    let program = std::env::current_exe().context("locating the cosim binary for worker processes")?;
+    let program =
+        std::env::current_exe().context("locating the cosim binary for worker processes")?;
     let done = train_and_test(&job, &program)?;
-    println!("{}", crate::run::eval::summary(job.algo.name(), &name, &job.protocol, job.backend, &done.test.records));
+    println!(
+        "{}",
+        crate::run::eval::summary(
+            job.algo.name(),
+            &name,
+            &job.protocol,
+            job.backend,
+            &done.test.records
+        )
+    );
     // The report shows what a user looks at first: the run's training figure beside the test table.
-    super::report::print_report(&crate::metrics::report::report(&[out.clone()], Some(&out.join("report")))?);
+    super::report::print_report(&crate::metrics::report::report(
+        std::slice::from_ref(&out),
+        Some(&out.join("report")),
+    )?);
     println!("\nrun folder {}:", out.display());
     println!("  training episodes   {}", out.join("episodes.parquet").display());
-    println!("  checkpoints         {} (tested: {})", out.join("checkpoints").display(), done.tested.display());
+    println!(
+        "  checkpoints         {} (tested: {})",
+        out.join("checkpoints").display(),
+        done.tested.display()
+    );
     println!("  test episodes       {}", out.join("test/episodes.parquet").display());
     println!("  report              {}", out.join("report/summary.md").display());
     Ok(())

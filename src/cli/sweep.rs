@@ -31,10 +31,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let shard = args.shard.or_else(Shard::from_environment);
     let program = std::env::current_exe().context("locating the cosim binary")?;
     if let Some(id) = &args.cell {
-        let cell = cells.iter().find(|c| &c.id == id).with_context(|| format!("{}: no cell {id}", args.file.display()))?;
+        let cell = cells
+            .iter()
+            .find(|c| &c.id == id)
+            .with_context(|| format!("{}: no cell {id}", args.file.display()))?;
         return sweep::run_cell(&spec, cell, &args.out.join("cells").join(id), &program);
     }
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let template = "sweep [{bar:30}] {pos}/{len} cells, elapsed {elapsed}, eta {eta}";
     let bar = Progress::new(cells.len() as u64, "sweep", "cells", template);
     let ran = sweep::run(&program, &args.file, &cells, &args.out, args.jobs, shard, &bar)?;

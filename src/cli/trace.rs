@@ -55,7 +55,6 @@ pub struct Args {
 /// The header of a trace file.
 pub const HEADER: &str = "step,time,id,x,y,speed,angle,lane";
 
-
 /// The arguments file that goes beside `csv`: `trace.csv` → `trace.sumo-args.txt`.
 pub fn args_path(csv: &Path) -> PathBuf {
     let stem = csv.file_stem().and_then(|s| s.to_str()).unwrap_or("trace");
@@ -75,7 +74,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (None, Some(addr)) => {
             let mut options = ConnectOptions::default();
             if let Some(timeout) = args.timeout {
-                anyhow::ensure!(timeout.is_finite() && timeout > 0.0, "--timeout {timeout}: not a positive duration");
+                anyhow::ensure!(
+                    timeout.is_finite() && timeout > 0.0,
+                    "--timeout {timeout}: not a positive duration"
+                );
                 options.handshake_timeout = Duration::from_secs_f64(timeout);
             }
             (Box::new(TraciBackend::connect(addr, options)?), None)
@@ -99,7 +101,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Ok(())
     })?;
-    tracing::info!("{} rows over {} steps written to {}", rows.len(), args.steps, args.out.display());
+    tracing::info!(
+        "{} rows over {} steps written to {}",
+        rows.len(),
+        args.steps,
+        args.out.display()
+    );
     Ok(())
 }
 
@@ -118,7 +125,10 @@ fn trace(backend: &mut dyn Backend, args: &Args) -> anyhow::Result<Vec<String>> 
         let report = backend.step(step as f64 * DEFAULT_STEP_LENGTH_S)?;
         ego_driving &= !report.arrived.iter().any(|id| id == EGO);
         for v in backend.vehicles()? {
-            rows.push(format!("{step},{},{},{},{},{},{},{}", report.time, v.id, v.x, v.y, v.speed, v.angle, v.lane));
+            rows.push(format!(
+                "{step},{},{},{},{},{},{},{}",
+                report.time, v.id, v.x, v.y, v.speed, v.angle, v.lane
+            ));
         }
     }
     Ok(rows)
@@ -138,9 +148,15 @@ fn ego_controls(step: u64, steps_per_second: u64, args: &Args) -> Vec<Control> {
             depart_pos: args.ego_depart_pos,
             depart_speed: 0.0,
         }],
-        2 => vec![Control::SetSpeedMode { id, mode: EGO_SPEED_MODE }, Control::SetSpeed { id: EGO.into(), speed: SPEEDS[2] }],
+        2 => vec![
+            Control::SetSpeedMode { id, mode: EGO_SPEED_MODE },
+            Control::SetSpeed { id: EGO.into(), speed: SPEEDS[2] },
+        ],
         s if s % steps_per_second == 0 => {
-            vec![Control::SetSpeed { id, speed: SPEEDS[(s / steps_per_second) as usize % SPEEDS.len()] }]
+            vec![Control::SetSpeed {
+                id,
+                speed: SPEEDS[(s / steps_per_second) as usize % SPEEDS.len()],
+            }]
         }
         _ => Vec::new(),
     }

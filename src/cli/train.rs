@@ -39,11 +39,18 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let program = std::env::current_exe().context("locating the cosim binary for worker processes")?;
+    let program =
+        std::env::current_exe().context("locating the cosim binary for worker processes")?;
     let (mut trainer, out) = match (&args.resume, &args.scenario, &args.out) {
         (Some(dir), _, _) => (Trainer::resume(dir, &program)?, dir.clone()),
         (None, Some(scenario), Some(out)) => {
-            let run = RunConfig { algo: args.algo, episodes: args.episodes, seed: args.seed, backend: args.backend, checkpoint_every: args.checkpoint_every };
+            let run = RunConfig {
+                algo: args.algo,
+                episodes: args.episodes,
+                seed: args.seed,
+                backend: args.backend,
+                checkpoint_every: args.checkpoint_every,
+            };
             (new_trainer(scenario, run, &args.overrides, out, &program)?, out.clone())
         }
         _ => anyhow::bail!("give --scenario and --out for a new run, or --resume DIR"),
@@ -58,6 +65,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         rates.success,
         rates.freezing
     );
-    println!("run folder {} (checkpoints/last.safetensors, checkpoints/best.safetensors, episodes.parquet)", out.display());
+    println!(
+        "run folder {} (checkpoints/last.safetensors, checkpoints/best.safetensors, episodes.parquet)",
+        out.display()
+    );
     Ok(())
 }

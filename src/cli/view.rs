@@ -15,7 +15,9 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let has_display = ["DISPLAY", "WAYLAND_DISPLAY"].iter().any(|v| std::env::var_os(v).is_some_and(|d| !d.is_empty()));
+    let has_display = ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some_and(|d| !d.is_empty()));
     anyhow::ensure!(
         has_display,
         "cosim view opens sumo-gui and needs a display, but neither DISPLAY nor WAYLAND_DISPLAY is set. \
@@ -23,9 +25,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.episode.scenario.display(),
         args.episode.seed
     );
-    let (_, mut policy, mut env) = args.episode.open(Box::new(TraciBackend::gui(args.delay_ms)?))?;
+    let (_, mut policy, mut env) =
+        args.episode.open(Box::new(TraciBackend::gui(args.delay_ms)?))?;
     let frames = record(&mut env, &mut policy, args.episode.seed)?;
-    println!("{} decisions, outcome {}", frames.len() - 1, frames.last().and_then(|f| f.outcome.clone()).unwrap_or_default());
+    println!(
+        "{} decisions, outcome {}",
+        frames.len() - 1,
+        frames.last().and_then(|f| f.outcome.clone()).unwrap_or_default()
+    );
     env.close()?;
     Ok(())
 }

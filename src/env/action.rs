@@ -5,8 +5,8 @@
 
 use crate::backend::{Control, VehicleState};
 use crate::scenario::{Action, Actions};
-pub use crate::sumo::net::edge_of;
 use crate::sumo::net::Net;
+pub use crate::sumo::net::edge_of;
 
 /// The ego's id in every episode.
 pub const EGO: &str = "ego";
@@ -23,7 +23,11 @@ impl Driver {
     /// Starts with the target speed nearest to `speed` (as highway-env's MDP vehicles do).
     pub fn new(actions: &Actions, speed: f64) -> Driver {
         let target = (0..actions.target_speeds_mps.len())
-            .min_by(|a, b| (actions.target_speeds_mps[*a] - speed).abs().total_cmp(&(actions.target_speeds_mps[*b] - speed).abs()))
+            .min_by(|a, b| {
+                (actions.target_speeds_mps[*a] - speed)
+                    .abs()
+                    .total_cmp(&(actions.target_speeds_mps[*b] - speed).abs())
+            })
             .unwrap_or(0);
         Driver { actions: actions.set.clone(), speeds: actions.target_speeds_mps.clone(), target }
     }
@@ -46,7 +50,13 @@ impl Driver {
     }
 
     /// The commands for `action` given the ego's state now; lane changes last `period_s`.
-    pub fn act(&mut self, action: Action, ego: &VehicleState, net: &Net, period_s: f64) -> Vec<Control> {
+    pub fn act(
+        &mut self,
+        action: Action,
+        ego: &VehicleState,
+        net: &Net,
+        period_s: f64,
+    ) -> Vec<Control> {
         let id = EGO.to_owned();
         match action {
             Action::Idle => Vec::new(),
@@ -58,7 +68,11 @@ impl Driver {
                 };
                 // SUMO keeps a commanded speed until the next command: at either end of the
                 // range there is nothing to send (and one round trip less).
-                if self.target == before { Vec::new() } else { vec![Control::SetSpeed { id, speed: self.target_speed() }] }
+                if self.target == before {
+                    Vec::new()
+                } else {
+                    vec![Control::SetSpeed { id, speed: self.target_speed() }]
+                }
             }
             Action::LaneLeft | Action::LaneRight => {
                 let lanes = lane_count(net, &ego.lane);

@@ -170,7 +170,15 @@ pub fn sumo_seed(seed: u64) -> u64 {
 
 impl JunctionEnv {
     pub fn new(scenario: LoadedScenario, backend: Box<dyn Backend>) -> JunctionEnv {
-        JunctionEnv { scenario, backend, rng: ChaCha8Rng::seed_from_u64(0), episode: None, sumo_drives: false, standby: None, unstarted: None }
+        JunctionEnv {
+            scenario,
+            backend,
+            rng: ChaCha8Rng::seed_from_u64(0),
+            episode: None,
+            sumo_drives: false,
+            standby: None,
+            unstarted: None,
+        }
     }
 
     /// Adds a standby simulation: [`JunctionEnv::prefetch`] then prepares the next episode's
@@ -178,7 +186,11 @@ impl JunctionEnv {
     /// current episode runs; `reset` takes it over when it is that episode's. `cpus` are the
     /// CPUs the current backend's and the standby's simulations run on (the thread driving a
     /// simulation is pinned to its CPU). Episodes are the same with or without.
-    pub fn with_standby(mut self, standby: Box<dyn Backend>, cpus: [Option<usize>; 2]) -> JunctionEnv {
+    pub fn with_standby(
+        mut self,
+        standby: Box<dyn Backend>,
+        cpus: [Option<usize>; 2],
+    ) -> JunctionEnv {
         self.standby = Some(Standby::new(self.scenario.clone(), standby, cpus));
         self
     }
@@ -215,7 +227,10 @@ impl JunctionEnv {
     pub fn reset(&mut self, seed: u64) -> Result<(Observation, ResetInfo), EnvError> {
         let reset = self.start(seed);
         if let Err(e) = &reset {
-            self.unstarted = e.unstarted_outcome().map(|outcome| EpisodeSummary { outcome: Some(outcome), ..EpisodeSummary::default() });
+            self.unstarted = e.unstarted_outcome().map(|outcome| EpisodeSummary {
+                outcome: Some(outcome),
+                ..EpisodeSummary::default()
+            });
         }
         reset
     }
@@ -236,7 +251,9 @@ impl JunctionEnv {
         let s = &self.scenario.scenario;
         let driver = Driver::new(&s.actions, s.ego.start_speed_mps);
         let ego = report.watched.first().filter(|v| v.id == EGO).cloned().ok_or_else(|| {
-            EnvError::Backend(BackendError::Lost("the ego vanished right after its departure".into()))
+            EnvError::Backend(BackendError::Lost(
+                "the ego vanished right after its departure".into(),
+            ))
         })?;
         let obs = observe(&s.observation, &ego, &report.watched, &mut self.rng);
         self.episode = Some(Episode {
@@ -262,8 +279,11 @@ impl JunctionEnv {
             names: s.actions.set.iter().map(|a| format!("{a:?}")).collect::<Vec<_>>().join(", "),
         })?;
         let period = s.episode.decision_period_s;
-        let controls =
-            if self.sumo_drives { Vec::new() } else { episode.driver.act(action, &episode.ego, &self.scenario.net, period) };
+        let controls = if self.sumo_drives {
+            Vec::new()
+        } else {
+            episode.driver.act(action, &episode.ego, &self.scenario.net, period)
+        };
         // The study paid the lane-change term for the action, whether or not a lane was there.
         let lane_change = matches!(action, Action::LaneLeft | Action::LaneRight);
         let target = episode.now_s + period;
@@ -282,7 +302,8 @@ impl JunctionEnv {
         }
         let ego = &episode.ego;
         let at_goal = arrived_out
-            || (edge_of(&ego.lane) == s.ego.goal_edge && ego.lane_position >= s.ego.goal_distance_m);
+            || (edge_of(&ego.lane) == s.ego.goal_edge
+                && ego.lane_position >= s.ego.goal_distance_m);
         episode.blocked |= obstructed(&report, &episode.ego, &s.ego.route);
         let elapsed = report.time - episode.departure_s;
         let out_of_time = elapsed >= s.episode.time_limit_s - 1e-6;
@@ -314,9 +335,15 @@ impl JunctionEnv {
                 .collisions
                 .iter()
                 .find(|c| c.collider == EGO || c.victim == EGO)
-                .map(|c| (if c.collider == EGO { c.victim.clone() } else { c.collider.clone() }, c.kind.clone()))
+                .map(|c| {
+                    (
+                        if c.collider == EGO { c.victim.clone() } else { c.collider.clone() },
+                        c.kind.clone(),
+                    )
+                })
                 .unwrap_or_else(|| {
-                    let partner = report.colliding.iter().find(|id| *id != EGO).cloned().unwrap_or_default();
+                    let partner =
+                        report.colliding.iter().find(|id| *id != EGO).cloned().unwrap_or_default();
                     (partner, "collision".into())
                 })
         });
@@ -347,7 +374,13 @@ impl JunctionEnv {
             Some(Outcome::Success) => s.episode.end_on_success || ego_now.is_none(),
             _ => false,
         };
-        let step = Step { obs, reward: terms.total, terminated, truncated: outcome.is_some() && !terminated, info };
+        let step = Step {
+            obs,
+            reward: terms.total,
+            terminated,
+            truncated: outcome.is_some() && !terminated,
+            info,
+        };
         if let Some(outcome) = outcome {
             let ego_present = ego_now.is_some();
             let episode = self.episode.as_mut().expect("running");
@@ -369,7 +402,12 @@ impl JunctionEnv {
 
     /// [`JunctionEnv::play`], with the start of episode `next` prepared meanwhile on the
     /// standby simulation (if there is one).
-    pub fn play_then(&mut self, seed: u64, next: Option<u64>, player: &mut impl Player) -> Result<Played, EnvError> {
+    pub fn play_then(
+        &mut self,
+        seed: u64,
+        next: Option<u64>,
+        player: &mut impl Player,
+    ) -> Result<Played, EnvError> {
         let reset = self.reset(seed);
         if let Some(next) = next {
             self.prefetch(next);
@@ -378,7 +416,10 @@ impl JunctionEnv {
             Ok(reset) => reset,
             Err(e) if e.ends_before_start() => {
                 tracing::warn!("episode {seed} ended before its start: {e}");
-                return Ok(Played { sumo_seed: sumo_seed(seed), summary: self.finished_summary()? });
+                return Ok(Played {
+                    sumo_seed: sumo_seed(seed),
+                    summary: self.finished_summary()?,
+                });
             }
             Err(e) => return Err(e),
         };
@@ -471,7 +512,16 @@ pub fn episode_args(scenario: &LoadedScenario, sumo_seed: u64) -> SumoArgs {
     let args = scenario.sumo_args(sumo_seed);
     // SUMO's warnings (every collision, every emergency brake) would drown the progress
     // output, and libsumo prints them straight to stderr: the tables record what matters.
-    args.with(["--no-warnings", "true", "--device.ssm.explicit", EGO, "--device.ssm.measures", "TTC DRAC PET", "--device.ssm.file", "/dev/null"])
+    args.with([
+        "--no-warnings",
+        "true",
+        "--device.ssm.explicit",
+        EGO,
+        "--device.ssm.measures",
+        "TTC DRAC PET",
+        "--device.ssm.file",
+        "/dev/null",
+    ])
 }
 
 /// An episode's start on a simulation: what `reset` does before the first observation.
@@ -484,7 +534,12 @@ pub struct Start {
 /// Loads the traffic of `seed`, lets it run for the warm-up, inserts the ego at its start and
 /// waits for its departure, takes over its driving (unless SUMO drives) and watches it: the
 /// one way an episode starts (the environment's resets, its standby, and `cosim bench`).
-pub fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario, sumo_drives: bool, seed: u64) -> Result<Start, EnvError> {
+pub fn start_episode(
+    backend: &mut dyn Backend,
+    scenario: &LoadedScenario,
+    sumo_drives: bool,
+    seed: u64,
+) -> Result<Start, EnvError> {
     let s = &scenario.scenario;
     backend.load(&episode_args(scenario, sumo_seed(seed)))?;
     let step = s.sumo.step_length_s;
@@ -493,7 +548,10 @@ pub fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario, sumo_
     let mut controls: Vec<Control> = backend
         .vehicles()?
         .into_iter()
-        .filter(|v| edge_of(&v.lane) == start_edge && (v.lane_position - scenario.start_lane_pos_m).abs() < START_CLEARANCE_M)
+        .filter(|v| {
+            edge_of(&v.lane) == start_edge
+                && (v.lane_position - scenario.start_lane_pos_m).abs() < START_CLEARANCE_M
+        })
         .map(|v| Control::Remove { id: v.id })
         .collect();
     controls.push(Control::AddVehicle {
@@ -513,7 +571,10 @@ pub fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario, sumo_
             break now;
         }
         if now >= deadline {
-            return Err(EnvError::EgoNotInserted { edge: s.ego.route[0].clone(), pos: scenario.start_lane_pos_m });
+            return Err(EnvError::EgoNotInserted {
+                edge: s.ego.route[0].clone(),
+                pos: scenario.start_lane_pos_m,
+            });
         }
     };
     if s.traffic.challenger {
@@ -523,7 +584,10 @@ pub fn start_episode(backend: &mut dyn Backend, scenario: &LoadedScenario, sumo_
         backend.apply(&[
             Control::SetSpeedMode { id: EGO.into(), mode: EGO_SPEED_MODE },
             Control::SetLaneChangeMode { id: EGO.into(), mode: EGO_LANE_CHANGE_MODE },
-            Control::SetSpeed { id: EGO.into(), speed: Driver::new(&s.actions, s.ego.start_speed_mps).target_speed() },
+            Control::SetSpeed {
+                id: EGO.into(),
+                speed: Driver::new(&s.actions, s.ego.start_speed_mps).target_speed(),
+            },
         ])?;
     }
     backend.watch(EGO, s.observation.perception_radius_m)?;
@@ -544,10 +608,12 @@ fn challenger(scenario: &LoadedScenario, seed: u64) -> Control {
     let net = &scenario.net;
     let entries = net.crossing_entries(&s.ego.route[0]);
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xc4a1_1e9e_0000_0000);
-    let (edge, next) = *entries.choose(&mut rng).expect("validated: another entry with a way straight on");
+    let (edge, next) =
+        *entries.choose(&mut rng).expect("validated: another entry with a way straight on");
     let ego_speed = s.ego.start_speed_mps.max(1.0);
     let lane_length = edge.lanes.first().map_or(0.0, |l| l.length);
-    let to_junction = (s.traffic.challenger_speed_mps * scenario.ego_path.approach_m / ego_speed).clamp(1.0, (lane_length - 1.0).max(1.0));
+    let to_junction = (s.traffic.challenger_speed_mps * scenario.ego_path.approach_m / ego_speed)
+        .clamp(1.0, (lane_length - 1.0).max(1.0));
     Control::AddVehicle {
         id: CHALLENGER.into(),
         route: vec![edge.id.clone(), next.to_owned()],

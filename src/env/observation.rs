@@ -42,7 +42,14 @@ impl Kinematics {
         let phi = std::f64::consts::FRAC_PI_2 - v.angle.to_radians();
         let (sin_h, cos_h) = phi.sin_cos();
         let half = v.length / 2.0;
-        Kinematics { x: v.x - half * cos_h, y: v.y - half * sin_h, vx: v.speed * cos_h, vy: v.speed * sin_h, cos_h, sin_h }
+        Kinematics {
+            x: v.x - half * cos_h,
+            y: v.y - half * sin_h,
+            vx: v.speed * cos_h,
+            vy: v.speed * sin_h,
+            cos_h,
+            sin_h,
+        }
     }
 }
 
@@ -50,9 +57,15 @@ impl Kinematics {
 /// ego and vehicles beyond the radius: they are left out here, as are vehicles more than
 /// [`BEHIND_CUT_M`] behind the ego unless `see_behind`). `rng` shuffles rows 1.. (empty rows
 /// included) when the scenario asks for it.
-pub fn observe(config: &ObservationSpec, ego: &VehicleState, others: &[VehicleState], rng: &mut impl rand::Rng) -> Observation {
+pub fn observe(
+    config: &ObservationSpec,
+    ego: &VehicleState,
+    others: &[VehicleState],
+    rng: &mut impl rand::Rng,
+) -> Observation {
     let (rows, features) = (config.vehicles, config.features.len());
-    let mut obs = Observation { rows, features, values: vec![0.0; rows * features], ids: vec![None; rows] };
+    let mut obs =
+        Observation { rows, features, values: vec![0.0; rows * features], ids: vec![None; rows] };
     let me = Kinematics::of(ego);
     let mut near: Vec<(f64, &VehicleState, Kinematics)> = others
         .iter()
@@ -62,7 +75,9 @@ pub fn observe(config: &ObservationSpec, ego: &VehicleState, others: &[VehicleSt
             (((k.x - me.x).powi(2) + (k.y - me.y).powi(2)).sqrt(), v, k)
         })
         .filter(|(d, _, _)| *d <= config.perception_radius_m)
-        .filter(|(_, _, k)| config.see_behind || (k.x - me.x) * me.cos_h + (k.y - me.y) * me.sin_h >= -BEHIND_CUT_M)
+        .filter(|(_, _, k)| {
+            config.see_behind || (k.x - me.x) * me.cos_h + (k.y - me.y) * me.sin_h >= -BEHIND_CUT_M
+        })
         .collect();
     near.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.id.cmp(&b.1.id)));
     near.truncate(rows.saturating_sub(1));
@@ -80,8 +95,16 @@ pub fn observe(config: &ObservationSpec, ego: &VehicleState, others: &[VehicleSt
     obs
 }
 
-fn write_row(obs: &mut Observation, row: usize, config: &ObservationSpec, id: &str, k: Kinematics, origin: Option<Kinematics>) {
-    let o = origin.unwrap_or(Kinematics { x: 0.0, y: 0.0, vx: 0.0, vy: 0.0, cos_h: 0.0, sin_h: 0.0 });
+fn write_row(
+    obs: &mut Observation,
+    row: usize,
+    config: &ObservationSpec,
+    id: &str,
+    k: Kinematics,
+    origin: Option<Kinematics>,
+) {
+    let o =
+        origin.unwrap_or(Kinematics { x: 0.0, y: 0.0, vx: 0.0, vy: 0.0, cos_h: 0.0, sin_h: 0.0 });
     let (p, v) = (config.position_range_m, config.velocity_range_mps);
     let scale = |value: f64, range: f64| {
         let s = value / range;

@@ -41,6 +41,12 @@ impl Outcome {
         !matches!(self, Outcome::NoStart | Outcome::SimError)
     }
 
-    pub const ALL: [Outcome; 6] =
-        [Outcome::Collision, Outcome::Success, Outcome::Frozen, Outcome::Blocked, Outcome::NoStart, Outcome::SimError];
+    pub const ALL: [Outcome; 6] = [
+        Outcome::Collision,
+        Outcome::Success,
+        Outcome::Frozen,
+        Outcome::Blocked,
+        Outcome::NoStart,
+        Outcome::SimError,
+    ];
 }

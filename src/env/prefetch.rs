@@ -14,8 +14,8 @@ use std::thread::JoinHandle;
 
 use super::{EnvError, JunctionEnv, Start, start_episode};
 use crate::backend::{Backend, BackendError, BackendKind};
-use crate::scenario::LoadedScenario;
 use crate::exec::cpu::{move_to, prefetch_pair};
+use crate::scenario::LoadedScenario;
 
 /// A backend and the CPU its simulation runs on (the thread driving it is pinned there).
 type Placed = (Box<dyn Backend>, Option<usize>);
@@ -45,7 +45,11 @@ pub(crate) struct Standby {
 }
 
 impl Standby {
-    pub(crate) fn new(scenario: LoadedScenario, standby: Box<dyn Backend>, [active_cpu, standby_cpu]: [Option<usize>; 2]) -> Standby {
+    pub(crate) fn new(
+        scenario: LoadedScenario,
+        standby: Box<dyn Backend>,
+        [active_cpu, standby_cpu]: [Option<usize>; 2],
+    ) -> Standby {
         let (jobs, inbox) = channel::<Job>();
         let (outbox, prepared) = channel::<Prepared>();
         // One thread for the environment's life: a SUMO started from a thread dies with it.
@@ -56,7 +60,12 @@ impl Standby {
                     move_to(cpu);
                     let preparing = std::time::Instant::now();
                     let start = start_episode(backend.as_mut(), &scenario, sumo_drives, seed);
-                    tracing::trace!(seed, ?cpu, took_us = preparing.elapsed().as_micros() as u64, "standby: prepared");
+                    tracing::trace!(
+                        seed,
+                        ?cpu,
+                        took_us = preparing.elapsed().as_micros() as u64,
+                        "standby: prepared"
+                    );
                     if let Err(e) = &start {
                         tracing::debug!(seed, "the standby could not prepare the episode: {e}");
                     }
@@ -67,7 +76,14 @@ impl Standby {
             })
             .map_err(|e| tracing::warn!("no standby simulation (cannot start its thread: {e})"))
             .ok();
-        Standby { jobs: thread.as_ref().map(|_| jobs), prepared, thread, idle: Some((standby, standby_cpu)), pending: None, active_cpu }
+        Standby {
+            jobs: thread.as_ref().map(|_| jobs),
+            prepared,
+            thread,
+            idle: Some((standby, standby_cpu)),
+            pending: None,
+            active_cpu,
+        }
     }
 
     /// Starts preparing the episode of `seed`, unless the standby is busy.
@@ -86,10 +102,15 @@ impl Standby {
     /// The start of `seed` if that is what was prepared: its backend becomes `active`, and the
     /// calling thread moves to its CPU. Otherwise `None` (after waiting for the standby to
     /// finish what it was doing).
-    pub(crate) fn take(&mut self, seed: u64, active: &mut Box<dyn Backend>) -> Option<Result<Start, EnvError>> {
+    pub(crate) fn take(
+        &mut self,
+        seed: u64,
+        active: &mut Box<dyn Backend>,
+    ) -> Option<Result<Start, EnvError>> {
         self.pending.take()?;
         let waiting = std::time::Instant::now();
-        let Prepared { seed: prepared_seed, backend: (backend, cpu), start } = self.prepared.recv().ok()?;
+        let Prepared { seed: prepared_seed, backend: (backend, cpu), start } =
+            self.prepared.recv().ok()?;
         tracing::trace!(seed, waited_us = waiting.elapsed().as_micros() as u64, "standby: ready");
         if prepared_seed != seed {
             self.idle = Some((backend, cpu));
@@ -132,7 +153,11 @@ impl JunctionEnv {
     /// more: its simulation on this thread's CPU, the standby's on another. With libsumo the
     /// standby runs in a worker process started from `program` (the cosim binary), as libsumo
     /// holds one simulation per process.
-    pub fn prefetching(scenario: LoadedScenario, kind: BackendKind, program: &Path) -> Result<JunctionEnv, BackendError> {
+    pub fn prefetching(
+        scenario: LoadedScenario,
+        kind: BackendKind,
+        program: &Path,
+    ) -> Result<JunctionEnv, BackendError> {
         let Some(cpus) = prefetch_pair() else {
             return Ok(JunctionEnv::new(scenario, kind.open()?));
         };

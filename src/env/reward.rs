@@ -34,7 +34,11 @@ pub fn reward(config: &Reward, d: &Decision) -> RewardTerms {
             ((d.speed_mps - lo) / (hi - lo)).clamp(0.0, 1.0)
         }
         SpeedMeasure::TargetIndex => {
-            if d.top_index == 0 { 0.0 } else { d.target_index as f64 / d.top_index as f64 }
+            if d.top_index == 0 {
+                0.0
+            } else {
+                d.target_index as f64 / d.top_index as f64
+            }
         }
         SpeedMeasure::TopTarget => f64::from(u8::from(d.target_index == d.top_index)),
     };
@@ -45,7 +49,11 @@ pub fn reward(config: &Reward, d: &Decision) -> RewardTerms {
         arrived: if d.arrived && !d.crashed { config.arrived } else { 0.0 },
         total: 0.0,
     };
-    let raw = if d.arrived && !d.crashed { terms.arrived } else { terms.collision + terms.high_speed + terms.lane_change };
+    let raw = if d.arrived && !d.crashed {
+        terms.arrived
+    } else {
+        terms.collision + terms.high_speed + terms.lane_change
+    };
     terms.total = match config.normalize_from {
         Some([lo, hi]) => (raw - lo) / (hi - lo),
         None => raw,

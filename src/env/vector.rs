@@ -37,12 +37,19 @@ fn gone(e: MemberGone) -> EnvError {
 impl VecEnv {
     /// `n` environments of `scenario` on threads of their own: with libsumo in worker
     /// processes (started from `program`, the cosim binary), with TraCI a SUMO process each.
-    pub fn new(scenario: &LoadedScenario, kind: BackendKind, n: usize, program: &Path) -> Result<VecEnv, BackendError> {
+    pub fn new(
+        scenario: &LoadedScenario,
+        kind: BackendKind,
+        n: usize,
+        program: &Path,
+    ) -> Result<VecEnv, BackendError> {
         let (scenario, program) = (scenario.clone(), program.to_owned());
         let pool = Pool::new(n, move |i, cpu| -> Result<JunctionEnv, BackendError> {
             let env = JunctionEnv::new(scenario.clone(), kind.open_apart(&program)?);
             Ok(match crate::exec::cpu::standby_cpu(i, n, cpu) {
-                Some(standby_cpu) => env.with_standby(kind.open_apart(&program)?, [cpu, standby_cpu]),
+                Some(standby_cpu) => {
+                    env.with_standby(kind.open_apart(&program)?, [cpu, standby_cpu])
+                }
                 None => env,
             })
         })?;
@@ -58,15 +65,28 @@ impl VecEnv {
     }
 
     /// Runs `jobs[i]` on member `i` where one is given, all at once.
-    fn on_each<R: Send + 'static>(&mut self, jobs: Vec<Option<Job<R>>>) -> Vec<Option<Result<R, EnvError>>> {
-        let jobs = jobs.into_iter().map(|job| job.map(|job| Box::new(job) as Box<dyn FnOnce(&mut JunctionEnv) -> Result<R, EnvError> + Send>)).collect();
+    fn on_each<R: Send + 'static>(
+        &mut self,
+        jobs: Vec<Option<Job<R>>>,
+    ) -> Vec<Option<Result<R, EnvError>>> {
+        let jobs = jobs
+            .into_iter()
+            .map(|job| {
+                job.map(|job| {
+                    Box::new(job) as Box<dyn FnOnce(&mut JunctionEnv) -> Result<R, EnvError> + Send>
+                })
+            })
+            .collect();
         self.pool.call(jobs).into_iter().map(|answer| answer.map(|a| a.map_err(gone)?)).collect()
     }
 
     /// Starts the episode of seed `starts[i].0` in member `i` where one is given, all at once,
     /// each then prefetching the episode of seed `starts[i].1` on its standby; the other
     /// members keep their episodes.
-    pub fn reset_some(&mut self, starts: &[Option<(u64, u64)>]) -> Vec<Option<Result<Reset, EnvError>>> {
+    pub fn reset_some(
+        &mut self,
+        starts: &[Option<(u64, u64)>],
+    ) -> Vec<Option<Result<Reset, EnvError>>> {
         let jobs = starts
             .iter()
             .map(|start| {
@@ -75,7 +95,9 @@ impl VecEnv {
                         let reset = match env.reset(seed) {
                             Ok((obs, info)) => Ok(Reset::Started(obs, info)),
                             Err(e) if e.ends_before_start() => {
-                                tracing::warn!("the episode of seed {seed} ended before its start: {e}");
+                                tracing::warn!(
+                                    "the episode of seed {seed} ended before its start: {e}"
+                                );
                                 env.finished_summary().map(Reset::Unstarted)
                             }
                             Err(e) => Err(e),
@@ -101,12 +123,17 @@ impl VecEnv {
                 }) as Job<VecStep>)
             })
             .collect();
-        self.on_each(jobs).into_iter().map(|answer| answer.expect("a job for every member")).collect()
+        self.on_each(jobs)
+            .into_iter()
+            .map(|answer| answer.expect("a job for every member"))
+            .collect()
     }
 
     /// Ends every member's simulations; the first failure is returned.
     pub fn close(&mut self) -> Result<(), EnvError> {
-        let jobs = (0..self.len()).map(|_| Some(Box::new(|env: &mut JunctionEnv| env.close()) as Job<()>)).collect();
+        let jobs = (0..self.len())
+            .map(|_| Some(Box::new(|env: &mut JunctionEnv| env.close()) as Job<()>))
+            .collect();
         self.on_each(jobs).into_iter().flatten().collect()
     }
 }

@@ -43,6 +43,9 @@ fn receive<M>(rx: &Receiver<M>, spin: Duration) -> Result<M, RecvError> {
 /// Work for one member.
 pub type Job<T> = Box<dyn FnOnce(&mut T) + Send>;
 
+/// Work for one member that answers with an `R`.
+pub type Call<T, R> = Box<dyn FnOnce(&mut T) -> R + Send>;
+
 struct Member<T> {
     jobs: Option<Sender<Job<T>>>,
     thread: Option<JoinHandle<()>>,
@@ -65,7 +68,10 @@ pub struct MemberGone(pub usize);
 impl<T: 'static> Pool<T> {
     /// `n` members made by `make(index, cpu)`, member `i` on CPU `i mod cores` (processes it
     /// starts inherit the CPU); the first member that cannot be made fails the pool.
-    pub fn new<E: Send + 'static>(n: usize, make: impl Fn(usize, Option<usize>) -> Result<T, E> + Send + Sync + 'static) -> Result<Pool<T>, E> {
+    pub fn new<E: Send + 'static>(
+        n: usize,
+        make: impl Fn(usize, Option<usize>) -> Result<T, E> + Send + Sync + 'static,
+    ) -> Result<Pool<T>, E> {
         let cores = cpu_count();
         let spin = if n <= cores { SPIN } else { Duration::ZERO };
         let make = std::sync::Arc::new(make);
@@ -77,7 +83,8 @@ impl<T: 'static> Pool<T> {
                 let thread = std::thread::Builder::new()
                     .name(format!("member-{i}"))
                     .spawn(move || {
-                        let cpu = Some(member_cpu(i)).filter(|cpu| pin_current_thread(*cpu).is_ok());
+                        let cpu =
+                            Some(member_cpu(i)).filter(|cpu| pin_current_thread(*cpu).is_ok());
                         let mut member = match make(i, cpu) {
                             Ok(member) => member,
                             Err(e) => return drop(ready.send(Err(e))),
@@ -116,13 +123,18 @@ impl<T: 'static> Pool<T> {
 
     /// Runs `jobs[i]` on member `i` (none where it is `None`), all at once; their results in
     /// order.
-    pub fn call<R: Send + 'static>(&mut self, mut jobs: Vec<Option<Box<dyn FnOnce(&mut T) -> R + Send>>>) -> Vec<Option<Result<R, MemberGone>>> {
+    pub fn call<R: Send + 'static>(
+        &mut self,
+        mut jobs: Vec<Option<Call<T, R>>>,
+    ) -> Vec<Option<Result<R, MemberGone>>> {
         assert_eq!(jobs.len(), self.len(), "one job (or none) per member");
         let (results, answers) = channel::<(usize, R)>();
         let first = if jobs.is_empty() { None } else { jobs.remove(0) };
         let mut out: Vec<Option<Result<R, MemberGone>>> = Vec::with_capacity(self.len());
         out.push(None);
-        for (i, (member, job)) in self.members.iter().zip(jobs).enumerate().map(|(k, pair)| (k + 1, pair)) {
+        for (i, (member, job)) in
+            self.members.iter().zip(jobs).enumerate().map(|(k, pair)| (k + 1, pair))
+        {
             let Some(job) = job else {
                 out.push(None);
                 continue;
@@ -149,12 +161,15 @@ impl<T: 'static> Pool<T> {
     }
 
     /// Runs `f(i, member)` on every member at once; the results in order.
-    pub fn each<R: Send + 'static>(&mut self, f: impl Fn(usize, &mut T) -> R + Send + Sync + 'static) -> Vec<Result<R, MemberGone>> {
+    pub fn each<R: Send + 'static>(
+        &mut self,
+        f: impl Fn(usize, &mut T) -> R + Send + Sync + 'static,
+    ) -> Vec<Result<R, MemberGone>> {
         let f = std::sync::Arc::new(f);
         let jobs = (0..self.len())
             .map(|i| {
                 let f = std::sync::Arc::clone(&f);
-                Some(Box::new(move |t: &mut T| f(i, t)) as Box<dyn FnOnce(&mut T) -> R + Send>)
+                Some(Box::new(move |t: &mut T| f(i, t)) as Call<T, R>)
             })
             .collect();
         self.call(jobs).into_iter().map(|r| r.expect("a job for every member")).collect()

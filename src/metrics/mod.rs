@@ -64,7 +64,12 @@ pub struct RunLabels {
 impl EpisodeRecord {
     /// The row of one episode: its run's labels, where it stands in the run, and its summary
     /// (an episode without an outcome is a sim_error).
-    pub fn new(labels: &RunLabels, at: Place, wall_time_s: f64, summary: &EpisodeSummary) -> EpisodeRecord {
+    pub fn new(
+        labels: &RunLabels,
+        at: Place,
+        wall_time_s: f64,
+        summary: &EpisodeSummary,
+    ) -> EpisodeRecord {
         EpisodeRecord {
             run_id: labels.run_id.clone(),
             scenario: labels.scenario.clone(),
@@ -105,7 +110,13 @@ pub enum MetricsError {
     #[error("cannot read {}: row {row}, column outcome: unknown outcome {value:?}; accepted: {}", path.display(), outcomes())]
     UnknownOutcome { path: PathBuf, row: usize, value: String },
     #[error("cannot read {}: row {row}, column {column}: {value} is not {accepted}", path.display())]
-    BadValue { path: PathBuf, row: usize, column: &'static str, value: String, accepted: &'static str },
+    BadValue {
+        path: PathBuf,
+        row: usize,
+        column: &'static str,
+        value: String,
+        accepted: &'static str,
+    },
     #[error(transparent)]
     Write(#[from] WriteError),
 }
@@ -185,7 +196,12 @@ impl Rates {
             }
         }
         let count = |o: Outcome| counts[o as usize];
-        let n = Outcome::ALL.into_iter().filter(|o| o.counts_in_rates()).map(count).sum::<usize>().max(1) as f64;
+        let n = Outcome::ALL
+            .into_iter()
+            .filter(|o| o.counts_in_rates())
+            .map(count)
+            .sum::<usize>()
+            .max(1) as f64;
         let pct = |hits: usize| 100.0 * hits as f64 / n;
         Rates {
             episodes: episodes_n,
@@ -227,7 +243,18 @@ impl Rates {
 /// honest empty value), and how it ended (outcome, reward). Refused when missing, and
 /// when a row has no value in one of them.
 pub const REQUIRED: [&str; 12] = [
-    "run_id", "scenario", "algo", "phase", "seed", "sumo_seed", "trial", "episode", "global_step", "steps", "outcome", "reward",
+    "run_id",
+    "scenario",
+    "algo",
+    "phase",
+    "seed",
+    "sumo_seed",
+    "trial",
+    "episode",
+    "global_step",
+    "steps",
+    "outcome",
+    "reward",
 ];
 
 /// The records of one episodes table, and the columns it did not have.
@@ -249,7 +276,8 @@ pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRecord>, MetricsError> {
 /// whole numbers), strings as String, large strings or Categorical, floats of any float or
 /// integer type. Columns outside [`REQUIRED`] may be missing.
 pub fn read_table(path: &Path) -> Result<EpisodesTable, MetricsError> {
-    let file = std::fs::File::open(path).map_err(|source| MetricsError::Read { path: path.to_owned(), source })?;
+    let file = std::fs::File::open(path)
+        .map_err(|source| MetricsError::Read { path: path.to_owned(), source })?;
     let df = ParquetReader::new(file).finish();
     let df = df.map_err(|source| MetricsError::Parquet { path: path.to_owned(), source })?;
     records_of(&df, path)
@@ -258,22 +286,38 @@ pub fn read_table(path: &Path) -> Result<EpisodesTable, MetricsError> {
 /// The records of an episodes table read from `source` (named in errors).
 pub fn records_of(df: &DataFrame, source: &Path) -> Result<EpisodesTable, MetricsError> {
     let mut t = Columns { df, path: source, missing: Vec::new() };
-    let (run_id, scenario, algo, phase) = (t.text_req("run_id")?, t.text_req("scenario")?, t.text_req("algo")?, t.text_req("phase")?);
+    let (run_id, scenario, algo, phase) =
+        (t.text_req("run_id")?, t.text_req("scenario")?, t.text_req("algo")?, t.text_req("phase")?);
     let (seed, sumo_seed) = (t.u64_req("seed")?, t.u64_req("sumo_seed")?);
-    let (trial, episode, global_step, steps) = (t.u32_req("trial")?, t.u64_req("episode")?, t.u64_req("global_step")?, t.u32_req("steps")?);
+    let (trial, episode, global_step, steps) = (
+        t.u32_req("trial")?,
+        t.u64_req("episode")?,
+        t.u64_req("global_step")?,
+        t.u32_req("steps")?,
+    );
     let outcome = t.text_req("outcome")?;
     let reward = t.reals("reward", true)?;
     let reward = t.need("reward", reward)?;
     let (backend, collision_with) = (t.texts("backend", false)?, t.texts("collision_with", false)?);
-    let (cosim_version, sumo_version) = (t.texts("cosim_version", false)?, t.texts("sumo_version", false)?);
+    let (cosim_version, sumo_version) =
+        (t.texts("cosim_version", false)?, t.texts("sumo_version", false)?);
     let (sim_time, wall_time) = (t.reals("sim_time_s", false)?, t.reals("wall_time_s", false)?);
     let (speed, distance) = (t.reals("mean_speed_mps", false)?, t.reals("distance_m", false)?);
-    let (ttc, pet, drac) = (t.reals("min_ttc_s", false)?, t.reals("min_pet_s", false)?, t.reals("max_drac_mps2", false)?);
+    let (ttc, pet, drac) = (
+        t.reals("min_ttc_s", false)?,
+        t.reals("min_pet_s", false)?,
+        t.reals("max_drac_mps2", false)?,
+    );
     let unknown = |row, value| MetricsError::UnknownOutcome { path: source.to_owned(), row, value };
     let outcome = outcome
         .into_iter()
         .enumerate()
-        .map(|(row, value)| Outcome::ALL.into_iter().find(|o| o.as_str() == value).ok_or_else(|| unknown(row, value)))
+        .map(|(row, value)| {
+            Outcome::ALL
+                .into_iter()
+                .find(|o| o.as_str() == value)
+                .ok_or_else(|| unknown(row, value))
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let text = |v: &Option<String>| v.clone().unwrap_or_default();
     let real = |v: Option<f64>| v.unwrap_or(f64::NAN);
@@ -284,7 +328,13 @@ pub fn records_of(df: &DataFrame, source: &Path) -> Result<EpisodesTable, Metric
             algo: algo[i].clone(),
             backend: text(&backend[i]),
             phase: phase[i].clone(),
-            at: Place { seed: seed[i], sumo_seed: sumo_seed[i], trial: trial[i], episode: episode[i], global_step: global_step[i] },
+            at: Place {
+                seed: seed[i],
+                sumo_seed: sumo_seed[i],
+                trial: trial[i],
+                episode: episode[i],
+                global_step: global_step[i],
+            },
             wall_time_s: real(wall_time[i]),
             outcome: outcome[i],
             summary: EpisodeSummary {
@@ -316,7 +366,8 @@ struct Columns<'a> {
 }
 
 const TEXT: &str = "String, LargeString or Categorical";
-const WHOLE: &str = "an integer type of any width and signedness, or a float type holding whole numbers";
+const WHOLE: &str =
+    "an integer type of any width and signedness, or a float type holding whole numbers";
 const REAL: &str = "a float or integer type";
 
 impl Columns<'_> {
@@ -324,7 +375,9 @@ impl Columns<'_> {
     fn get(&mut self, name: &'static str, required: bool) -> Result<Option<&Column>, MetricsError> {
         match self.df.column(name) {
             Ok(c) => Ok(Some(c)),
-            Err(_) if required => Err(MetricsError::MissingColumn { path: self.path.to_owned(), column: name }),
+            Err(_) if required => {
+                Err(MetricsError::MissingColumn { path: self.path.to_owned(), column: name })
+            }
             Err(_) => {
                 self.missing.push(name);
                 Ok(None)
@@ -333,27 +386,52 @@ impl Columns<'_> {
     }
 
     fn wrong_type(&self, name: &'static str, c: &Column, accepted: &'static str) -> MetricsError {
-        MetricsError::ColumnType { path: self.path.to_owned(), column: name, found: c.dtype().to_string(), accepted }
+        MetricsError::ColumnType {
+            path: self.path.to_owned(),
+            column: name,
+            found: c.dtype().to_string(),
+            accepted,
+        }
     }
 
-    fn cast(&self, name: &'static str, c: &Column, to: &DataType, accepted: &'static str) -> Result<Column, MetricsError> {
+    fn cast(
+        &self,
+        name: &'static str,
+        c: &Column,
+        to: &DataType,
+        accepted: &'static str,
+    ) -> Result<Column, MetricsError> {
         c.cast(to).map_err(|_| self.wrong_type(name, c, accepted))
     }
 
     /// Every row's value; `None` where it is null.
-    fn texts(&mut self, name: &'static str, required: bool) -> Result<Vec<Option<String>>, MetricsError> {
+    fn texts(
+        &mut self,
+        name: &'static str,
+        required: bool,
+    ) -> Result<Vec<Option<String>>, MetricsError> {
         let height = self.df.height();
         let Some(c) = self.get(name, required)? else { return Ok(vec![None; height]) };
         let c = c.clone();
         let c = match c.dtype() {
             DataType::String => c,
-            DataType::Null | DataType::Categorical(..) | DataType::Enum(..) => self.cast(name, &c, &DataType::String, TEXT)?,
+            DataType::Null | DataType::Categorical(..) | DataType::Enum(..) => {
+                self.cast(name, &c, &DataType::String, TEXT)?
+            }
             _ => return Err(self.wrong_type(name, &c, TEXT)),
         };
-        Ok(c.str().map_err(|_| self.wrong_type(name, &c, TEXT))?.iter().map(|s| s.map(str::to_owned)).collect())
+        Ok(c.str()
+            .map_err(|_| self.wrong_type(name, &c, TEXT))?
+            .iter()
+            .map(|s| s.map(str::to_owned))
+            .collect())
     }
 
-    fn reals(&mut self, name: &'static str, required: bool) -> Result<Vec<Option<f64>>, MetricsError> {
+    fn reals(
+        &mut self,
+        name: &'static str,
+        required: bool,
+    ) -> Result<Vec<Option<f64>>, MetricsError> {
         let height = self.df.height();
         let Some(c) = self.get(name, required)? else { return Ok(vec![None; height]) };
         let c = c.clone();
@@ -365,13 +443,28 @@ impl Columns<'_> {
     }
 
     /// Whole numbers ≥ 0 up to `max`; a float column's NaN is a missing value.
-    fn wholes(&mut self, name: &'static str, required: bool, max: u64) -> Result<Vec<Option<u64>>, MetricsError> {
+    fn wholes(
+        &mut self,
+        name: &'static str,
+        required: bool,
+        max: u64,
+    ) -> Result<Vec<Option<u64>>, MetricsError> {
         let height = self.df.height();
         let Some(c) = self.get(name, required)? else { return Ok(vec![None; height]) };
         let c = c.clone();
-        let accepted = if max == u64::from(u32::MAX) { "a whole number from 0 to 4294967295" } else { "a whole number ≥ 0" };
+        let accepted = if max == u64::from(u32::MAX) {
+            "a whole number from 0 to 4294967295"
+        } else {
+            "a whole number ≥ 0"
+        };
         let path = self.path;
-        let bad = |row: usize, value: String| MetricsError::BadValue { path: path.to_owned(), row, column: name, value, accepted };
+        let bad = |row: usize, value: String| MetricsError::BadValue {
+            path: path.to_owned(),
+            row,
+            column: name,
+            value,
+            accepted,
+        };
         let dtype = c.dtype().clone();
         let values: Vec<Option<u64>> = if dtype.is_unsigned_integer() || dtype == DataType::Null {
             let c = self.cast(name, &c, &DataType::UInt64, WHOLE)?;
@@ -380,7 +473,10 @@ impl Columns<'_> {
             let c = self.cast(name, &c, &DataType::Int64, WHOLE)?;
             let ints = c.i64().map_err(|_| self.wrong_type(name, &c, WHOLE))?;
             let whole = |row: usize, v: i64| u64::try_from(v).map_err(|_| bad(row, v.to_string()));
-            ints.iter().enumerate().map(|(row, v)| v.map(|v| whole(row, v)).transpose()).collect::<Result<_, _>>()?
+            ints.iter()
+                .enumerate()
+                .map(|(row, v)| v.map(|v| whole(row, v)).transpose())
+                .collect::<Result<_, _>>()?
         } else if dtype.is_float() {
             let c = self.cast(name, &c, &DataType::Float64, WHOLE)?;
             let floats = c.f64().map_err(|_| self.wrong_type(name, &c, WHOLE))?;
@@ -393,7 +489,11 @@ impl Columns<'_> {
                     Err(bad(row, v.to_string()))
                 }
             };
-            floats.iter().enumerate().map(|(row, v)| v.map_or(Ok(None), |v| whole(row, v))).collect::<Result<_, _>>()?
+            floats
+                .iter()
+                .enumerate()
+                .map(|(row, v)| v.map_or(Ok(None), |v| whole(row, v)))
+                .collect::<Result<_, _>>()?
         } else {
             return Err(self.wrong_type(name, &c, WHOLE));
         };
@@ -408,7 +508,9 @@ impl Columns<'_> {
         values
             .into_iter()
             .enumerate()
-            .map(|(row, v)| v.ok_or(MetricsError::NullValue { path: self.path.to_owned(), row, column: name }))
+            .map(|(row, v)| {
+                v.ok_or(MetricsError::NullValue { path: self.path.to_owned(), row, column: name })
+            })
             .collect()
     }
 

@@ -11,9 +11,9 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{EpisodeRecord, Rates};
 use super::report::SummaryRow;
 use super::stats::mean_ci95;
+use super::{EpisodeRecord, Rates};
 
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
@@ -32,14 +32,24 @@ type OfRates = fn(&Rates) -> f64;
 /// A rate (mean, std) of a summary row, for a bar.
 type RateOf = fn(&SummaryRow) -> (f64, f64);
 const WINDOW: usize = 100;
-const COLOURS: [RGBColor; 6] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
 
 /// Registers SUMO's Roboto as the plots' font (once).
 pub fn load_font() -> Result<(), PlotError> {
     static LOADED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
     LOADED
         .get_or_init(|| {
-            let homes = [crate::sumo::binary::sumo_home().map(Path::to_path_buf), option_env!("COSIM_SUMO_HOME").map(PathBuf::from)];
+            let homes = [
+                crate::sumo::binary::sumo_home().map(Path::to_path_buf),
+                option_env!("COSIM_SUMO_HOME").map(PathBuf::from),
+            ];
             let file = homes
                 .into_iter()
                 .flatten()
@@ -47,8 +57,12 @@ pub fn load_font() -> Result<(), PlotError> {
                 .find(|p| p.is_file())
                 .ok_or("SUMO's data/font/Roboto-Medium.ttf was not found (run the set-up)")?;
             let bytes = std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
-            plotters::style::register_font(FONT, FontStyle::Normal, Box::leak(bytes.into_boxed_slice()))
-                .map_err(|_| format!("{} is not a font", file.display()))
+            plotters::style::register_font(
+                FONT,
+                FontStyle::Normal,
+                Box::leak(bytes.into_boxed_slice()),
+            )
+            .map_err(|_| format!("{} is not a font", file.display()))
         })
         .clone()
         .map_err(PlotError::Font)
@@ -77,13 +91,15 @@ fn curves(records: &[&EpisodeRecord], f: OfRates) -> Vec<Curve> {
                 .into_values()
                 .map(|mut episodes| {
                     episodes.sort_by_key(|r| r.at.episode);
-                    let window = |i: usize| episodes[i.saturating_sub(WINDOW - 1)..=i].iter().copied();
+                    let window =
+                        |i: usize| episodes[i.saturating_sub(WINDOW - 1)..=i].iter().copied();
                     (0..episodes.len()).map(|i| f(&Rates::of(window(i)))).collect()
                 })
                 .collect();
             let len = rolled.iter().map(Vec::len).min().unwrap_or(0);
             let n = rolled.len();
-            let (mut m, mut lo, mut hi) = (Vec::with_capacity(len), Vec::with_capacity(len), Vec::with_capacity(len));
+            let (mut m, mut lo, mut hi) =
+                (Vec::with_capacity(len), Vec::with_capacity(len), Vec::with_capacity(len));
             for i in 0..len {
                 let at: Vec<f64> = rolled.iter().map(|r| r[i]).collect();
                 let (mu, half) = mean_ci95(&at);
@@ -101,9 +117,20 @@ fn draw_err(path: &Path) -> impl Fn(String) -> PlotError + '_ {
     move |message| PlotError::Draw { path: path.to_owned(), message }
 }
 
-fn training_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, scenario: &str, records: &[&EpisodeRecord]) -> Result<(), String> {
+fn training_panels<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    scenario: &str,
+    records: &[&EpisodeRecord],
+) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let root = root.titled(&format!("{scenario}: training (rolling {WINDOW}-episode window, mean over runs, 95% band)"), (FONT, 22)).map_err(|e| e.to_string())?;
+    let root = root
+        .titled(
+            &format!(
+                "{scenario}: training (rolling {WINDOW}-episode window, mean over runs, 95% band)"
+            ),
+            (FONT, 22),
+        )
+        .map_err(|e| e.to_string())?;
     let panels: [(&str, OfRates); 4] = [
         ("collision rate (%)", |r| r.collision),
         ("success rate (%)", |r| r.success),
@@ -111,14 +138,24 @@ fn training_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, scenario: &
         ("total reward", |r| r.mean_reward),
     ];
     // The window runs over the episodes that count in rates.
-    let valid: Vec<&EpisodeRecord> = records.iter().copied().filter(|r| r.outcome.counts_in_rates()).collect();
+    let valid: Vec<&EpisodeRecord> =
+        records.iter().copied().filter(|r| r.outcome.counts_in_rates()).collect();
     for (area, (label, f)) in root.split_evenly((2, 2)).into_iter().zip(panels) {
         let cs = curves(&valid, f);
         let episodes = cs.iter().map(|c| c.mean.len()).max().unwrap_or(1).max(2);
         // The axis follows the means (bands over few runs are wide: they are cut at its ends).
-        let (lo, hi) = cs.iter().flat_map(|c| c.mean.iter()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+        let (lo, hi) = cs
+            .iter()
+            .flat_map(|c| c.mean.iter())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
         let margin = 0.15 * (hi - lo).max(1e-3);
-        let (lo, hi) = if label.ends_with("(%)") { (0.0, 100.0) } else if lo.is_finite() { (lo - margin, hi + margin) } else { (-1.0, 1.0) };
+        let (lo, hi) = if label.ends_with("(%)") {
+            (0.0, 100.0)
+        } else if lo.is_finite() {
+            (lo - margin, hi + margin)
+        } else {
+            (-1.0, 1.0)
+        };
         let mut chart = ChartBuilder::on(&area)
             .margin(12)
             .x_label_area_size(36)
@@ -136,14 +173,26 @@ fn training_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, scenario: &
         for (i, c) in cs.iter().enumerate() {
             let colour = COLOURS[i % COLOURS.len()];
             let clamp = |v: f64| v.clamp(lo, hi);
-            let band: Vec<(usize, f64)> =
-                c.high.iter().map(|v| clamp(*v)).enumerate().chain(c.low.iter().map(|v| clamp(*v)).enumerate().rev()).collect();
-            chart.draw_series(std::iter::once(Polygon::new(band, colour.mix(0.12)))).map_err(|e| e.to_string())?;
+            let band: Vec<(usize, f64)> = c
+                .high
+                .iter()
+                .map(|v| clamp(*v))
+                .enumerate()
+                .chain(c.low.iter().map(|v| clamp(*v)).enumerate().rev())
+                .collect();
             chart
-                .draw_series(LineSeries::new(c.mean.iter().copied().enumerate(), colour.stroke_width(2)))
+                .draw_series(std::iter::once(Polygon::new(band, colour.mix(0.12))))
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series(LineSeries::new(
+                    c.mean.iter().copied().enumerate(),
+                    colour.stroke_width(2),
+                ))
                 .map_err(|e| e.to_string())?
                 .label(format!("{} (n = {})", c.algo, c.runs))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
+                });
         }
         chart
             .configure_series_labels()
@@ -156,10 +205,20 @@ fn training_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, scenario: &
     root.present().map_err(|e| e.to_string())
 }
 
-fn test_bars<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[SummaryRow]) -> Result<(), String> {
+fn test_bars<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    rows: &[SummaryRow],
+) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let root = root.titled("test rates: mean over trials, std as error bars", (FONT, 22)).map_err(|e| e.to_string())?;
-    let scenarios: Vec<&str> = rows.iter().map(|r| r.scenario.as_str()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    let root = root
+        .titled("test rates: mean over trials, std as error bars", (FONT, 22))
+        .map_err(|e| e.to_string())?;
+    let scenarios: Vec<&str> = rows
+        .iter()
+        .map(|r| r.scenario.as_str())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
     let areas = root.split_evenly((1, scenarios.len().max(1)));
     for (area, scenario) in areas.into_iter().zip(&scenarios) {
         let here: Vec<&SummaryRow> = rows.iter().filter(|r| r.scenario == *scenario).collect();
@@ -187,42 +246,67 @@ fn test_bars<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[SummaryRo
             plotters::style::text_anchor::VPos::Center,
         ));
         chart
-            .draw_series(here.iter().enumerate().map(|(g, r)| Text::new(r.algo.clone(), (g as f64 * 4.0 + 2.0, -4.5), centred.clone())))
+            .draw_series(here.iter().enumerate().map(|(g, r)| {
+                Text::new(r.algo.clone(), (g as f64 * 4.0 + 2.0, -4.5), centred.clone())
+            }))
             .map_err(|e| e.to_string())?;
-        let metrics: [(&str, RateOf, RGBColor); 3] =
-            [("collision", |r| r.collision, COLOURS[3]), ("success", |r| r.success, COLOURS[2]), ("freezing", |r| r.freezing, COLOURS[0])];
+        let metrics: [(&str, RateOf, RGBColor); 3] = [
+            ("collision", |r| r.collision, COLOURS[3]),
+            ("success", |r| r.success, COLOURS[2]),
+            ("freezing", |r| r.freezing, COLOURS[0]),
+        ];
         for (m, (label, value, colour)) in metrics.into_iter().enumerate() {
             let bars = here.iter().enumerate().map(|(g, r)| {
                 let x = g as f64 * 4.0 + 0.5 + m as f64;
                 Rectangle::new([(x, 0.0), (x + 0.9, value(r).0)], colour.filled())
             });
-            chart
-                .draw_series(bars)
-                .map_err(|e| e.to_string())?
-                .label(label)
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour.filled()));
+            chart.draw_series(bars).map_err(|e| e.to_string())?.label(label).legend(
+                move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour.filled()),
+            );
             let errors = here.iter().enumerate().map(|(g, r)| {
                 let (mu, s) = value(r);
                 let x = g as f64 * 4.0 + 0.95 + m as f64;
-                ErrorBar::new_vertical(x, (mu - s).max(0.0), mu, (mu + s).min(100.0), BLACK.filled(), 6)
+                ErrorBar::new_vertical(
+                    x,
+                    (mu - s).max(0.0),
+                    mu,
+                    (mu + s).min(100.0),
+                    BLACK.filled(),
+                    6,
+                )
             });
             chart.draw_series(errors).map_err(|e| e.to_string())?;
         }
-        chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font((FONT, 14)).draw().map_err(|e| e.to_string())?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
     }
     root.present().map_err(|e| e.to_string())
 }
 
 /// Draws every picture into `dir`: `training-<scenario>.{png,svg}` for the scenarios with
 /// training episodes, `test-rates.{png,svg}` when there are test rows. Returns the files.
-pub fn draw_all(dir: &Path, records: &[EpisodeRecord], rows: &[SummaryRow]) -> Result<Vec<PathBuf>, PlotError> {
+pub fn draw_all(
+    dir: &Path,
+    records: &[EpisodeRecord],
+    rows: &[SummaryRow],
+) -> Result<Vec<PathBuf>, PlotError> {
     load_font()?;
     let mut files = Vec::new();
     let train: Vec<&EpisodeRecord> = records.iter().filter(|r| r.phase == "train").collect();
-    let scenarios: std::collections::BTreeSet<&str> = train.iter().map(|r| r.scenario.as_str()).collect();
+    let scenarios: std::collections::BTreeSet<&str> =
+        train.iter().map(|r| r.scenario.as_str()).collect();
     for scenario in scenarios {
-        let here: Vec<&EpisodeRecord> = train.iter().copied().filter(|r| r.scenario == scenario).collect();
-        let (png, svg) = (dir.join(format!("training-{scenario}.png")), dir.join(format!("training-{scenario}.svg")));
+        let here: Vec<&EpisodeRecord> =
+            train.iter().copied().filter(|r| r.scenario == scenario).collect();
+        let (png, svg) = (
+            dir.join(format!("training-{scenario}.png")),
+            dir.join(format!("training-{scenario}.svg")),
+        );
         save_png(&png, (1400, 1000), |area| training_panels(area, scenario, &here))?;
         save_svg(&svg, (1400, 1000), |area| training_panels(area, scenario, &here))?;
         files.extend([png, svg]);
@@ -237,19 +321,31 @@ pub fn draw_all(dir: &Path, records: &[EpisodeRecord], rows: &[SummaryRow]) -> R
 }
 
 /// Draws a `size` picture with `draw` and writes it to `path` as PNG, through the one writer.
-pub fn save_png(path: &Path, size: (u32, u32), draw: impl FnOnce(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>) -> Result<(), PlotError> {
+pub fn save_png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
+) -> Result<(), PlotError> {
     crate::atomic_file::write_via_scratch(path, "png", |scratch| {
         let area = BitMapBackend::new(scratch, size).into_drawing_area();
-        draw(area.clone()).and_then(|()| area.present().map_err(|e| e.to_string())).map_err(draw_err(path))
+        draw(area.clone())
+            .and_then(|()| area.present().map_err(|e| e.to_string()))
+            .map_err(draw_err(path))
     })
 }
 
 /// Draws a `size` picture with `draw` and writes it to `path` as SVG, through the one writer.
-pub fn save_svg(path: &Path, size: (u32, u32), draw: impl FnOnce(DrawingArea<SVGBackend, Shift>) -> Result<(), String>) -> Result<(), PlotError> {
+pub fn save_svg(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
+) -> Result<(), PlotError> {
     let mut text = String::new();
     {
         let area = SVGBackend::with_string(&mut text, size).into_drawing_area();
-        draw(area.clone()).and_then(|()| area.present().map_err(|e| e.to_string())).map_err(draw_err(path))?;
+        draw(area.clone())
+            .and_then(|()| area.present().map_err(|e| e.to_string()))
+            .map_err(draw_err(path))?;
     }
     Ok(crate::atomic_file::write_atomically(path, |w| w.write_all(text.as_bytes()))?)
 }

@@ -94,7 +94,8 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
     for r in records.iter().filter(|r| r.phase == "test") {
         groups.entry((r.scenario.as_str(), r.algo.as_str())).or_default().push(r);
     }
-    let by_group: BTreeMap<(&str, &str), Vec<Trial>> = groups.iter().map(|(k, v)| (*k, trials(v))).collect();
+    let by_group: BTreeMap<(&str, &str), Vec<Trial>> =
+        groups.iter().map(|(k, v)| (*k, trials(v))).collect();
     groups
         .iter()
         .map(|(&(scenario, algo), episodes)| {
@@ -103,7 +104,8 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
                 let v: Vec<f64> = t.iter().map(|t| f(&t.rates)).collect();
                 (mean(&v), std(&v))
             };
-            let runs: std::collections::BTreeSet<&str> = episodes.iter().map(|r| r.run_id.as_str()).collect();
+            let runs: std::collections::BTreeSet<&str> =
+                episodes.iter().map(|r| r.run_id.as_str()).collect();
             let vs_dqn = match by_group.get(&(scenario, "dqn")) {
                 Some(dqn) if algo != "dqn" => welch(&run_rates(t), &run_rates(dqn)),
                 _ => None,
@@ -133,7 +135,9 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
 pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
     let f = |g: fn(&SummaryRow) -> f64| rows.iter().map(g).collect::<Vec<_>>();
     let n = |g: fn(&SummaryRow) -> usize| rows.iter().map(|r| g(r) as u64).collect::<Vec<_>>();
-    let vs = |g: fn(&Welch) -> f64| rows.iter().map(|r| r.collision_vs_dqn.as_ref().map(g)).collect::<Vec<Option<f64>>>();
+    let vs = |g: fn(&Welch) -> f64| {
+        rows.iter().map(|r| r.collision_vs_dqn.as_ref().map(g)).collect::<Vec<Option<f64>>>()
+    };
     df!(
         "scenario" => rows.iter().map(|r| r.scenario.clone()).collect::<Vec<_>>(),
         "algo" => rows.iter().map(|r| r.algo.clone()).collect::<Vec<_>>(),
@@ -163,24 +167,42 @@ pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
 /// The summary as Markdown in the study's table shape: per scenario, one line per metric,
 /// one column per algorithm, "mean (std)" in percent; then the comparisons with DQN.
 pub fn summary_markdown(rows: &[SummaryRow]) -> String {
-    let mut out = String::from("# Test results\n\nRates in % of the test episodes that started and whose simulation was not lost (not no_start, not sim_error), as mean (std) over trials.\n");
-    let scenarios: std::collections::BTreeSet<&str> = rows.iter().map(|r| r.scenario.as_str()).collect();
+    let mut out = String::from(
+        "# Test results\n\nRates in % of the test episodes that started and whose simulation was not lost (not no_start, not sim_error), as mean (std) over trials.\n",
+    );
+    let scenarios: std::collections::BTreeSet<&str> =
+        rows.iter().map(|r| r.scenario.as_str()).collect();
     let cell = |(m, s): (f64, f64)| format!("{m:.2} ({s:.2})");
     for scenario in scenarios {
         let mut here: Vec<&SummaryRow> = rows.iter().filter(|r| r.scenario == scenario).collect();
         here.sort_by_key(|r| (r.algo != "dqn", r.algo.clone()));
-        out += &format!("\n## {scenario}\n\n| metric | {} |\n|---|{}\n", here.iter().map(|r| r.algo.as_str()).collect::<Vec<_>>().join(" | "), "---|".repeat(here.len()));
-        let line = |name: &str, f: &dyn Fn(&SummaryRow) -> String| format!("| {name} | {} |\n", here.iter().map(|r| f(r)).collect::<Vec<_>>().join(" | "));
+        out += &format!(
+            "\n## {scenario}\n\n| metric | {} |\n|---|{}\n",
+            here.iter().map(|r| r.algo.as_str()).collect::<Vec<_>>().join(" | "),
+            "---|".repeat(here.len())
+        );
+        let line = |name: &str, f: &dyn Fn(&SummaryRow) -> String| {
+            format!("| {name} | {} |\n", here.iter().map(|r| f(r)).collect::<Vec<_>>().join(" | "))
+        };
         out += &line("collision", &|r| cell(r.collision));
         out += &line("success", &|r| cell(r.success));
         out += &line("freezing", &|r| cell(r.freezing));
         out += &line("reward", &|r| format!("{:.3} ({:.3})", r.reward.0, r.reward.1));
-        out += &line("blocked / no_start / sim_error", &|r| format!("{} / {} / {}", r.blocked_count, r.no_start_count, r.sim_error_count));
-        out += &line("runs / trials / episodes", &|r| format!("{} / {} / {}", r.n_runs, r.n_trials, r.n_episodes));
+        out += &line("blocked / no_start / sim_error", &|r| {
+            format!("{} / {} / {}", r.blocked_count, r.no_start_count, r.sim_error_count)
+        });
+        out += &line("runs / trials / episodes", &|r| {
+            format!("{} / {} / {}", r.n_runs, r.n_trials, r.n_episodes)
+        });
         let seconds = |v: f64| if v.is_finite() { format!("{v:.2}") } else { "–".into() };
-        out += &line("median min TTC / PET (s)", &|r| format!("{} / {}", seconds(r.min_ttc_median_s), seconds(r.min_pet_median_s)));
+        out += &line("median min TTC / PET (s)", &|r| {
+            format!("{} / {}", seconds(r.min_ttc_median_s), seconds(r.min_pet_median_s))
+        });
         out += &line("collision vs DQN (95% CI, p)", &|r| match &r.collision_vs_dqn {
-            Some(w) => format!("{:+.2} [{:+.2}, {:+.2}], p = {:.3}", w.difference, w.ci_low, w.ci_high, w.p),
+            Some(w) => format!(
+                "{:+.2} [{:+.2}, {:+.2}], p = {:.3}",
+                w.difference, w.ci_low, w.ci_high, w.p
+            ),
             None => "–".into(),
         });
     }
@@ -199,7 +221,9 @@ pub fn write_summary(out: &Path, rows: &[SummaryRow]) -> Result<(), MetricsError
 
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
-    #[error("no episodes.parquet under {inputs}: pass run folders of cosim train/eval or their sweeps")]
+    #[error(
+        "no episodes.parquet under {inputs}: pass run folders of cosim train/eval or their sweeps"
+    )]
     NoTables { inputs: String },
     #[error("{tables} episodes tables read, but none holds test episodes (phase test)")]
     NoTestEpisodes { tables: usize },

@@ -56,7 +56,13 @@ pub fn welch(a: &[f64], b: &[f64]) -> Option<Welch> {
     let se = (va + vb).sqrt();
     if se == 0.0 {
         let p = if difference == 0.0 { 1.0 } else { 0.0 };
-        return Some(Welch { difference, ci_low: difference, ci_high: difference, p, df: na + nb - 2.0 });
+        return Some(Welch {
+            difference,
+            ci_low: difference,
+            ci_high: difference,
+            p,
+            df: na + nb - 2.0,
+        });
     }
     let df = (va + vb).powi(2) / (va.powi(2) / (na - 1.0) + vb.powi(2) / (nb - 1.0));
     let t = StudentsT::new(0.0, 1.0, df).ok()?;

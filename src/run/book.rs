@@ -45,7 +45,15 @@ impl Book {
     /// Records the episode that just ended (its `summary`) and writes the checkpoints it calls
     /// for; `first_env`: it was the first environment's. Episodes are numbered in the order they end (with several environments that is
     /// not the order they started in; each keeps the seed it started with).
-    pub(super) fn finish_episode(&mut self, learner: &dyn Trained, summary: &EpisodeSummary, seed: u64, sumo_seed: u64, clock: Instant, first_env: bool) -> anyhow::Result<()> {
+    pub(super) fn finish_episode(
+        &mut self,
+        learner: &dyn Trained,
+        summary: &EpisodeSummary,
+        seed: u64,
+        sumo_seed: u64,
+        clock: Instant,
+        first_env: bool,
+    ) -> anyhow::Result<()> {
         self.first_env_episodes += u64::from(first_env);
         let episode = self.records.len() as u64;
         let at = Place { seed, sumo_seed, trial: 0, episode, global_step: learner.env_steps() };
@@ -66,7 +74,8 @@ impl Book {
             // `best`: the highest rolling mean total reward over a full window, of a network
             // that has learned (never the untrained one).
             let mean = self.rewards.iter().sum::<f64>() / self.rewards.len() as f64;
-            let full = self.rewards.len() >= BEST_WINDOW.min((self.config.run.episodes as usize / 2).max(1));
+            let full = self.rewards.len()
+                >= BEST_WINDOW.min((self.config.run.episodes as usize / 2).max(1));
             if full && learner.has_learned() && mean > self.best_reward {
                 self.best_reward = mean;
                 self.save(learner, "best")?;
@@ -86,7 +95,8 @@ impl Book {
 
     /// The progress bar's message (speed, rolling rates) and position.
     fn show_progress(&self, learner: &dyn Trained) {
-        let rate = (learner.env_steps() - self.steps_before) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+        let rate = (learner.env_steps() - self.steps_before) as f64
+            / self.started.elapsed().as_secs_f64().max(1e-9);
         self.progress.set_message(format!(
             "{} {:.0} steps/s, last {}: collision {:.0}% success {:.0}%",
             self.config.run.algo.name(),
@@ -114,7 +124,11 @@ impl Book {
     }
 
     pub(super) fn save(&self, learner: &dyn Trained, name: &str) -> anyhow::Result<()> {
-        let meta = CheckpointMeta { episodes: self.records.len() as u64, env_steps: learner.env_steps(), ..self.meta.clone() };
+        let meta = CheckpointMeta {
+            episodes: self.records.len() as u64,
+            env_steps: learner.env_steps(),
+            ..self.meta.clone()
+        };
         Ok(learner.save(&self.folder.checkpoint(name), &meta)?)
     }
 

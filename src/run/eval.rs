@@ -13,8 +13,8 @@ use crate::agent::baseline::Baseline;
 use crate::agent::policy::Policy;
 use crate::backend::BackendKind;
 use crate::env::JunctionEnv;
-use crate::progress::Progress;
 use crate::metrics::{EpisodeRecord, Place, Rates, RunLabels, stats, write_episodes};
+use crate::progress::Progress;
 use crate::scenario::LoadedScenario;
 
 /// How often the table is rewritten during a long evaluation (a crash loses at most these).
@@ -33,7 +33,9 @@ pub struct Protocol {
 pub enum ProtocolError {
     #[error("{what} is {value}: a test protocol needs at least one trial of at least one episode")]
     Empty { what: &'static str, value: u64 },
-    #[error("{trials} trials × {episodes} episodes do not fit the test seeds (at most 2^24 episodes per run seed)")]
+    #[error(
+        "{trials} trials × {episodes} episodes do not fit the test seeds (at most 2^24 episodes per run seed)"
+    )]
     TooMany { trials: u32, episodes: u64 },
 }
 
@@ -44,7 +46,10 @@ impl Protocol {
             return Err(ProtocolError::Empty { what: "the number of trials", value: 0 });
         }
         if episodes_per_trial == 0 {
-            return Err(ProtocolError::Empty { what: "the number of episodes per trial", value: 0 });
+            return Err(ProtocolError::Empty {
+                what: "the number of episodes per trial",
+                value: 0,
+            });
         }
         if u64::from(trials).checked_mul(episodes_per_trial).is_none_or(|n| n > 1 << 24) {
             return Err(ProtocolError::TooMany { trials, episodes: episodes_per_trial });
@@ -54,7 +59,10 @@ impl Protocol {
 
     /// The seeds in the order they are played: (trial, episode, seed).
     pub fn seeds(&self) -> impl Iterator<Item = (u32, u64, u64)> + '_ {
-        (0..self.trials).flat_map(move |t| (0..self.episodes_per_trial).map(move |e| (t, e, test_seed(self.seed, t, self.episodes_per_trial, e))))
+        (0..self.trials).flat_map(move |t| {
+            (0..self.episodes_per_trial)
+                .map(move |e| (t, e, test_seed(self.seed, t, self.episodes_per_trial, e)))
+        })
     }
 }
 
@@ -67,7 +75,14 @@ pub struct Evaluation {
 
 /// Plays `protocol` with `policy` on `scenario` (backend `backend`, worker processes started
 /// from `program`) and writes `out/episodes.parquet` and `out/manifest.toml`.
-pub fn evaluate(scenario: LoadedScenario, policy: &mut Policy, protocol: &Protocol, backend: BackendKind, out: &Path, program: &Path) -> anyhow::Result<Evaluation> {
+pub fn evaluate(
+    scenario: LoadedScenario,
+    policy: &mut Policy,
+    protocol: &Protocol,
+    backend: BackendKind,
+    out: &Path,
+    program: &Path,
+) -> anyhow::Result<Evaluation> {
     let name = scenario.scenario.name.clone();
     let actions = scenario.scenario.actions.set.clone();
     let mut env = JunctionEnv::prefetching(scenario, backend, program)?;
@@ -75,7 +90,12 @@ pub fn evaluate(scenario: LoadedScenario, policy: &mut Policy, protocol: &Protoc
         env = env.with_sumo_driver();
     }
     let total = protocol.episodes_per_trial * u64::from(protocol.trials);
-    let bar = Progress::new(total, "eval", "episodes", "{msg} [{bar:30}] {pos}/{len} episodes, {per_sec}, eta {eta}");
+    let bar = Progress::new(
+        total,
+        "eval",
+        "episodes",
+        "{msg} [{bar:30}] {pos}/{len} episodes, {per_sec}, eta {eta}",
+    );
     bar.set_message(format!("eval {} on {name}", policy.name()));
     let table = out.join("episodes.parquet");
     let labels = RunLabels {
@@ -99,7 +119,9 @@ pub fn evaluate(scenario: LoadedScenario, policy: &mut Policy, protocol: &Protoc
             let started = Instant::now();
             let next = seeds.get(k + 1).map(|s| s.2);
             let mut player = policy.playing(&actions, seed);
-            let played = env.play_then(seed, next, &mut player).with_context(|| format!("episode {episode} of trial {trial} (seed {seed})"))?;
+            let played = env
+                .play_then(seed, next, &mut player)
+                .with_context(|| format!("episode {episode} of trial {trial} (seed {seed})"))?;
             global_step += player.decisions;
             let wall = started.elapsed().as_secs_f64();
             let at = Place { seed, sumo_seed: played.sumo_seed, trial, episode, global_step };
@@ -121,10 +143,16 @@ pub fn evaluate(scenario: LoadedScenario, policy: &mut Policy, protocol: &Protoc
 
 /// The policy `cosim eval` names: a baseline, or a checkpoint (with the agent settings of its
 /// run folder; `greedy` for A2C and PPO to take their most likely action).
-pub fn policy(baseline: Option<Baseline>, checkpoint: Option<&Path>, greedy: bool, scenario: &LoadedScenario) -> anyhow::Result<Policy> {
+pub fn policy(
+    baseline: Option<Baseline>,
+    checkpoint: Option<&Path>,
+    greedy: bool,
+    scenario: &LoadedScenario,
+) -> anyhow::Result<Policy> {
     Ok(match (checkpoint, baseline) {
         (Some(weights), _) => {
-            let policy = Policy::trained(weights, &super::folder::agent_config_of(weights)?, scenario)?;
+            let policy =
+                Policy::trained(weights, &super::folder::agent_config_of(weights)?, scenario)?;
             if greedy { policy.greedy() } else { policy }
         }
         (None, Some(baseline)) => Policy::Baseline(baseline),
@@ -133,7 +161,13 @@ pub fn policy(baseline: Option<Baseline>, checkpoint: Option<&Path>, greedy: boo
 }
 
 /// The study's table row: each rate as mean (std) over trials, in percent.
-pub fn summary(policy: &str, scenario: &str, protocol: &Protocol, backend: BackendKind, records: &[EpisodeRecord]) -> String {
+pub fn summary(
+    policy: &str,
+    scenario: &str,
+    protocol: &Protocol,
+    backend: BackendKind,
+    records: &[EpisodeRecord],
+) -> String {
     let trials: Vec<Rates> = (0..protocol.trials)
         .map(|t| Rates::of(records.iter().filter(|r| r.at.trial == t)))
         .collect();

@@ -40,7 +40,11 @@ impl TrainConfig {
     /// A short hash of the configuration as written, for checkpoints' sidecars.
     pub fn hash(&self) -> String {
         let text = toml::to_string(self).unwrap_or_default();
-        format!("{:016x}", text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)))
+        format!(
+            "{:016x}",
+            text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b))
+                .wrapping_mul(0x0100_0000_01b3))
+        )
     }
 }
 
@@ -56,15 +60,23 @@ pub struct RunFolder {
 }
 
 fn unix_now() -> f64 {
-    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
 }
 
 impl RunFolder {
     /// A new run in `dir`: the resolved scenario, the configuration and the manifest are
     /// written, and an old monitor (of a run this one replaces) removed.
-    pub fn create(dir: &Path, scenario: &LoadedScenario, config: &TrainConfig) -> anyhow::Result<RunFolder> {
+    pub fn create(
+        dir: &Path,
+        scenario: &LoadedScenario,
+        config: &TrainConfig,
+    ) -> anyhow::Result<RunFolder> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        write_atomically(&dir.join("scenario.toml"), |w| w.write_all(absolute_scenario(scenario)?.as_bytes()))?;
+        write_atomically(&dir.join("scenario.toml"), |w| {
+            w.write_all(absolute_scenario(scenario)?.as_bytes())
+        })?;
         let text = toml::to_string(config).context("serialising the run configuration")?;
         write_atomically(&dir.join("config.toml"), |w| w.write_all(text.as_bytes()))?;
         super::manifest::write(dir)?;
@@ -73,8 +85,12 @@ impl RunFolder {
     }
 
     /// An existing run folder: its configuration, its scenario and its episodes so far.
-    pub fn open(dir: &Path) -> anyhow::Result<(RunFolder, TrainConfig, LoadedScenario, Vec<EpisodeRecord>)> {
-        let config = read_config(dir)?.with_context(|| format!("{} is not a training run folder (no config.toml)", dir.display()))?;
+    pub fn open(
+        dir: &Path,
+    ) -> anyhow::Result<(RunFolder, TrainConfig, LoadedScenario, Vec<EpisodeRecord>)> {
+        let config = read_config(dir)?.with_context(|| {
+            format!("{} is not a training run folder (no config.toml)", dir.display())
+        })?;
         let scenario = Scenario::load(&dir.join("scenario.toml"), &[])?;
         let table = dir.join("episodes.parquet");
         let records = if table.is_file() { read_episodes(&table)? } else { Vec::new() };
@@ -100,13 +116,29 @@ impl RunFolder {
         use std::io::Write as _;
         let path = self.dir.join(MONITOR);
         let new = !path.exists();
-        let mut file = std::fs::OpenOptions::new().create(true).append(true).open(&path).with_context(|| format!("cannot append to {}", path.display()))?;
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .with_context(|| format!("cannot append to {}", path.display()))?;
         if new {
-            writeln!(file, "#{{\"t_start\": {:.3}, \"env_id\": \"cosim-{}\"}}", self.started_unix, r.scenario)?;
+            writeln!(
+                file,
+                "#{{\"t_start\": {:.3}, \"env_id\": \"cosim-{}\"}}",
+                self.started_unix, r.scenario
+            )?;
             writeln!(file, "r,l,t,outcome,episode,seed")?;
         }
         let t = unix_now() - self.started_unix;
-        writeln!(file, "{},{},{t:.3},{},{},{}", r.summary.reward, r.summary.steps, r.outcome.as_str(), r.at.episode, r.at.seed)?;
+        writeln!(
+            file,
+            "{},{},{t:.3},{},{},{}",
+            r.summary.reward,
+            r.summary.steps,
+            r.outcome.as_str(),
+            r.at.episode,
+            r.at.seed
+        )?;
         Ok(())
     }
 }
@@ -117,7 +149,8 @@ pub fn read_config(dir: &Path) -> anyhow::Result<Option<TrainConfig>> {
     if !path.is_file() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
     Ok(Some(toml::from_str(&text).with_context(|| format!("reading {}", path.display()))?))
 }
 

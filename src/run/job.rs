@@ -36,8 +36,18 @@ pub fn agent_config(overrides: &[Override]) -> anyhow::Result<AgentConfig> {
 }
 
 /// A new training run of `algo` in `out`, scenario and agent overrides applied.
-pub fn new_trainer(scenario: &Path, run: RunConfig, overrides: &[Override], out: &Path, program: &Path) -> anyhow::Result<Trainer> {
-    anyhow::ensure!(run.episodes > 0, "{} training episodes: a training run needs at least one", run.episodes);
+pub fn new_trainer(
+    scenario: &Path,
+    run: RunConfig,
+    overrides: &[Override],
+    out: &Path,
+    program: &Path,
+) -> anyhow::Result<Trainer> {
+    anyhow::ensure!(
+        run.episodes > 0,
+        "{} training episodes: a training run needs at least one",
+        run.episodes
+    );
     let (_, scenario_overrides) = split_agent(overrides);
     let scenario = Scenario::load(scenario, &scenario_overrides)?;
     let agent = agent_config(overrides)?;
@@ -53,7 +63,13 @@ pub struct Done {
 /// Trains the job's learner, then tests its best checkpoint (the last where none qualified as
 /// best) with the job's protocol on the same scenario.
 pub fn train_and_test(job: &Job, program: &Path) -> anyhow::Result<Done> {
-    let run = RunConfig { algo: job.algo, episodes: job.episodes, seed: job.seed, backend: job.backend, checkpoint_every: job.checkpoint_every };
+    let run = RunConfig {
+        algo: job.algo,
+        episodes: job.episodes,
+        seed: job.seed,
+        backend: job.backend,
+        checkpoint_every: job.checkpoint_every,
+    };
     let mut trainer = new_trainer(&job.scenario, run, &job.overrides, &job.out, program)?;
     trainer.run()?;
     let best = trainer.checkpoint_path("best");
@@ -61,7 +77,15 @@ pub fn train_and_test(job: &Job, program: &Path) -> anyhow::Result<Done> {
     drop(trainer);
     let (_, scenario_overrides) = split_agent(&job.overrides);
     let scenario = Scenario::load(&job.scenario, &scenario_overrides)?;
-    let mut policy = Policy::trained(&tested, &super::folder::agent_config_of(&tested)?, &scenario)?;
-    let test = evaluate(scenario, &mut policy, &job.protocol, job.backend, &job.out.join("test"), program)?;
+    let mut policy =
+        Policy::trained(&tested, &super::folder::agent_config_of(&tested)?, &scenario)?;
+    let test = evaluate(
+        scenario,
+        &mut policy,
+        &job.protocol,
+        job.backend,
+        &job.out.join("test"),
+        program,
+    )?;
     Ok(Done { tested, test })
 }

@@ -35,7 +35,9 @@ pub fn write(dir: &Path) -> Result<(), WriteError> {
         libtorch_version: option_env!("COSIM_LIBTORCH_VERSION").unwrap_or("unknown").into(),
         git_revision: git,
         command_line: std::env::args().collect(),
-        written_at_unix_s: std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()),
+        written_at_unix_s: std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs()),
     };
     let text = toml::to_string(&manifest).expect("a manifest serialises");
     write_atomically(&dir.join("manifest.toml"), |w| w.write_all(text.as_bytes()))

@@ -59,31 +59,61 @@ pub struct Cell {
 
 /// Reads a sweep file and expands its grid, cells sorted by id.
 pub fn load(path: &Path) -> anyhow::Result<(SweepSpec, Vec<Cell>)> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let file: SweepFile = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let file: SweepFile =
+        toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let spec = file.sweep;
     let dir = path.parent().unwrap_or(Path::new("."));
-    anyhow::ensure!(!spec.scenarios.is_empty() && !spec.algos.is_empty() && !spec.seeds.is_empty(), "{}: sweep.scenarios, sweep.algos and sweep.seeds each need at least one entry", path.display());
-    anyhow::ensure!(spec.episodes > 0, "{}: sweep.episodes is 0: every cell needs at least one training episode", path.display());
-    Protocol::new(spec.test_trials, spec.test_episodes, 0).with_context(|| format!("{}: sweep.test_trials and sweep.test_episodes", path.display()))?;
+    anyhow::ensure!(
+        !spec.scenarios.is_empty() && !spec.algos.is_empty() && !spec.seeds.is_empty(),
+        "{}: sweep.scenarios, sweep.algos and sweep.seeds each need at least one entry",
+        path.display()
+    );
+    anyhow::ensure!(
+        spec.episodes > 0,
+        "{}: sweep.episodes is 0: every cell needs at least one training episode",
+        path.display()
+    );
+    Protocol::new(spec.test_trials, spec.test_episodes, 0).with_context(|| {
+        format!("{}: sweep.test_trials and sweep.test_episodes", path.display())
+    })?;
     let mut points: Vec<Vec<String>> = vec![Vec::new()];
     for (key, values) in &spec.grid {
-        let values = values.as_array().with_context(|| format!("{}: sweep.grid.{key} must be a list of values", path.display()))?;
+        let values = values.as_array().with_context(|| {
+            format!("{}: sweep.grid.{key} must be a list of values", path.display())
+        })?;
         points = points
             .into_iter()
-            .flat_map(|p| values.iter().map(move |v| [p.clone(), vec![format!("{key}={v}")]].concat()))
+            .flat_map(|p| {
+                values.iter().map(move |v| [p.clone(), vec![format!("{key}={v}")]].concat())
+            })
             .collect();
     }
     let mut cells = Vec::new();
     for scenario in &spec.scenarios {
         let scenario = dir.join(scenario);
-        anyhow::ensure!(scenario.is_file(), "{}: sweep.scenarios: {} does not exist", path.display(), scenario.display());
+        anyhow::ensure!(
+            scenario.is_file(),
+            "{}: sweep.scenarios: {} does not exist",
+            path.display(),
+            scenario.display()
+        );
         let name = scenario.file_stem().and_then(|s| s.to_str()).unwrap_or("scenario").to_owned();
         for algo in &spec.algos {
             for seed in &spec.seeds {
                 for point in &points {
-                    let suffix: String = point.iter().map(|o| format!("-{}", o.replace(['=', '"', ' ', '/'], "_"))).collect();
-                    cells.push(Cell { id: format!("{name}-{}-s{seed}{suffix}", algo.name()), scenario: scenario.clone(), algo: *algo, seed: *seed, overrides: point.clone() });
+                    let suffix: String = point
+                        .iter()
+                        .map(|o| format!("-{}", o.replace(['=', '"', ' ', '/'], "_")))
+                        .collect();
+                    cells.push(Cell {
+                        id: format!("{name}-{}-s{seed}{suffix}", algo.name()),
+                        scenario: scenario.clone(),
+                        algo: *algo,
+                        seed: *seed,
+                        overrides: point.clone(),
+                    });
                 }
             }
         }
@@ -147,17 +177,31 @@ fn child_command(program: &Path) -> Command {
 
 /// The child process that runs one cell, its output going to the cell's own log (not over the
 /// sweep's progress bar).
-fn cell_command(program: &Path, file: &Path, out: &Path, cell: &Cell, dir: &Path) -> anyhow::Result<Command> {
+fn cell_command(
+    program: &Path,
+    file: &Path,
+    out: &Path,
+    cell: &Cell,
+    dir: &Path,
+) -> anyhow::Result<Command> {
     let mut command = child_command(program);
     command.arg("-q").arg("sweep").arg(file).arg("--out").arg(out).arg("--cell").arg(&cell.id);
-    let log = std::fs::OpenOptions::new().create(true).append(true).open(dir.join("log.txt")).with_context(|| format!("cannot open {}", dir.join("log.txt").display()))?;
+    let log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(dir.join("log.txt"))
+        .with_context(|| format!("cannot open {}", dir.join("log.txt").display()))?;
     command.stdout(log.try_clone()?).stderr(log);
     Ok(command)
 }
 
 /// The job of a cell, its run folder `dir`.
 pub fn cell_job(spec: &SweepSpec, cell: &Cell, dir: &Path) -> anyhow::Result<Job> {
-    let overrides = cell.overrides.iter().map(|o| o.parse::<Override>().map_err(anyhow::Error::msg)).collect::<anyhow::Result<_>>()?;
+    let overrides = cell
+        .overrides
+        .iter()
+        .map(|o| o.parse::<Override>().map_err(anyhow::Error::msg))
+        .collect::<anyhow::Result<_>>()?;
     Ok(Job {
         scenario: cell.scenario.clone(),
         algo: cell.algo,
@@ -187,8 +231,21 @@ struct Running {
 /// Runs the unfinished cells (of `shard`) of the sweep file `file`, `jobs` at a time; returns
 /// how many ran.
 #[allow(clippy::too_many_arguments)]
-pub fn run(program: &Path, file: &Path, cells: &[Cell], out: &Path, jobs: usize, shard: Option<Shard>, bar: &crate::progress::Progress) -> anyhow::Result<usize> {
-    let mine: Vec<&Cell> = cells.iter().enumerate().filter(|(i, _)| shard.is_none_or(|s| s.contains(*i))).map(|(_, c)| c).collect();
+pub fn run(
+    program: &Path,
+    file: &Path,
+    cells: &[Cell],
+    out: &Path,
+    jobs: usize,
+    shard: Option<Shard>,
+    bar: &crate::progress::Progress,
+) -> anyhow::Result<usize> {
+    let mine: Vec<&Cell> = cells
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| shard.is_none_or(|s| s.contains(*i)))
+        .map(|(_, c)| c)
+        .collect();
     let todo: Vec<&Cell> = mine.iter().copied().filter(|c| !is_done(out, c)).collect();
     bar.set_length(mine.len() as u64);
     bar.set_position((mine.len() - todo.len()) as u64);
@@ -201,10 +258,13 @@ pub fn run(program: &Path, file: &Path, cells: &[Cell], out: &Path, jobs: usize,
             let dir = out.join("cells").join(&cell.id);
             // An unfinished cell starts over: whatever a killed run left is removed first.
             if dir.exists() {
-                std::fs::remove_dir_all(&dir).with_context(|| format!("clearing the unfinished cell {}", dir.display()))?;
+                std::fs::remove_dir_all(&dir)
+                    .with_context(|| format!("clearing the unfinished cell {}", dir.display()))?;
             }
             std::fs::create_dir_all(&dir)?;
-            let child = cell_command(program, file, out, cell, &dir)?.spawn().with_context(|| format!("starting cell {}", cell.id))?;
+            let child = cell_command(program, file, out, cell, &dir)?
+                .spawn()
+                .with_context(|| format!("starting cell {}", cell.id))?;
             running.push(Running { cell: cell.clone(), dir, child });
         }
         if running.is_empty() {

@@ -23,8 +23,8 @@ use crate::metrics::{EpisodeRecord, Rates, RunLabels};
 use crate::progress::Progress;
 use crate::scenario::LoadedScenario;
 
-pub use super::book::{BEST_WINDOW, ROLLING};
 use super::book::Book;
+pub use super::book::{BEST_WINDOW, ROLLING};
 
 fn tensor(obs: &Observation) -> Tensor {
     Tensor::from_slice(&obs.values).view([obs.rows as i64, obs.features as i64])
@@ -35,7 +35,7 @@ fn tensor(obs: &Observation) -> Tensor {
 /// once.
 enum Learning {
     Dqn { dqn: Box<Dqn>, env: Box<JunctionEnv> },
-    OnPolicy { learner: Box<OnPolicy>, envs: VecEnv },
+    OnPolicy { learner: Box<OnPolicy>, envs: Box<VecEnv> },
 }
 
 impl Learning {
@@ -67,7 +67,13 @@ impl Player for Exploring<'_> {
     }
 
     fn learn(&mut self, obs: &Observation, action: usize, step: &Step) {
-        self.0.observe(&tensor(obs), action as i64, step.reward, &tensor(&step.obs), self.1.terminal(step));
+        self.0.observe(
+            &tensor(obs),
+            action as i64,
+            step.reward,
+            &tensor(&step.obs),
+            self.1.terminal(step),
+        );
     }
 }
 
@@ -79,7 +85,12 @@ pub struct Trainer {
 
 impl Trainer {
     /// A new run in `out`: writes the resolved scenario and configuration there.
-    pub fn create(scenario: LoadedScenario, config: TrainConfig, out: &Path, program: &Path) -> anyhow::Result<Trainer> {
+    pub fn create(
+        scenario: LoadedScenario,
+        config: TrainConfig,
+        out: &Path,
+        program: &Path,
+    ) -> anyhow::Result<Trainer> {
         let folder = RunFolder::create(out, &scenario, &config)?;
         let learner = new_learner(&scenario, &config)?;
         Trainer::open(folder, scenario, config, learner, Vec::new(), program)
@@ -103,14 +114,30 @@ impl Trainer {
         Trainer::open(folder, scenario, config, learner, records, program)
     }
 
-    fn open(folder: RunFolder, scenario: LoadedScenario, config: TrainConfig, learner: Learner, records: Vec<EpisodeRecord>, program: &Path) -> anyhow::Result<Trainer> {
+    fn open(
+        folder: RunFolder,
+        scenario: LoadedScenario,
+        config: TrainConfig,
+        learner: Learner,
+        records: Vec<EpisodeRecord>,
+        program: &Path,
+    ) -> anyhow::Result<Trainer> {
         let run = &config.run;
         let learning = match learner {
             // One environment prefetches its next episode on a standby simulation.
-            Learner::Dqn(dqn) => Learning::Dqn { dqn, env: Box::new(JunctionEnv::prefetching(scenario.clone(), run.backend, program)?) },
-            Learner::OnPolicy(learner) => {
-                Learning::OnPolicy { learner, envs: VecEnv::new(&scenario, run.backend, config.agent.envs(run.algo), program)? }
-            }
+            Learner::Dqn(dqn) => Learning::Dqn {
+                dqn,
+                env: Box::new(JunctionEnv::prefetching(scenario.clone(), run.backend, program)?),
+            },
+            Learner::OnPolicy(learner) => Learning::OnPolicy {
+                learner,
+                envs: Box::new(VecEnv::new(
+                    &scenario,
+                    run.backend,
+                    config.agent.envs(run.algo),
+                    program,
+                )?),
+            },
         };
         let (shape, actions) = shape_of(&scenario);
         let meta = CheckpointMeta {
@@ -134,13 +161,24 @@ impl Trainer {
             sumo_version: crate::sumo::binary::sumo_version(),
         };
         let rolling = records.iter().rev().take(ROLLING).rev().map(|r| r.outcome).collect();
-        let counted: Vec<f64> = records.iter().filter(|r| r.outcome.counts_in_rates()).map(|r| r.summary.reward).collect();
-        let rewards = counted[counted.len().saturating_sub(BEST_WINDOW)..].iter().copied().collect();
+        let counted: Vec<f64> = records
+            .iter()
+            .filter(|r| r.outcome.counts_in_rates())
+            .map(|r| r.summary.reward)
+            .collect();
+        let rewards =
+            counted[counted.len().saturating_sub(BEST_WINDOW)..].iter().copied().collect();
         // Environment i of n plays the episodes i, i + n, ... counted from the run's first seed.
         let n = config.agent.envs(run.algo) as u64;
         let first_seed = train_seed(run.seed, 0);
-        let first_env_episodes = records.iter().filter(|r| r.at.seed.wrapping_sub(first_seed) % n == 0).count() as u64;
-        let progress = Progress::new(run.episodes, "train", "episodes", "{msg} [{bar:25}] {pos}/{len} episodes, eta {eta}");
+        let first_env_episodes =
+            records.iter().filter(|r| r.at.seed.wrapping_sub(first_seed) % n == 0).count() as u64;
+        let progress = Progress::new(
+            run.episodes,
+            "train",
+            "episodes",
+            "{msg} [{bar:25}] {pos}/{len} episodes, eta {eta}",
+        );
         let book = Book {
             folder,
             config,
@@ -187,18 +225,26 @@ impl Trainer {
         if let Err(e) = trained {
             // Whatever stopped the run, every finished episode is written first.
             if let Err(flush) = book.checkpoint(trained_net) {
-                tracing::error!("writing the finished episodes after the error failed too: {flush:#}");
+                tracing::error!(
+                    "writing the finished episodes after the error failed too: {flush:#}"
+                );
             }
             return Err(e);
         }
         if crate::interrupt::requested() {
-            tracing::warn!("interrupted: {} episodes finished are kept; `cosim train --resume {}` continues", book.records.len(), book.folder.dir.display());
+            tracing::warn!(
+                "interrupted: {} episodes finished are kept; `cosim train --resume {}` continues",
+                book.records.len(),
+                book.folder.dir.display()
+            );
         }
         book.checkpoint(trained_net)?;
         if !book.folder.checkpoint("best").is_file() {
             // Too short a run for a full window of a network that learned: the last is all
             // there is, and later steps (cosim run, sweeps) test `best`.
-            tracing::warn!("no checkpoint qualified as best (a full {BEST_WINDOW}-episode window after learning began): best is the last");
+            tracing::warn!(
+                "no checkpoint qualified as best (a full {BEST_WINDOW}-episode window after learning began): best is the last"
+            );
             book.save(trained_net, "best")?;
         }
         match &mut self.learning {
@@ -215,7 +261,14 @@ fn new_learner(scenario: &LoadedScenario, config: &TrainConfig) -> anyhow::Resul
     let (shape, actions) = shape_of(scenario);
     let e = &scenario.scenario.episode;
     let per_episode = (e.time_limit_s / e.decision_period_s).ceil() as u64;
-    Ok(Learner::new(config.run.algo, &config.agent, shape, actions, config.run.episodes * per_episode, config.run.seed)?)
+    Ok(Learner::new(
+        config.run.algo,
+        &config.agent,
+        shape,
+        actions,
+        config.run.episodes * per_episode,
+        config.run.seed,
+    )?)
 }
 
 fn shape_of(scenario: &LoadedScenario) -> ([i64; 2], i64) {
@@ -230,22 +283,31 @@ fn train_dqn(dqn: &mut Dqn, env: &mut JunctionEnv, book: &mut Book) -> anyhow::R
         let seed = train_seed(run.seed, episode);
         let clock = Instant::now();
         let next = (episode + 1 < run.episodes).then(|| train_seed(run.seed, episode + 1));
-        let played =
-            env.play_then(seed, next, &mut Exploring(dqn, &book.config.agent)).with_context(|| format!("training episode {episode} (seed {seed})"))?;
+        let played = env
+            .play_then(seed, next, &mut Exploring(dqn, &book.config.agent))
+            .with_context(|| format!("training episode {episode} (seed {seed})"))?;
         book.finish_episode(&*dqn, &played.summary, seed, played.sumo_seed, clock, true)?;
     }
     Ok(())
 }
 
-fn train_on_policy(learner: &mut OnPolicy, envs: &mut VecEnv, book: &mut Book) -> anyhow::Result<()> {
+fn train_on_policy(
+    learner: &mut OnPolicy,
+    envs: &mut VecEnv,
+    book: &mut Book,
+) -> anyhow::Result<()> {
     let n = envs.len();
     let first = book.records.len() as u64;
     let mut slots: Vec<Option<Slot>> = (0..n).map(|_| None).collect();
     start_episodes(envs, learner, book, &mut slots, (first..first + n as u64).map(Some).collect())?;
     while book.budget_left() && !crate::interrupt::requested() {
-        let running: Vec<&Slot> = slots.iter().map(|s| s.as_ref().expect("every environment has started an episode")).collect();
+        let running: Vec<&Slot> = slots
+            .iter()
+            .map(|s| s.as_ref().expect("every environment has started an episode"))
+            .collect();
         let batch = Tensor::stack(&running.iter().map(|r| tensor(&r.obs)).collect::<Vec<_>>(), 0);
-        let actions: Vec<usize> = learner.act(&batch, true).into_iter().map(|a| a as usize).collect();
+        let actions: Vec<usize> =
+            learner.act(&batch, true).into_iter().map(|a| a as usize).collect();
         let mut steps: Vec<Step> = Vec::with_capacity(n);
         let mut summaries = Vec::with_capacity(n);
         for answer in envs.step(&actions) {
@@ -275,7 +337,8 @@ fn train_on_policy(learner: &mut OnPolicy, envs: &mut VecEnv, book: &mut Book) -
         if !book.budget_left() {
             break;
         }
-        let next: Vec<Tensor> = slots.iter().map(|s| tensor(&s.as_ref().expect("running").obs)).collect();
+        let next: Vec<Tensor> =
+            slots.iter().map(|s| tensor(&s.as_ref().expect("running").obs)).collect();
         let rewards: Vec<f64> = steps.iter().map(|s| s.reward).collect();
         let terminated: Vec<bool> = steps.iter().map(|s| book.config.agent.terminal(s)).collect();
         let truncated: Vec<bool> = steps.iter().map(|s| s.truncated).collect();
@@ -289,20 +352,44 @@ fn train_on_policy(learner: &mut OnPolicy, envs: &mut VecEnv, book: &mut Book) -
 /// its start (no_start, or a simulation lost while resetting) is recorded and that
 /// environment's next one started instead, until each has started or the run has all its
 /// episodes.
-fn start_episodes(envs: &mut VecEnv, learner: &OnPolicy, book: &mut Book, slots: &mut [Option<Slot>], mut starts: Vec<Option<u64>>) -> anyhow::Result<()> {
+fn start_episodes(
+    envs: &mut VecEnv,
+    learner: &OnPolicy,
+    book: &mut Book,
+    slots: &mut [Option<Slot>],
+    mut starts: Vec<Option<u64>>,
+) -> anyhow::Result<()> {
     let n = slots.len() as u64;
     let run_seed = book.config.run.seed;
     while starts.iter().any(Option::is_some) && book.budget_left() {
-        let seeds: Vec<Option<(u64, u64)>> = starts.iter().map(|e| e.map(|e| (train_seed(run_seed, e), train_seed(run_seed, e + n)))).collect();
+        let seeds: Vec<Option<(u64, u64)>> = starts
+            .iter()
+            .map(|e| e.map(|e| (train_seed(run_seed, e), train_seed(run_seed, e + n))))
+            .collect();
         let resets = envs.reset_some(&seeds);
         for (i, reset) in resets.into_iter().enumerate() {
             let (Some(reset), Some(episode)) = (reset, starts[i].take()) else { continue };
             let seed = train_seed(run_seed, episode);
             match reset.with_context(|| format!("training episode {episode}"))? {
-                Reset::Started(obs, info) => slots[i] = Some(Slot { episode, seed, sumo_seed: info.sumo_seed, clock: Instant::now(), obs }),
+                Reset::Started(obs, info) => {
+                    slots[i] = Some(Slot {
+                        episode,
+                        seed,
+                        sumo_seed: info.sumo_seed,
+                        clock: Instant::now(),
+                        obs,
+                    })
+                }
                 Reset::Unstarted(summary) => {
                     if book.budget_left() {
-                        book.finish_episode(learner, &summary, seed, crate::env::sumo_seed(seed), Instant::now(), i == 0)?;
+                        book.finish_episode(
+                            learner,
+                            &summary,
+                            seed,
+                            crate::env::sumo_seed(seed),
+                            Instant::now(),
+                            i == 0,
+                        )?;
                     }
                     starts[i] = Some(episode + n);
                 }
@@ -311,4 +398,3 @@ fn start_episodes(envs: &mut VecEnv, learner: &OnPolicy, book: &mut Book, slots:
     }
     Ok(())
 }
-

@@ -22,12 +22,16 @@ pub enum DiscoverError {
 
 /// Every scenario file in `dir`, sorted.
 pub fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>, DiscoverError> {
-    let entries = std::fs::read_dir(dir).map_err(|source| DiscoverError::NoFolder { dir: dir.to_owned(), source })?;
+    let entries = std::fs::read_dir(dir)
+        .map_err(|source| DiscoverError::NoFolder { dir: dir.to_owned(), source })?;
     let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .filter(|p| {
-            std::fs::read_to_string(p).ok().and_then(|t| t.parse::<toml::Table>().ok()).is_some_and(|t| t.contains_key("sumo"))
+            std::fs::read_to_string(p)
+                .ok()
+                .and_then(|t| t.parse::<toml::Table>().ok())
+                .is_some_and(|t| t.contains_key("sumo"))
         })
         .collect();
     files.sort();
@@ -36,7 +40,8 @@ pub fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>, DiscoverError> {
 
 /// The scenario file in `dir` whose network is `net`.
 pub fn scenario_for_net(dir: &Path, net: &Path) -> Result<PathBuf, DiscoverError> {
-    let wanted = std::fs::canonicalize(net).map_err(|_| DiscoverError::NoNet { net: net.to_owned() })?;
+    let wanted =
+        std::fs::canonicalize(net).map_err(|_| DiscoverError::NoNet { net: net.to_owned() })?;
     let mut known = Vec::new();
     for path in scenario_files(dir)? {
         let Ok(loaded) = Scenario::load(&path, &[]) else { continue };

@@ -288,10 +288,18 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
     let s = &loaded.value;
     let bad = |key: &str, message: String| Err(loaded.invalid(key, message));
     let positive = |key: &str, v: f64| -> Result<(), ConfigError> {
-        if v.is_finite() && v > 0.0 { Ok(()) } else { bad(key, format!("{v} must be a number > 0")) }
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            bad(key, format!("{v} must be a number > 0"))
+        }
     };
     let non_negative = |key: &str, v: f64| -> Result<(), ConfigError> {
-        if v.is_finite() && v >= 0.0 { Ok(()) } else { bad(key, format!("{v} must be a number >= 0")) }
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            bad(key, format!("{v} must be a number >= 0"))
+        }
     };
     let finite = |key: &str, v: f64| -> Result<(), ConfigError> {
         if v.is_finite() { Ok(()) } else { bad(key, format!("{v} must be a finite number")) }
@@ -313,8 +321,17 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
             }
         }
     }
-    if let Some(opt) = f.extra_args.iter().find(|a| MANAGED_OPTIONS.contains(&a.split('=').next().unwrap_or_default())) {
-        bad("sumo.extra_args", format!("{opt} is set by cosim itself (from the scenario and the run's seed); remove it"))?;
+    if let Some(opt) = f
+        .extra_args
+        .iter()
+        .find(|a| MANAGED_OPTIONS.contains(&a.split('=').next().unwrap_or_default()))
+    {
+        bad(
+            "sumo.extra_args",
+            format!(
+                "{opt} is set by cosim itself (from the scenario and the run's seed); remove it"
+            ),
+        )?;
     }
     if f.routes.is_empty() {
         bad("sumo.routes", "needs at least one route file (the demand)".into())?;
@@ -328,7 +345,10 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
     let t = &s.traffic;
     non_negative("traffic.density", t.density)?;
     if !(0.0..=1.0).contains(&t.anomalous_share) {
-        bad("traffic.anomalous_share", format!("{} must be a share from 0 to 1", t.anomalous_share))?;
+        bad(
+            "traffic.anomalous_share",
+            format!("{} must be a share from 0 to 1", t.anomalous_share),
+        )?;
     }
     let sumo_additional = demand::with_anomalous_share(&f.additional, t.anomalous_share)
         .map_err(|e| loaded.invalid("traffic.anomalous_share", e.to_string()))?;
@@ -360,7 +380,11 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
             let known: Vec<&str> = net.normal_edge_ids().collect();
             bad(
                 "ego.route",
-                format!("edge {edge:?} is not in {}; its edges are: {}", net.path.display(), known.join(", ")),
+                format!(
+                    "edge {edge:?} is not in {}; its edges are: {}",
+                    net.path.display(),
+                    known.join(", ")
+                ),
             )?;
         }
     }
@@ -368,7 +392,12 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
         if !net.connected(&pair[0], &pair[1]) {
             bad(
                 "ego.route",
-                format!("edge {:?} has no connection to {:?} in {}", pair[0], pair[1], net.path.display()),
+                format!(
+                    "edge {:?} has no connection to {:?} in {}",
+                    pair[0],
+                    pair[1],
+                    net.path.display()
+                ),
             )?;
         }
     }
@@ -377,10 +406,16 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
     }
     let goal = net.edge(&ego.goal_edge).expect("checked: on the route, so in the net");
     let goal_len = goal.lanes.iter().map(|l| l.length).fold(f64::INFINITY, f64::min);
-    if !(ego.goal_distance_m.is_finite() && ego.goal_distance_m >= 0.0 && ego.goal_distance_m <= goal_len) {
+    if !(ego.goal_distance_m.is_finite()
+        && ego.goal_distance_m >= 0.0
+        && ego.goal_distance_m <= goal_len)
+    {
         bad(
             "ego.goal_distance_m",
-            format!("{} m must be from 0 to the length of {:?} ({goal_len:.2} m)", ego.goal_distance_m, ego.goal_edge),
+            format!(
+                "{} m must be from 0 to the length of {:?} ({goal_len:.2} m)",
+                ego.goal_distance_m, ego.goal_edge
+            ),
         )?;
     }
     non_negative("ego.start_speed_mps", ego.start_speed_mps)?;
@@ -399,36 +434,68 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
                 ),
             )
         })?;
-    let vtypes = vtypes(f.additional.iter().chain(&f.routes)).map_err(|e| loaded.invalid("sumo.additional", e.to_string()))?;
+    let vtypes = vtypes(f.additional.iter().chain(&f.routes))
+        .map_err(|e| loaded.invalid("sumo.additional", e.to_string()))?;
     let Some(ego_type) = vtypes.get(&ego.vtype) else {
         let listed: Vec<&str> = vtypes.keys().map(String::as_str).collect();
         return Err(loaded.invalid(
             "ego.vtype",
-            format!("{:?} is not defined in sumo.additional or sumo.routes; they define: {}", ego.vtype, listed.join(", ")),
+            format!(
+                "{:?} is not defined in sumo.additional or sumo.routes; they define: {}",
+                ego.vtype,
+                listed.join(", ")
+            ),
         ));
     };
     if t.challenger {
         if !vtypes.contains_key(&t.challenger_vtype) {
             let listed: Vec<&str> = vtypes.keys().map(String::as_str).collect();
-            bad("traffic.challenger_vtype", format!("{:?} is not defined; the files define: {}", t.challenger_vtype, listed.join(", ")))?;
+            bad(
+                "traffic.challenger_vtype",
+                format!(
+                    "{:?} is not defined; the files define: {}",
+                    t.challenger_vtype,
+                    listed.join(", ")
+                ),
+            )?;
         }
         if net.crossing_entries(&ego.route[0]).is_empty() {
             bad(
                 "traffic.challenger",
-                format!("no other edge with a way straight on enters the junction at the end of {:?}: set it to false", ego.route[0]),
+                format!(
+                    "no other edge with a way straight on enters the junction at the end of {:?}: set it to false",
+                    ego.route[0]
+                ),
             )?;
         }
     }
-    let limit = |key: &str, default: f64| ego_type.get(key).and_then(|v| v.parse::<f64>().ok()).filter(|v| *v > 0.0).unwrap_or(default);
-    let (ego_accel_mps2, ego_decel_mps2) = (limit("accel", SUMO_DEFAULT_ACCEL_MPS2), limit("decel", SUMO_DEFAULT_DECEL_MPS2));
-    let ego_path = net.route_path(&ego.route, start_lane_pos_m, ego.goal_distance_m).ok_or_else(|| {
-        loaded.invalid("ego.route", format!("its edges are connected, but no lane of one leads to the next in {}", net.path.display()))
-    })?;
+    let limit = |key: &str, default: f64| {
+        ego_type
+            .get(key)
+            .and_then(|v| v.parse::<f64>().ok())
+            .filter(|v| *v > 0.0)
+            .unwrap_or(default)
+    };
+    let (ego_accel_mps2, ego_decel_mps2) =
+        (limit("accel", SUMO_DEFAULT_ACCEL_MPS2), limit("decel", SUMO_DEFAULT_DECEL_MPS2));
+    let ego_path =
+        net.route_path(&ego.route, start_lane_pos_m, ego.goal_distance_m).ok_or_else(|| {
+            loaded.invalid(
+                "ego.route",
+                format!(
+                    "its edges are connected, but no lane of one leads to the next in {}",
+                    net.path.display()
+                ),
+            )
+        })?;
 
     // [actions]
     let a = &s.actions;
     if a.set.is_empty() {
-        bad("actions.set", "needs at least one action (LANE_LEFT, IDLE, LANE_RIGHT, FASTER, SLOWER)".into())?;
+        bad(
+            "actions.set",
+            "needs at least one action (LANE_LEFT, IDLE, LANE_RIGHT, FASTER, SLOWER)".into(),
+        )?;
     }
     let mut seen = HashSet::new();
     if let Some(dup) = a.set.iter().find(|x| !seen.insert(**x)) {
@@ -441,7 +508,10 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
         non_negative("actions.target_speeds_mps", v)?;
     }
     if a.target_speeds_mps.windows(2).any(|w| w[0] >= w[1]) {
-        bad("actions.target_speeds_mps", format!("{:?} must be strictly ascending", a.target_speeds_mps))?;
+        bad(
+            "actions.target_speeds_mps",
+            format!("{:?} must be strictly ascending", a.target_speeds_mps),
+        )?;
     }
 
     // [reward]
@@ -459,15 +529,17 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
             "reward.high_speed_range_mps",
             "is required when reward.high_speed_by = \"speed\" (for example [7.0, 9.0])".into(),
         )?,
-        (_, Some([lo, hi])) if !(lo.is_finite() && hi.is_finite() && lo < hi) => {
-            bad("reward.high_speed_range_mps", format!("[{lo}, {hi}] must be [low, high] with low < high"))?
-        }
+        (_, Some([lo, hi])) if !(lo.is_finite() && hi.is_finite() && lo < hi) => bad(
+            "reward.high_speed_range_mps",
+            format!("[{lo}, {hi}] must be [low, high] with low < high"),
+        )?,
         _ => {}
     }
     if let Some([lo, hi]) = r.normalize_from
-        && !(lo.is_finite() && hi.is_finite() && lo < hi) {
-            bad("reward.normalize_from", format!("[{lo}, {hi}] must be [low, high] with low < high"))?;
-        }
+        && !(lo.is_finite() && hi.is_finite() && lo < hi)
+    {
+        bad("reward.normalize_from", format!("[{lo}, {hi}] must be [low, high] with low < high"))?;
+    }
 
     // [observation]
     let o = &s.observation;
@@ -485,11 +557,22 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
     positive("observation.position_range_m", o.position_range_m)?;
     positive("observation.velocity_range_mps", o.velocity_range_mps)?;
 
-    Ok(LoadedScenario { scenario: s.clone(), path: loaded.path.clone(), net, start_lane_pos_m, ego_path, ego_accel_mps2, ego_decel_mps2, sumo_additional })
+    Ok(LoadedScenario {
+        scenario: s.clone(),
+        path: loaded.path.clone(),
+        net,
+        start_lane_pos_m,
+        ego_path,
+        ego_accel_mps2,
+        ego_decel_mps2,
+        sumo_additional,
+    })
 }
 
 /// Every vType (and vTypeDistribution) defined in `files`, by id, with its attributes.
-fn vtypes<'a>(files: impl Iterator<Item = &'a PathBuf>) -> Result<BTreeMap<String, BTreeMap<String, String>>, xml::XmlError> {
+fn vtypes<'a>(
+    files: impl Iterator<Item = &'a PathBuf>,
+) -> Result<BTreeMap<String, BTreeMap<String, String>>, xml::XmlError> {
     let mut types = BTreeMap::new();
     for file in files {
         xml::read_elements(file, |el| {

@@ -10,7 +10,11 @@ impl LoadedScenario {
     pub fn sumo_args(&self, seed: u64) -> SumoArgs {
         let s = &self.scenario;
         SumoArgs {
-            inputs: Inputs::Files { net: s.sumo.net.clone(), routes: s.sumo.routes.clone(), additional: self.sumo_additional.clone() },
+            inputs: Inputs::Files {
+                net: s.sumo.net.clone(),
+                routes: s.sumo.routes.clone(),
+                additional: self.sumo_additional.clone(),
+            },
             step_length_s: s.sumo.step_length_s,
             seed,
             scale: s.traffic.density,

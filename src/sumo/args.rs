@@ -3,7 +3,6 @@
 
 use std::path::PathBuf;
 
-
 /// SUMO's step length when nothing else says (DESIGN.md §3), seconds.
 pub const DEFAULT_STEP_LENGTH_S: f64 = 0.1;
 
@@ -34,7 +33,11 @@ pub const MANAGED_OPTIONS: &[&str] = &[
 /// Where SUMO takes its network and demand from.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Inputs {
-    Files { net: PathBuf, routes: Vec<PathBuf>, additional: Vec<PathBuf> },
+    Files {
+        net: PathBuf,
+        routes: Vec<PathBuf>,
+        additional: Vec<PathBuf>,
+    },
     /// A `.sumocfg` file (its own settings are overridden by cosim's).
     Config(PathBuf),
 }
@@ -71,7 +74,9 @@ impl SumoArgs {
 
     /// The arguments, in a fixed order.
     pub fn to_args(&self) -> Vec<String> {
-        let list = |paths: &[PathBuf]| paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(",");
+        let list = |paths: &[PathBuf]| {
+            paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(",")
+        };
         let mut args = Vec::new();
         match &self.inputs {
             Inputs::Files { net, routes, additional } => {
@@ -81,7 +86,9 @@ impl SumoArgs {
                     args.extend(["--additional-files".to_owned(), list(additional)]);
                 }
             }
-            Inputs::Config(path) => args.extend(["--configuration-file".to_owned(), path.display().to_string()]),
+            Inputs::Config(path) => {
+                args.extend(["--configuration-file".to_owned(), path.display().to_string()])
+            }
         }
         args.extend(
             [

@@ -76,5 +76,7 @@ pub fn version(path: &Path) -> Result<String, BinaryError> {
 /// cannot be found or read), asked once.
 pub fn sumo_version() -> String {
     static VERSION: OnceLock<String> = OnceLock::new();
-    VERSION.get_or_init(|| find("sumo").and_then(|p| version(&p)).unwrap_or_else(|_| "unknown".into())).clone()
+    VERSION
+        .get_or_init(|| find("sumo").and_then(|p| version(&p)).unwrap_or_else(|_| "unknown".into()))
+        .clone()
 }

@@ -32,7 +32,10 @@ pub enum DemandError {
 /// which `anomalous` has probability `share` (the other members share the rest in their
 /// original proportions). A share of 0 leaves the files as they are. Copies are written once
 /// to the system's temporary directory, named by their content.
-pub fn with_anomalous_share(additional: &[PathBuf], share: f64) -> Result<Vec<PathBuf>, DemandError> {
+pub fn with_anomalous_share(
+    additional: &[PathBuf],
+    share: f64,
+) -> Result<Vec<PathBuf>, DemandError> {
     if share == 0.0 {
         return Ok(additional.to_vec());
     }
@@ -88,22 +91,34 @@ fn attr(tag: &BytesStart<'_>, key: &str) -> Option<String> {
 }
 
 fn is_traffic_distribution(tag: &BytesStart<'_>) -> bool {
-    tag.name().as_ref() == "vTypeDistribution" && attr(tag, "id").as_deref() == Some(TRAFFIC_DISTRIBUTION)
+    tag.name().as_ref() == "vTypeDistribution"
+        && attr(tag, "id").as_deref() == Some(TRAFFIC_DISTRIBUTION)
 }
 
 fn with_share(tag: &BytesStart<'_>, share: f64) -> Result<BytesStart<'static>, String> {
-    let members: Vec<String> = attr(tag, "vTypes").unwrap_or_default().split_whitespace().map(str::to_owned).collect();
+    let members: Vec<String> =
+        attr(tag, "vTypes").unwrap_or_default().split_whitespace().map(str::to_owned).collect();
     let Some(anomalous) = members.iter().position(|m| m == ANOMALOUS_VTYPE) else {
-        return Err(format!("vTypeDistribution {TRAFFIC_DISTRIBUTION:?} has no member {ANOMALOUS_VTYPE:?} in vTypes"));
+        return Err(format!(
+            "vTypeDistribution {TRAFFIC_DISTRIBUTION:?} has no member {ANOMALOUS_VTYPE:?} in vTypes"
+        ));
     };
     let probabilities: Vec<f64> = match attr(tag, "probabilities") {
-        Some(p) => p.split_whitespace().map(|x| x.parse::<f64>().map_err(|_| format!("probability {x:?} is not a number"))).collect::<Result<_, _>>()?,
+        Some(p) => p
+            .split_whitespace()
+            .map(|x| x.parse::<f64>().map_err(|_| format!("probability {x:?} is not a number")))
+            .collect::<Result<_, _>>()?,
         None => vec![1.0; members.len()],
     };
     if probabilities.len() != members.len() {
-        return Err(format!("vTypeDistribution {TRAFFIC_DISTRIBUTION:?} lists {} vTypes but {} probabilities", members.len(), probabilities.len()));
+        return Err(format!(
+            "vTypeDistribution {TRAFFIC_DISTRIBUTION:?} lists {} vTypes but {} probabilities",
+            members.len(),
+            probabilities.len()
+        ));
     }
-    let others: f64 = probabilities.iter().enumerate().filter(|(i, _)| *i != anomalous).map(|(_, p)| p).sum();
+    let others: f64 =
+        probabilities.iter().enumerate().filter(|(i, _)| *i != anomalous).map(|(_, p)| p).sum();
     let count_others = (members.len() - 1).max(1) as f64;
     let new: Vec<String> = probabilities
         .iter()
@@ -144,5 +159,7 @@ fn write_by_content(original: &Path, text: &str) -> Result<PathBuf, DemandError>
 }
 
 fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
+    bytes
+        .iter()
+        .fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
 }

@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use super::SumoArgs;
 use super::binary::{self, BinaryError};
 use super::xml::{self, XmlError};
-use super::SumoArgs;
 
 #[derive(Debug, thiserror::Error)]
 pub enum HeadlessError {
@@ -85,38 +85,33 @@ fn count(el: &xml::Element, key: &str) -> u64 {
 }
 
 fn read_statistics(path: &Path, run: &mut HeadlessRun) -> Result<(), XmlError> {
-    xml::read_elements(
-        path,
-        |el| match el.name.as_str() {
-            "vehicles" => {
-                run.loaded = count(el, "loaded");
-                run.inserted = count(el, "inserted");
-                run.waiting = count(el, "waiting");
-            }
-            "teleports" => run.teleports = count(el, "total"),
-            "safety" => run.collisions = count(el, "collisions"),
-            _ => {}
+    xml::read_elements(path, |el| match el.name.as_str() {
+        "vehicles" => {
+            run.loaded = count(el, "loaded");
+            run.inserted = count(el, "inserted");
+            run.waiting = count(el, "waiting");
         }
-    )
+        "teleports" => run.teleports = count(el, "total"),
+        "safety" => run.collisions = count(el, "collisions"),
+        _ => {}
+    })
 }
 
 fn read_tripinfo(path: &Path, run: &mut HeadlessRun) -> Result<(), XmlError> {
     // A lane id is `<edge>_<index>`.
     let edge_of = |lane: &str| lane.rsplit_once('_').map_or(lane, |(edge, _)| edge).to_owned();
-    xml::read_elements(
-        path,
-        |el| {
-            if el.name != "tripinfo" {
-                return;
-            }
-            if let Some(lane) = el.attr("departLane") {
-                *run.departed_by_edge.entry(edge_of(lane)).or_default() += 1;
-            }
-            *run.by_vtype.entry(el.attr("vType").unwrap_or_default().to_owned()).or_default() += 1;
-            let arrived = el.attr("arrival").and_then(|a| a.parse::<f64>().ok()).is_some_and(|a| a >= 0.0);
-            if let (true, Some(lane)) = (arrived, el.attr("arrivalLane")) {
-                *run.arrived_by_edge.entry(edge_of(lane)).or_default() += 1;
-            }
+    xml::read_elements(path, |el| {
+        if el.name != "tripinfo" {
+            return;
         }
-    )
+        if let Some(lane) = el.attr("departLane") {
+            *run.departed_by_edge.entry(edge_of(lane)).or_default() += 1;
+        }
+        *run.by_vtype.entry(el.attr("vType").unwrap_or_default().to_owned()).or_default() += 1;
+        let arrived =
+            el.attr("arrival").and_then(|a| a.parse::<f64>().ok()).is_some_and(|a| a >= 0.0);
+        if let (true, Some(lane)) = (arrived, el.attr("arrivalLane")) {
+            *run.arrived_by_edge.entry(edge_of(lane)).or_default() += 1;
+        }
+    })
 }

@@ -91,8 +91,10 @@ impl Net {
                 "net" => saw_net = true,
                 "edge" => {
                     let id = el.attr("id").unwrap_or_default().to_owned();
-                    let function = el.attr("function").filter(|f| *f != "normal").map(str::to_owned);
-                    let (from, to) = (el.attr("from").map(str::to_owned), el.attr("to").map(str::to_owned));
+                    let function =
+                        el.attr("function").filter(|f| *f != "normal").map(str::to_owned);
+                    let (from, to) =
+                        (el.attr("from").map(str::to_owned), el.attr("to").map(str::to_owned));
                     let edge = Edge { id, function, from, to, lanes: Vec::new() };
                     if el.has_children {
                         current = Some(edge);
@@ -112,12 +114,16 @@ impl Net {
                         if !from.starts_with(':') {
                             connections.insert((from.to_owned(), to.to_owned()));
                         }
-                        if let (Some(from_lane), Some(to_lane)) = (el.attr("fromLane"), el.attr("toLane")) {
-                            lane_links.entry(format!("{from}_{from_lane}")).or_default().push(LaneLink {
-                                to_lane: format!("{to}_{to_lane}"),
-                                via: el.attr("via").map(str::to_owned),
-                                dir: el.attr("dir").map(str::to_owned),
-                            });
+                        if let (Some(from_lane), Some(to_lane)) =
+                            (el.attr("fromLane"), el.attr("toLane"))
+                        {
+                            lane_links.entry(format!("{from}_{from_lane}")).or_default().push(
+                                LaneLink {
+                                    to_lane: format!("{to}_{to_lane}"),
+                                    via: el.attr("via").map(str::to_owned),
+                                    dir: el.attr("dir").map(str::to_owned),
+                                },
+                            );
                         }
                     }
                 }
@@ -156,7 +162,9 @@ impl Net {
     /// The other normal edges that enter the junction `edge` leads to and go straight on
     /// through it, each with the edge it continues into, sorted by id.
     pub fn crossing_entries(&self, edge: &str) -> Vec<(&Edge, &str)> {
-        let Some(junction) = self.edge(edge).and_then(|e| e.to.as_deref()) else { return Vec::new() };
+        let Some(junction) = self.edge(edge).and_then(|e| e.to.as_deref()) else {
+            return Vec::new();
+        };
         self.edges
             .values()
             .filter(|e| !e.is_internal() && e.id != edge && e.to.as_deref() == Some(junction))
@@ -184,15 +192,22 @@ impl Net {
     /// `goal_distance_m` along its last edge, through the junctions' internal lanes: from
     /// each lane the connection to the next edge from that lane where there is one (else from
     /// another lane of the edge, as a lane change would). `None` where the route breaks.
-    pub fn route_path(&self, route: &[String], start_pos_m: f64, goal_distance_m: f64) -> Option<RoutePath> {
+    pub fn route_path(
+        &self,
+        route: &[String],
+        start_pos_m: f64,
+        goal_distance_m: f64,
+    ) -> Option<RoutePath> {
         let first = self.edge(route.first()?)?.lanes.first()?;
         let approach_m = first.length - start_pos_m;
         let (mut lane, mut length_m) = (first, -start_pos_m);
         for next in &route[1..] {
             length_m += lane.length;
             let edge_lanes = &self.edges.get(edge_of(&lane.id))?.lanes;
-            let candidates = std::iter::once(lane).chain(edge_lanes.iter().filter(|l| l.id != lane.id));
-            let (through, to) = candidates.filter_map(|from| self.crossing(&from.id, next)).next()?;
+            let candidates =
+                std::iter::once(lane).chain(edge_lanes.iter().filter(|l| l.id != lane.id));
+            let (through, to) =
+                candidates.filter_map(|from| self.crossing(&from.id, next)).next()?;
             length_m += through;
             lane = self.lane(&to)?;
         }
@@ -207,7 +222,11 @@ impl Net {
         // An internal lane may lead through another (junctions with internal stop points).
         while let Some(internal) = via {
             length += self.lane(&internal)?.length;
-            via = self.lane_links.get(&internal).and_then(|links| links.iter().find(|l| edge_of(&l.to_lane) == to)).and_then(|l| l.via.clone());
+            via = self
+                .lane_links
+                .get(&internal)
+                .and_then(|links| links.iter().find(|l| edge_of(&l.to_lane) == to))
+                .and_then(|l| l.via.clone());
         }
         Some((length, link.to_lane.clone()))
     }
@@ -229,7 +248,14 @@ fn lane(el: &xml::Element) -> Result<Lane, String> {
     let shape = parse_shape(el.attr("shape").unwrap_or_default())
         .ok_or_else(|| format!("lane {id:?}: shape is not a list of x,y points"))?;
     let width = el.attr("width").and_then(|w| w.parse().ok()).unwrap_or(DEFAULT_LANE_WIDTH_M);
-    Ok(Lane { index: number("index")? as usize, length: number("length")?, speed: number("speed")?, width, shape, id })
+    Ok(Lane {
+        index: number("index")? as usize,
+        length: number("length")?,
+        speed: number("speed")?,
+        width,
+        shape,
+        id,
+    })
 }
 
 /// SUMO's shape syntax: `x,y x,y ...` (a third coordinate, if any, is dropped).

@@ -95,7 +95,11 @@ impl SumoProcess {
             Ok(Some(status)) => {
                 // Give the forwarding threads a moment to catch SUMO's last words.
                 std::thread::sleep(std::time::Duration::from_millis(20));
-                Some(ProcessError::Exited { program: self.program.clone(), status, tail: self.output_tail() })
+                Some(ProcessError::Exited {
+                    program: self.program.clone(),
+                    status,
+                    tail: self.output_tail(),
+                })
             }
             _ => None,
         }
@@ -103,7 +107,10 @@ impl SumoProcess {
 
     /// SUMO's last output lines.
     pub fn output_tail(&self) -> String {
-        self.tail.lock().map(|t| t.iter().cloned().collect::<Vec<_>>().join("\n")).unwrap_or_default()
+        self.tail
+            .lock()
+            .map(|t| t.iter().cloned().collect::<Vec<_>>().join("\n"))
+            .unwrap_or_default()
     }
 
     /// Kills SUMO and reaps it.

@@ -57,8 +57,12 @@ pub fn read_nodes(path: &Path, mut visit: impl FnMut(Node<'_>)) -> Result<(), Xm
     };
     loop {
         match reader.read_event() {
-            Ok(Event::Start(tag)) => visit(Node::Element(&element(&tag, true).map_err(|m| malformed(&reader, m))?)),
-            Ok(Event::Empty(tag)) => visit(Node::Element(&element(&tag, false).map_err(|m| malformed(&reader, m))?)),
+            Ok(Event::Start(tag)) => {
+                visit(Node::Element(&element(&tag, true).map_err(|m| malformed(&reader, m))?))
+            }
+            Ok(Event::Empty(tag)) => {
+                visit(Node::Element(&element(&tag, false).map_err(|m| malformed(&reader, m))?))
+            }
             Ok(Event::End(tag)) => visit(Node::End(tag.name().as_ref())),
             Ok(Event::Eof) => return Ok(()),
             Ok(_) => {}

@@ -72,16 +72,24 @@ impl Client {
 
     /// Starts `program` (sumo or sumo-gui) with `args` on a free loopback port and connects.
     /// When SUMO loses the race for its port to another process, it retries on a fresh one.
-    pub async fn launch(program: &Path, args: &SumoArgs, options: &ConnectOptions) -> Result<Client, FatalError> {
+    pub async fn launch(
+        program: &Path,
+        args: &SumoArgs,
+        options: &ConnectOptions,
+    ) -> Result<Client, FatalError> {
         let mut last = None;
         for _ in 0..PORT_ATTEMPTS {
             let mut process = SumoProcess::spawn(program, args, free_port()?)?;
             match connect_with_retries(process.address(), options, Some(&mut process)).await {
                 Ok(stream) => return Client::handshake(stream, options, Some(process)).await,
                 Err(FatalError::Process(ProcessError::Exited { tail, .. }))
-                    if tail.contains("Address already in use") || tail.contains("Unable to create listening socket") =>
+                    if tail.contains("Address already in use")
+                        || tail.contains("Unable to create listening socket") =>
                 {
-                    tracing::debug!("SUMO lost the race for port {}; retrying on another", process.port());
+                    tracing::debug!(
+                        "SUMO lost the race for port {}; retrying on another",
+                        process.port()
+                    );
                     last = Some(tail);
                 }
                 Err(e) => return Err(e),
@@ -89,7 +97,10 @@ impl Client {
         }
         Err(FatalError::Protocol {
             peer: None,
-            detail: format!("SUMO could not bind a port in {PORT_ATTEMPTS} attempts: {}", last.unwrap_or_default()),
+            detail: format!(
+                "SUMO could not bind a port in {PORT_ATTEMPTS} attempts: {}",
+                last.unwrap_or_default()
+            ),
         })
     }
 
@@ -100,20 +111,28 @@ impl Client {
     ) -> Result<Client, FatalError> {
         let conn = Connection::new(stream, options.handshake_timeout)?;
         let peer = conn.peer();
-        let mut client = Client { conn, api_version: 0, sumo_version: String::new(), process, given_up: None };
+        let mut client =
+            Client { conn, api_version: 0, sumo_version: String::new(), process, given_up: None };
         let not_sumo = |detail: String| FatalError::NotSumo { peer, detail };
         let mut batch = Batch::new();
         let slot = batch.command(control::get_version(), control::decode_version);
         let replies = match client.execute(batch).await {
             Ok(replies) => replies,
             Err(FatalError::Protocol { detail, .. }) => return Err(not_sumo(detail)),
-            Err(FatalError::Timeout { timeout, .. }) => return Err(FatalError::NoHandshake { peer, timeout }),
+            Err(FatalError::Timeout { timeout, .. }) => {
+                return Err(FatalError::NoHandshake { peer, timeout });
+            }
             Err(e) => return Err(e),
         };
         client.conn.set_timeout(options.reply_timeout);
         let (api, version) = replies.take(&slot).map_err(|e| not_sumo(e.to_string()))?;
         if api != SUPPORTED_API {
-            return Err(FatalError::Version { peer, found: api, sumo: version, supported: SUPPORTED_API });
+            return Err(FatalError::Version {
+                peer,
+                found: api,
+                sumo: version,
+                supported: SUPPORTED_API,
+            });
         }
         tracing::debug!(%peer, api, %version, "connected to SUMO");
         client.api_version = api;
@@ -186,7 +205,10 @@ impl Client {
     }
 
     /// Subscribes (variables, or a context with its filters) and returns the current values.
-    pub async fn subscribe(&mut self, subscription: &Subscription) -> Result<Option<SubscriptionResult>, Error> {
+    pub async fn subscribe(
+        &mut self,
+        subscription: &Subscription,
+    ) -> Result<Option<SubscriptionResult>, Error> {
         let mut batch = Batch::new();
         let slots = batch.subscribe(subscription);
         let replies = self.execute(batch).await?;
@@ -318,7 +340,11 @@ pub struct Replies {
 }
 
 impl Replies {
-    fn read(message: Bytes, commands: Vec<Command>, peer: SocketAddr) -> Result<Replies, FatalError> {
+    fn read(
+        message: Bytes,
+        commands: Vec<Command>,
+        peer: SocketAddr,
+    ) -> Result<Replies, FatalError> {
         let protocol = |detail: String| FatalError::Protocol { peer: Some(peer), detail };
         let decode = |e| FatalError::decode(peer, e);
         let mut r = Reader::new(&message);
@@ -339,7 +365,9 @@ impl Replies {
                     Expect::Response(expected) => {
                         let (id, response) = r.command().map_err(decode)?;
                         if id != expected {
-                            return Err(protocol(format!("response 0x{id:02x} where 0x{expected:02x} was expected")));
+                            return Err(protocol(format!(
+                                "response 0x{id:02x} where 0x{expected:02x} was expected"
+                            )));
                         }
                         body = Some(response.span());
                     }
@@ -348,7 +376,9 @@ impl Replies {
                         let n = r.int().map_err(decode)?;
                         // Each response takes at least 6 bytes: a count the rest cannot hold is a lie.
                         if n < 0 || n as usize > r.remaining() / 6 {
-                            return Err(protocol(format!("simulationStep announces {n} subscription responses")));
+                            return Err(protocol(format!(
+                                "simulationStep announces {n} subscription responses"
+                            )));
                         }
                         subscriptions.reserve(n as usize);
                         for _ in 0..n {
@@ -390,14 +420,18 @@ impl Replies {
         }
         let (command, reply) = (&self.commands[slot.index], &self.replies[slot.index]);
         let Some(body) = reply.body.clone() else {
-            return (slot.decode)(&mut Reader::new(&[])).map_err(|e| FatalError::decode(self.peer, e).into());
+            return (slot.decode)(&mut Reader::new(&[]))
+                .map_err(|e| FatalError::decode(self.peer, e).into());
         };
         let bytes = &self.message[body.clone()];
         let mut r = Reader::new(bytes);
         let value = match command.expect {
             // A get response: [var][object id][value]; check it answers what was asked.
             Expect::Response(_) if command.variable.is_some() => {
-                let var = r.ubyte().and_then(|v| Ok((v, r.string()?))).map_err(|e| FatalError::decode(self.peer, e))?;
+                let var = r
+                    .ubyte()
+                    .and_then(|v| Ok((v, r.string()?)))
+                    .map_err(|e| FatalError::decode(self.peer, e))?;
                 if var.0 != command.variable.unwrap_or_default() || var.1 != command.object {
                     return Err(FatalError::Protocol {
                         peer: Some(self.peer),
@@ -430,10 +464,17 @@ impl Replies {
     }
 }
 
-fn read_subscription(r: &mut Reader<'_>, peer: SocketAddr) -> Result<SubscriptionResult, FatalError> {
+fn read_subscription(
+    r: &mut Reader<'_>,
+    peer: SocketAddr,
+) -> Result<SubscriptionResult, FatalError> {
     let (id, mut body) = r.command().map_err(|e| FatalError::decode(peer, e))?;
-    if !codec::is_variable_subscription_response(id) && !codec::is_context_subscription_response(id) {
-        return Err(FatalError::Protocol { peer: Some(peer), detail: format!("0x{id:02x} is not a subscription response") });
+    if !codec::is_variable_subscription_response(id) && !codec::is_context_subscription_response(id)
+    {
+        return Err(FatalError::Protocol {
+            peer: Some(peer),
+            detail: format!("0x{id:02x} is not a subscription response"),
+        });
     }
     codec::read_subscription(id, &mut body).map_err(|e| FatalError::decode(peer, e))
 }

@@ -192,7 +192,13 @@ pub fn put_command(buf: &mut BytesMut, id: u8, body: impl FnOnce(&mut BytesMut))
 }
 
 /// Appends a get or set command: `[cmd][var][object id][value?]`.
-pub fn put_variable_command(buf: &mut BytesMut, cmd: u8, var: u8, object: &str, value: Option<&Value>) {
+pub fn put_variable_command(
+    buf: &mut BytesMut,
+    cmd: u8,
+    var: u8,
+    object: &str,
+    value: Option<&Value>,
+) {
     put_command(buf, cmd, |b| {
         b.put_u8(var);
         put_string(b, object);
@@ -239,7 +245,10 @@ impl<'a> Reader<'a> {
 
     fn take(&mut self, n: usize) -> Result<&'a [u8], DecodeError> {
         if n > self.remaining() {
-            return Err(DecodeError::Truncated { offset: self.offset(), needed: n - self.remaining() });
+            return Err(DecodeError::Truncated {
+                offset: self.offset(),
+                needed: n - self.remaining(),
+            });
         }
         let bytes = &self.buf[self.pos..self.pos + n];
         self.pos += n;
@@ -273,7 +282,8 @@ impl<'a> Reader<'a> {
     fn count(&mut self, item_size: usize) -> Result<usize, DecodeError> {
         let offset = self.offset();
         let n = self.int()?;
-        let n = usize::try_from(n).map_err(|_| DecodeError::Invalid { offset, what: format!("negative count {n}") })?;
+        let n = usize::try_from(n)
+            .map_err(|_| DecodeError::Invalid { offset, what: format!("negative count {n}") })?;
         if n.saturating_mul(item_size.max(1)) > self.remaining() {
             let needed = n.saturating_mul(item_size.max(1)) - self.remaining();
             return Err(DecodeError::Truncated { offset: self.offset(), needed });
@@ -319,20 +329,31 @@ impl<'a> Reader<'a> {
                 }
                 // Each item takes at least two bytes (type id and a one-byte body).
                 let n = self.count(2)?;
-                Value::Compound((0..n).map(|_| self.value_at_depth(depth + 1)).collect::<Result<_, _>>()?)
+                Value::Compound(
+                    (0..n).map(|_| self.value_at_depth(depth + 1)).collect::<Result<_, _>>()?,
+                )
             }
             POSITION_2D => Value::Position2D(self.double()?, self.double()?),
             POSITION_3D => Value::Position3D(self.double()?, self.double()?, self.double()?),
             POSITION_ROADMAP => Value::RoadMap(self.string()?, self.double()?, self.ubyte()?),
             POSITION_LON_LAT => Value::LonLat(self.double()?, self.double()?),
-            POSITION_LON_LAT_ALT => Value::LonLatAlt(self.double()?, self.double()?, self.double()?),
+            POSITION_LON_LAT_ALT => {
+                Value::LonLatAlt(self.double()?, self.double()?, self.double()?)
+            }
             TYPE_POLYGON => {
                 let short = self.ubyte()?;
                 let n = if short == 0 { self.count(16)? } else { short as usize };
                 if n * 16 > self.remaining() {
-                    return Err(DecodeError::Truncated { offset: self.offset(), needed: n * 16 - self.remaining() });
+                    return Err(DecodeError::Truncated {
+                        offset: self.offset(),
+                        needed: n * 16 - self.remaining(),
+                    });
                 }
-                Value::Polygon((0..n).map(|_| Ok((self.double()?, self.double()?))).collect::<Result<_, DecodeError>>()?)
+                Value::Polygon(
+                    (0..n)
+                        .map(|_| Ok((self.double()?, self.double()?)))
+                        .collect::<Result<_, DecodeError>>()?,
+                )
             }
             TYPE_COLOR => {
                 let [r, g, b, a] = self.array()?;
@@ -358,7 +379,10 @@ impl<'a> Reader<'a> {
             (1, short)
         };
         if total < header + 1 {
-            return Err(DecodeError::Invalid { offset, what: format!("command length {total} is shorter than its header") });
+            return Err(DecodeError::Invalid {
+                offset,
+                what: format!("command length {total} is shorter than its header"),
+            });
         }
         let id = self.ubyte()?;
         let body_start = self.offset();
@@ -371,7 +395,10 @@ impl<'a> Reader<'a> {
         if self.is_empty() {
             Ok(())
         } else {
-            Err(DecodeError::Invalid { offset: self.offset(), what: format!("{} unread bytes after {what}", self.remaining()) })
+            Err(DecodeError::Invalid {
+                offset: self.offset(),
+                what: format!("{} unread bytes after {what}", self.remaining()),
+            })
         }
     }
 }
@@ -410,7 +437,8 @@ pub struct VariableResponse {
 }
 
 pub fn read_variable_response(body: &mut Reader<'_>) -> Result<VariableResponse, DecodeError> {
-    let response = VariableResponse { variable: body.ubyte()?, object: body.string()?, value: body.value()? };
+    let response =
+        VariableResponse { variable: body.ubyte()?, object: body.string()?, value: body.value()? };
     body.finish("a variable response")?;
     Ok(response)
 }
@@ -449,14 +477,18 @@ pub enum SubscriptionResult {
 
 /// Whether a response id answers a variable subscription (rather than a context one).
 pub fn is_variable_subscription_response(response: u8) -> bool {
-    (RESPONSE_SUBSCRIBE_INDUCTIONLOOP_VARIABLE..=RESPONSE_SUBSCRIBE_BUSSTOP_VARIABLE).contains(&response)
-        || (RESPONSE_SUBSCRIBE_PARKINGAREA_VARIABLE..=RESPONSE_SUBSCRIBE_OVERHEADWIRE_VARIABLE).contains(&response)
+    (RESPONSE_SUBSCRIBE_INDUCTIONLOOP_VARIABLE..=RESPONSE_SUBSCRIBE_BUSSTOP_VARIABLE)
+        .contains(&response)
+        || (RESPONSE_SUBSCRIBE_PARKINGAREA_VARIABLE..=RESPONSE_SUBSCRIBE_OVERHEADWIRE_VARIABLE)
+            .contains(&response)
 }
 
 /// Whether a response id answers a context subscription.
 pub fn is_context_subscription_response(response: u8) -> bool {
-    (RESPONSE_SUBSCRIBE_INDUCTIONLOOP_CONTEXT..=RESPONSE_SUBSCRIBE_BUSSTOP_CONTEXT).contains(&response)
-        || (RESPONSE_SUBSCRIBE_PARKINGAREA_CONTEXT..=RESPONSE_SUBSCRIBE_OVERHEADWIRE_CONTEXT).contains(&response)
+    (RESPONSE_SUBSCRIBE_INDUCTIONLOOP_CONTEXT..=RESPONSE_SUBSCRIBE_BUSSTOP_CONTEXT)
+        .contains(&response)
+        || (RESPONSE_SUBSCRIBE_PARKINGAREA_CONTEXT..=RESPONSE_SUBSCRIBE_OVERHEADWIRE_CONTEXT)
+            .contains(&response)
 }
 
 fn var_results(body: &mut Reader<'_>, n: usize) -> Result<Vec<VarResult>, DecodeError> {
@@ -478,11 +510,18 @@ fn error_text(value: &Value) -> String {
 }
 
 /// Reads the body of a subscription response with id `response`.
-pub fn read_subscription(response: u8, body: &mut Reader<'_>) -> Result<SubscriptionResult, DecodeError> {
+pub fn read_subscription(
+    response: u8,
+    body: &mut Reader<'_>,
+) -> Result<SubscriptionResult, DecodeError> {
     let object = body.string()?;
     let result = if is_variable_subscription_response(response) {
         let n = body.ubyte()? as usize;
-        SubscriptionResult::Variable(VariableResults { response, object, values: var_results(body, n)? })
+        SubscriptionResult::Variable(VariableResults {
+            response,
+            object,
+            values: var_results(body, n)?,
+        })
     } else {
         let context_domain = body.ubyte()?;
         let n_vars = body.ubyte()? as usize;

@@ -55,9 +55,15 @@ impl Connection {
                 // The codec reports a length prefix that is too large (InvalidData) or smaller
                 // than itself (InvalidInput): the peer broke the framing, the socket is fine.
                 Some(Err(source))
-                    if matches!(source.kind(), std::io::ErrorKind::InvalidData | std::io::ErrorKind::InvalidInput) =>
+                    if matches!(
+                        source.kind(),
+                        std::io::ErrorKind::InvalidData | std::io::ErrorKind::InvalidInput
+                    ) =>
                 {
-                    Err(FatalError::Protocol { peer, detail: format!("unreadable reply frame: {source}") })
+                    Err(FatalError::Protocol {
+                        peer,
+                        detail: format!("unreadable reply frame: {source}"),
+                    })
                 }
                 Some(Err(source)) => Err(FatalError::Io { peer, source }),
                 None => Err(FatalError::Closed { peer }),

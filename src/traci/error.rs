@@ -76,7 +76,9 @@ pub enum FatalError {
         timeout.as_secs_f64()
     )]
     NoHandshake { peer: SocketAddr, timeout: Duration },
-    #[error("the server at {peer} does not answer like SUMO's TraCI server ({detail}); is another program on that port?")]
+    #[error(
+        "the server at {peer} does not answer like SUMO's TraCI server ({detail}); is another program on that port?"
+    )]
     NotSumo { peer: SocketAddr, detail: String },
     /// An earlier fatal error left the connection out of step (a late reply may still be on
     /// its way): every later call is refused rather than answered wrongly.

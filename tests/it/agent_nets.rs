@@ -9,7 +9,15 @@ const ROWS: i64 = 15;
 const FEATURES: i64 = 7;
 
 fn attention_config(multi_query: bool) -> AttentionConfig {
-    AttentionConfig { features: FEATURES, embedding: 64, heads: 2, output_hidden: 64, actions: 3, multi_query, presence_index: 0 }
+    AttentionConfig {
+        features: FEATURES,
+        embedding: 64,
+        heads: 2,
+        output_hidden: 64,
+        actions: 3,
+        multi_query,
+        presence_index: 0,
+    }
 }
 
 fn networks() -> Vec<(&'static str, VarStore, QNet)> {
@@ -30,14 +38,21 @@ fn networks() -> Vec<(&'static str, VarStore, QNet)> {
 /// rest all zero.
 fn observations(batch: i64, present: i64) -> Tensor {
     let x = Tensor::rand([batch, ROWS, FEATURES], (Kind::Float, Device::Cpu)) * 2.0 - 1.0;
-    let presence = Tensor::cat(&[Tensor::ones([batch, present, 1], (Kind::Float, Device::Cpu)), Tensor::zeros([batch, ROWS - present, 1], (Kind::Float, Device::Cpu))], 1);
+    let presence = Tensor::cat(
+        &[
+            Tensor::ones([batch, present, 1], (Kind::Float, Device::Cpu)),
+            Tensor::zeros([batch, ROWS - present, 1], (Kind::Float, Device::Cpu)),
+        ],
+        1,
+    );
     let x = Tensor::cat(&[presence.shallow_clone(), x.narrow(2, 1, FEATURES - 1)], 2);
     x * presence
 }
 
 #[test]
 fn parameter_counts_match_the_studys_architectures() {
-    let counts: Vec<(&str, i64)> = networks().iter().map(|(name, vs, _)| (*name, parameter_count(vs))).collect();
+    let counts: Vec<(&str, i64)> =
+        networks().iter().map(|(name, vs, _)| (*name, parameter_count(vs))).collect();
     assert_eq!(counts, [("mlp", 30_467), ("attention", 34_371), ("multiq", 50_755)]);
     let vs = VarStore::new(Device::Cpu);
     let _ = ActorCritic::new(&vs.root(), ROWS * FEATURES, &[64, 64], 3);
@@ -52,9 +67,16 @@ fn absent_rows_get_exactly_zero_attention() {
         let weights = net.attention_weights(&x).unwrap();
         assert_eq!(weights.size(), [4, 2, ROWS], "{name}: [batch, heads, rows]");
         let absent = weights.narrow(2, 5, ROWS - 5);
-        assert_eq!(absent.abs().max().double_value(&[]), 0.0, "{name}: absent rows weigh exactly 0");
+        assert_eq!(
+            absent.abs().max().double_value(&[]),
+            0.0,
+            "{name}: absent rows weigh exactly 0"
+        );
         let sums = weights.sum_dim_intlist(-1, false, Kind::Float);
-        assert!((sums - 1.0).abs().max().double_value(&[]) < 1e-6, "{name}: each head's weights sum to 1");
+        assert!(
+            (sums - 1.0).abs().max().double_value(&[]) < 1e-6,
+            "{name}: each head's weights sum to 1"
+        );
     }
 }
 

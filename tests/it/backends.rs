@@ -19,7 +19,11 @@ fn trace(net: &str, backend: &str, ego: Option<&[&str]>, out: &Path) -> String {
         cmd.arg("--ego-route").arg(route.join(",")).args(["--ego-depart-pos", "100"]);
     }
     let output = cmd.output().unwrap();
-    assert!(output.status.success(), "{net}/{backend}: {}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{net}/{backend}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     std::fs::read_to_string(out).unwrap()
 }
 
@@ -38,8 +42,12 @@ fn both_backends_write_the_same_trace() {
             let ego_rows = traci.lines().filter(|l| l.contains(",ego,")).count();
             assert_eq!(ego_rows > 100, ego.is_some(), "{case}: {ego_rows} ego rows");
             if let Some(i) = traci.lines().zip(libsumo.lines()).position(|(a, b)| a != b) {
-                panic!("{case}: first difference at line {}:\n traci   {}\n libsumo {}", i + 1,
-                    traci.lines().nth(i).unwrap(), libsumo.lines().nth(i).unwrap());
+                panic!(
+                    "{case}: first difference at line {}:\n traci   {}\n libsumo {}",
+                    i + 1,
+                    traci.lines().nth(i).unwrap(),
+                    libsumo.lines().nth(i).unwrap()
+                );
             }
             assert_eq!(rows, libsumo.lines().count(), "{case}");
         }
@@ -50,7 +58,10 @@ fn both_backends_write_the_same_trace() {
 fn a_second_libsumo_in_one_process_is_refused() {
     let mut first = LibsumoBackend::new().expect("the first libsumo simulation");
     let err = LibsumoBackend::new().err().expect("a second one is refused");
-    assert!(matches!(&err, BackendError::Unavailable(m) if m.contains("one simulation per process")), "{err}");
+    assert!(
+        matches!(&err, BackendError::Unavailable(m) if m.contains("one simulation per process")),
+        "{err}"
+    );
     // The first is untouched by the refusal and runs.
     first.load(&load("intersection").sumo_args(1)).unwrap();
     assert!((first.step(5.0).unwrap().time - 5.0).abs() < 1e-9);
@@ -84,7 +95,9 @@ fn both_backends_report_the_same_steps() {
             backend.apply(&[Control::SetSpeedMode { id: "ego".into(), mode: 32 }]).unwrap();
             let mut steps = Vec::new();
             for k in 1..=12 {
-                backend.apply(&[Control::SetSpeed { id: "ego".into(), speed: [0.0, 9.0][k % 2] }]).unwrap();
+                backend
+                    .apply(&[Control::SetSpeed { id: "ego".into(), speed: [0.0, 9.0][k % 2] }])
+                    .unwrap();
                 steps.push(backend.step(30.1 + k as f64).unwrap());
             }
             backend.close().unwrap();
@@ -93,9 +106,16 @@ fn both_backends_report_the_same_steps() {
         .collect();
     assert_eq!(reports[0], reports[1]);
     let first = &reports[0][0];
-    assert_eq!(first.watched.first().map(|v| v.id.as_str()), Some("ego"), "the watched vehicle comes first");
+    assert_eq!(
+        first.watched.first().map(|v| v.id.as_str()),
+        Some("ego"),
+        "the watched vehicle comes first"
+    );
     assert!(first.watched.len() > 2, "traffic around the ego: {:?}", first.watched);
-    assert!(reports[0].iter().any(|r| !r.departed.is_empty()), "vehicles depart during the episode");
+    assert!(
+        reports[0].iter().any(|r| !r.departed.is_empty()),
+        "vehicles depart during the episode"
+    );
 }
 
 fn kill(pid: u32) {
@@ -115,17 +135,31 @@ fn a_killed_member_is_lost_then_restarted_while_the_others_go_on() {
         let mut vec = cosim::backend::vector::VecBackend::new(kind, 2, &program);
         let args: Vec<_> = (1..=2).map(|seed| load("roundabout").sumo_args(seed)).collect();
         assert!(vec.load_all(&args).iter().all(Result::is_ok));
-        let step = |vec: &mut cosim::backend::vector::VecBackend, t: f64| vec.step_all(vec![(Vec::new(), t), (Vec::new(), t)]);
+        let step = |vec: &mut cosim::backend::vector::VecBackend, t: f64| {
+            vec.step_all(vec![(Vec::new(), t), (Vec::new(), t)])
+        };
         assert!(step(&mut vec, 5.0).iter().all(Result::is_ok));
         let pids = children_named(process);
         assert_eq!(pids.len(), 2, "{kind:?}: two {process} processes: {pids:?}");
         kill(pids[0]);
         let after = step(&mut vec, 6.0);
-        assert_eq!(after.iter().filter(|r| matches!(r, Err(e) if e.is_lost())).count(), 1, "{kind:?}: {after:?}");
-        assert_eq!(after.iter().filter(|r| r.is_ok()).count(), 1, "{kind:?}: the other member goes on");
+        assert_eq!(
+            after.iter().filter(|r| matches!(r, Err(e) if e.is_lost())).count(),
+            1,
+            "{kind:?}: {after:?}"
+        );
+        assert_eq!(
+            after.iter().filter(|r| r.is_ok()).count(),
+            1,
+            "{kind:?}: the other member goes on"
+        );
         // The next episode starts a new process in place of the dead one.
         assert!(vec.load_all(&args).iter().all(Result::is_ok), "{kind:?}: restart");
-        assert!(step(&mut vec, 3.0).iter().all(|r| r.as_ref().is_ok_and(|r| (r.time - 3.0).abs() < 1e-9)));
+        assert!(
+            step(&mut vec, 3.0)
+                .iter()
+                .all(|r| r.as_ref().is_ok_and(|r| (r.time - 3.0).abs() < 1e-9))
+        );
         let restarted = children_named(process);
         assert_eq!(restarted.len(), 2, "{kind:?}: {restarted:?}");
         drop(vec);
@@ -149,11 +183,19 @@ fn a_killed_or_interrupted_cosim_leaves_no_sumo_behind() {
         let sumo = (0..200)
             .find_map(|_| {
                 std::thread::sleep(std::time::Duration::from_millis(25));
-                let children = std::fs::read_to_string(format!("/proc/{0}/task/{0}/children", child.id())).unwrap_or_default();
+                let children =
+                    std::fs::read_to_string(format!("/proc/{0}/task/{0}/children", child.id()))
+                        .unwrap_or_default();
                 children.split_whitespace().next().and_then(|p| p.parse::<u32>().ok())
             })
             .expect("cosim trace starts SUMO");
-        assert!(Process::new("kill").args([signal, &child.id().to_string()]).status().unwrap().success());
+        assert!(
+            Process::new("kill")
+                .args([signal, &child.id().to_string()])
+                .status()
+                .unwrap()
+                .success()
+        );
         child.wait().unwrap();
         let gone = (0..100).any(|_| {
             std::thread::sleep(std::time::Duration::from_millis(20));
@@ -191,8 +233,14 @@ fn a_refused_control_is_reported_and_the_simulation_goes_on() {
         backend.load(&load("roundabout").sumo_args(1)).unwrap();
         backend.apply(&[Control::SetSpeed { id: "nobody".into(), speed: 3.0 }]).unwrap();
         let err = backend.step(1.0).unwrap_err();
-        assert!(matches!(&err, BackendError::Refused(m) if m.contains("nobody")), "{kind:?}: {err}");
-        assert!((backend.step(2.0).unwrap().time - 2.0).abs() < 1e-9, "{kind:?}: the simulation goes on");
+        assert!(
+            matches!(&err, BackendError::Refused(m) if m.contains("nobody")),
+            "{kind:?}: {err}"
+        );
+        assert!(
+            (backend.step(2.0).unwrap().time - 2.0).abs() < 1e-9,
+            "{kind:?}: the simulation goes on"
+        );
     }
 }
 
@@ -203,9 +251,18 @@ fn a_pool_reports_a_member_whose_job_panicked_and_the_others_go_on() {
     assert_eq!(pool.len(), 3);
     let answers = pool.each(|i, m| if i == 1 { panic!("member 1 fails") } else { *m + 1 });
     assert_eq!(answers, vec![Ok(1), Err(MemberGone(1)), Ok(21)]);
-    assert_eq!(pool.each(|_, m| *m), vec![Ok(0), Err(MemberGone(1)), Ok(20)], "member 1 is gone for good");
-    let some = pool.call(vec![None, None, Some(Box::new(|m: &mut usize| *m * 2) as Box<dyn FnOnce(&mut usize) -> usize + Send>)]);
+    assert_eq!(
+        pool.each(|_, m| *m),
+        vec![Ok(0), Err(MemberGone(1)), Ok(20)],
+        "member 1 is gone for good"
+    );
+    let some = pool.call(vec![
+        None,
+        None,
+        Some(Box::new(|m: &mut usize| *m * 2) as Box<dyn FnOnce(&mut usize) -> usize + Send>),
+    ]);
     assert_eq!(some, vec![None, None, Some(Ok(40))]);
-    let failed = Pool::new(2, |i, _| if i == 1 { Err(format!("member {i} cannot be made")) } else { Ok(i) });
+    let failed =
+        Pool::new(2, |i, _| if i == 1 { Err(format!("member {i} cannot be made")) } else { Ok(i) });
     assert_eq!(failed.err(), Some("member 1 cannot be made".to_owned()));
 }

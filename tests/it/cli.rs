@@ -24,7 +24,9 @@ fn check_reports_versions_and_validates_the_scenarios() {
         .stdout(predicate::str::contains("scenarios/intersection.toml ok"))
         .stdout(predicate::str::contains("scenarios/roundabout.toml ok"))
         .stdout(predicate::str::contains("ego path   roundabout: "))
-        .stdout(predicate::str::contains("free-road time to the goal (limit 13 s): 0 m/s never, 8 m/s"))
+        .stdout(predicate::str::contains(
+            "free-road time to the goal (limit 13 s): 0 m/s never, 8 m/s",
+        ))
         .stdout(predicate::str::contains("intersection: 30 s simulated"))
         .stdout(predicate::str::contains("roundabout: 30 s simulated"));
 }
@@ -73,14 +75,34 @@ fn run_trains_tests_and_reports_for_a_network() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     cosim()
-        .args(["-q", "run", "--net", "sumo_nets/intersection.net.xml", "--episodes", "6", "--trials", "1", "--algo", "dqn", "--out"])
+        .args([
+            "-q",
+            "run",
+            "--net",
+            "sumo_nets/intersection.net.xml",
+            "--episodes",
+            "6",
+            "--trials",
+            "1",
+            "--algo",
+            "dqn",
+            "--out",
+        ])
         .arg(&out)
         .assert()
         .success()
         .stdout(predicate::str::contains("| collision |"))
         .stdout(predicate::str::contains("report/summary.md"));
     // The report holds the run's training figure beside the test table.
-    for f in ["episodes.parquet", "checkpoints/last.safetensors", "test/episodes.parquet", "report/summary.md", "report/summary.parquet", "report/plots/training-intersection.png", "report/plots/test-rates.png"] {
+    for f in [
+        "episodes.parquet",
+        "checkpoints/last.safetensors",
+        "test/episodes.parquet",
+        "report/summary.md",
+        "report/summary.parquet",
+        "report/plots/training-intersection.png",
+        "report/plots/test-rates.png",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     cosim()
@@ -95,8 +117,14 @@ fn run_trains_tests_and_reports_for_a_network() {
 fn bench_quick_produces_every_figure() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("bench.json");
-    cosim().args(["-q", "bench", "--quick", "--json"]).arg(&json).assert().success().stdout(predicate::str::contains("raw_sumo"));
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    cosim()
+        .args(["-q", "bench", "--quick", "--json"])
+        .arg(&json)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("raw_sumo"));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert!(report["machine"]["cpus"].as_u64().unwrap() >= 1);
     let figures = report["figures"].as_array().unwrap();
     let names: Vec<&str> = figures.iter().map(|f| f["name"].as_str().unwrap()).collect();
@@ -176,7 +204,11 @@ fn trace_connect_to_a_silent_server_fails_after_its_handshake_timeout() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{stderr}");
-    for part in [&addr.to_string(), "accepted the connection", "did not answer TraCI's version handshake within 1 s"] {
+    for part in [
+        &addr.to_string(),
+        "accepted the connection",
+        "did not answer TraCI's version handshake within 1 s",
+    ] {
         assert!(stderr.contains(part), "{part:?} in {stderr}");
     }
     assert!(!stderr.contains("panicked"), "{stderr}");
@@ -207,7 +239,9 @@ fn eval_without_a_terminal_logs_progress_lines() {
     let stderr = eval_without_a_terminal(30, Some("0"));
     for done in 1..=30 {
         let line = format!("eval: {done}/30 episodes, ");
-        let logged = stderr.lines().any(|l| l.contains(&line) && l.contains("episodes/") && l.contains("left"));
+        let logged = stderr
+            .lines()
+            .any(|l| l.contains(&line) && l.contains("episodes/") && l.contains("left"));
         assert!(logged, "{line:?} in {stderr}");
     }
     let last = stderr.lines().find(|l| l.contains("eval: finished 30/30 episodes in "));

@@ -32,8 +32,16 @@ fn keys_are_located_by_table_and_name() {
 fn anomalous_share_rewrites_only_the_traffic_distribution() {
     let text = r#"<additional><vType id="car"/><vTypeDistribution id="other" vTypes="car anomalous" probabilities="1 0"/><vTypeDistribution id="traffic" vTypes="car anomalous" probabilities="1 0"/></additional>"#;
     let out = rewrite_share(text, 0.25).unwrap().unwrap();
-    assert!(out.contains(r#"<vTypeDistribution id="other" vTypes="car anomalous" probabilities="1 0"/>"#), "{out}");
-    assert!(out.contains(r#"id="traffic" vTypes="car anomalous" probabilities="0.75 0.25""#), "{out}");
+    assert!(
+        out.contains(
+            r#"<vTypeDistribution id="other" vTypes="car anomalous" probabilities="1 0"/>"#
+        ),
+        "{out}"
+    );
+    assert!(
+        out.contains(r#"id="traffic" vTypes="car anomalous" probabilities="0.75 0.25""#),
+        "{out}"
+    );
     assert!(out.contains(r#"<vType id="car"/>"#), "{out}");
 }
 
@@ -47,10 +55,14 @@ fn other_members_keep_their_proportions() {
 #[test]
 fn a_file_without_the_distribution_is_left_alone_and_a_bad_one_refused() {
     assert_eq!(rewrite_share(r#"<a><vType id="x"/></a>"#, 0.5).unwrap(), None);
-    let err = rewrite_share(r#"<a><vTypeDistribution id="traffic" vTypes="car"/></a>"#, 0.5).unwrap_err();
+    let err =
+        rewrite_share(r#"<a><vTypeDistribution id="traffic" vTypes="car"/></a>"#, 0.5).unwrap_err();
     assert!(err.contains("no member \"anomalous\""), "{err}");
-    let err = rewrite_share(r#"<a><vTypeDistribution id="traffic" vTypes="car anomalous" probabilities="1"/></a>"#, 0.5)
-        .unwrap_err();
+    let err = rewrite_share(
+        r#"<a><vTypeDistribution id="traffic" vTypes="car anomalous" probabilities="1"/></a>"#,
+        0.5,
+    )
+    .unwrap_err();
     assert!(err.contains("2 vTypes but 1 probabilities"), "{err}");
 }
 

@@ -36,7 +36,11 @@ fn outcome(steps: &[Step]) -> Outcome {
 
 #[test]
 fn faster_on_an_empty_road_succeeds() {
-    let mut env = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
+    let mut env = make_env(
+        "intersection",
+        &["traffic.density=0", "traffic.challenger=false"],
+        BackendKind::Traci,
+    );
     let steps = episode(&mut env, 1, Action::Faster);
     assert_eq!(outcome(&steps), Outcome::Success, "{:?}", steps.last().unwrap().info);
     // The intersection's success ends the episode.
@@ -46,13 +50,25 @@ fn faster_on_an_empty_road_succeeds() {
 
 #[test]
 fn the_roundabout_episode_runs_on_after_arrival_and_pays_each_decision_on_the_goal() {
-    let mut env = make_env("roundabout", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
+    let mut env = make_env(
+        "roundabout",
+        &["traffic.density=0", "traffic.challenger=false"],
+        BackendKind::Traci,
+    );
     let steps = episode(&mut env, 1, Action::Faster);
     assert_eq!(outcome(&steps), Outcome::Success, "{:?}", steps.last().unwrap().info);
     assert_eq!(steps.len(), 13, "the episode runs to the time limit");
     let last = steps.last().unwrap();
-    assert!(last.truncated && !last.terminated, "success judged at the final decision, by the time limit");
-    let on_goal: Vec<usize> = steps.iter().enumerate().filter(|(_, s)| s.info.terms.arrived > 0.0).map(|(i, _)| i).collect();
+    assert!(
+        last.truncated && !last.terminated,
+        "success judged at the final decision, by the time limit"
+    );
+    let on_goal: Vec<usize> = steps
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.info.terms.arrived > 0.0)
+        .map(|(i, _)| i)
+        .collect();
     assert!(on_goal.len() >= 2, "several decisions on the goal: {on_goal:?}");
     assert_eq!(*on_goal.last().unwrap(), 12, "the ego stays on its goal to the end");
     for &i in &on_goal {
@@ -60,15 +76,23 @@ fn the_roundabout_episode_runs_on_after_arrival_and_pays_each_decision_on_the_go
         assert!((steps[i].reward - 1.0).abs() < 1e-12, "decision {i}: {}", steps[i].reward);
         assert!(steps[i].info.outcome.is_none() || i == 12, "decision {i} ended the episode");
     }
-    assert!(steps[..on_goal[0]].iter().all(|s| s.reward < 1.0), "before arrival the step reward is below 1");
+    assert!(
+        steps[..on_goal[0]].iter().all(|s| s.reward < 1.0),
+        "before arrival the step reward is below 1"
+    );
 }
 
 #[test]
 fn the_lane_change_term_is_paid_for_the_action_whether_or_not_a_lane_is_there() {
     // The roundabout's approach has one lane: LANE_LEFT cannot change anything there.
-    let mut env = make_env("roundabout", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
+    let mut env = make_env(
+        "roundabout",
+        &["traffic.density=0", "traffic.challenger=false"],
+        BackendKind::Traci,
+    );
     env.reset(5).unwrap();
-    let lane_left = env.scenario().scenario.actions.set.iter().position(|a| *a == Action::LaneLeft).unwrap();
+    let lane_left =
+        env.scenario().scenario.actions.set.iter().position(|a| *a == Action::LaneLeft).unwrap();
     let lane = env.ego().unwrap().lane.clone();
     let step = env.step(lane_left).unwrap();
     assert_eq!(step.info.terms.lane_change, -0.05, "on {lane}");
@@ -77,7 +101,11 @@ fn the_lane_change_term_is_paid_for_the_action_whether_or_not_a_lane_is_there() 
 
 #[test]
 fn the_time_limit_is_terminal_for_the_learners_unless_they_bootstrap_through_it() {
-    let mut env = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
+    let mut env = make_env(
+        "intersection",
+        &["traffic.density=0", "traffic.challenger=false"],
+        BackendKind::Traci,
+    );
     let steps = episode(&mut env, 2, Action::Slower);
     let last = steps.last().unwrap();
     assert_eq!(last.info.outcome, Some(Outcome::Frozen));
@@ -89,12 +117,19 @@ fn the_time_limit_is_terminal_for_the_learners_unless_they_bootstrap_through_it(
     assert!(!gymnasium.terminal(last), "bootstrapped through the time limit");
     let arrived = episode(&mut env, 1, Action::Faster);
     assert_eq!(arrived.last().unwrap().info.outcome, Some(Outcome::Success));
-    assert!(gymnasium.terminal(arrived.last().unwrap()), "a success that ends the episode is terminal either way");
+    assert!(
+        gymnasium.terminal(arrived.last().unwrap()),
+        "a success that ends the episode is terminal either way"
+    );
 }
 
 #[test]
 fn always_slower_freezes_at_the_time_limit() {
-    let mut env = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
+    let mut env = make_env(
+        "intersection",
+        &["traffic.density=0", "traffic.challenger=false"],
+        BackendKind::Traci,
+    );
     let steps = episode(&mut env, 2, Action::Slower);
     assert_eq!(outcome(&steps), Outcome::Frozen);
     assert_eq!(steps.len(), 13, "13 decisions of 1 s");
@@ -114,7 +149,8 @@ fn faster_into_priority_traffic_collides_with_a_partner_named() {
             break;
         }
     }
-    let (seed, steps) = found.expect("driving FASTER through busy priority traffic collides within 30 seeds");
+    let (seed, steps) =
+        found.expect("driving FASTER through busy priority traffic collides within 30 seeds");
     let last = steps.last().unwrap();
     assert!(last.terminated && !last.truncated, "seed {seed}");
     let (partner, kind) = last.info.collision.clone().expect("the partner is named");
@@ -140,29 +176,55 @@ fn a_collision_of_others_in_the_egos_way_makes_a_frozen_episode_blocked() {
     )
     .unwrap();
     let set_routes = format!("sumo.routes=[\"{}\"]", routes.display());
-    let mut env = make_env("intersection", &[&set_routes, "traffic.challenger=false"], BackendKind::Traci);
+    let mut env =
+        make_env("intersection", &[&set_routes, "traffic.challenger=false"], BackendKind::Traci);
     let steps = episode(&mut env, 1, Action::Slower);
-    assert_eq!(outcome(&steps), Outcome::Blocked, "{:?}", steps.iter().map(|s| s.info.time_s).collect::<Vec<_>>());
+    assert_eq!(
+        outcome(&steps),
+        Outcome::Blocked,
+        "{:?}",
+        steps.iter().map(|s| s.info.time_s).collect::<Vec<_>>()
+    );
     assert!(steps.last().unwrap().truncated);
     // The wreck stays where it happened, in the junction, to the episode's end.
     let vehicles = env.vehicles().unwrap();
     for id in ["reckless", "main"] {
-        let v = vehicles.iter().find(|v| v.id == id).unwrap_or_else(|| panic!("{id} drove off after the crash: {vehicles:?}"));
-        assert!(v.speed < 0.01 && v.x.hypot(v.y) < 15.0, "{id} is not stopped in the junction: {v:?}");
+        let v = vehicles
+            .iter()
+            .find(|v| v.id == id)
+            .unwrap_or_else(|| panic!("{id} drove off after the crash: {vehicles:?}"));
+        assert!(
+            v.speed < 0.01 && v.x.hypot(v.y) < 15.0,
+            "{id} is not stopped in the junction: {v:?}"
+        );
     }
     // Without the crash the same episode is merely frozen.
-    let mut calm = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
+    let mut calm = make_env(
+        "intersection",
+        &["traffic.density=0", "traffic.challenger=false"],
+        BackendKind::Traci,
+    );
     assert_eq!(outcome(&episode(&mut calm, 1, Action::Slower)), Outcome::Frozen);
 }
 
 #[test]
 fn the_reward_of_a_scripted_episode_is_the_sum_of_its_terms() {
-    let mut env = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
+    let mut env = make_env(
+        "intersection",
+        &["traffic.density=0", "traffic.challenger=false"],
+        BackendKind::Traci,
+    );
     // IDLE keeps the top target speed (9 m/s) of the start; SLOWER once, then FASTER back.
     env.reset(4).unwrap();
     let mut steps = Vec::new();
     for k in 0..13 {
-        let step = env.step(match k { 1 => 0, 2 => 2, _ => 1 }).unwrap();
+        let step = env
+            .step(match k {
+                1 => 0,
+                2 => 2,
+                _ => 1,
+            })
+            .unwrap();
         let done = step.terminated || step.truncated;
         steps.push(step);
         if done {
@@ -208,17 +270,27 @@ fn the_same_seed_gives_the_same_episode_twice_and_on_both_backends() {
         assert_ne!(first.0[0].obs, other.0[0].obs, "{name}: another seed, other traffic");
         let mut libsumo = make_env(name, &[], BackendKind::Libsumo);
         assert_eq!(first, scripted(&mut libsumo, 21), "{name}: libsumo and TraCI");
-        assert!(first.0[0].obs.ids.iter().filter(|id| id.is_some()).count() > 2, "{name}: traffic in view");
+        assert!(
+            first.0[0].obs.ids.iter().filter(|id| id.is_some()).count() > 2,
+            "{name}: traffic in view"
+        );
     }
 }
 
 #[test]
 fn an_action_out_of_range_is_an_error() {
-    let mut env = make_env("intersection", &["traffic.density=0", "traffic.challenger=false"], BackendKind::Traci);
+    let mut env = make_env(
+        "intersection",
+        &["traffic.density=0", "traffic.challenger=false"],
+        BackendKind::Traci,
+    );
     assert!(matches!(env.step(0), Err(cosim::env::EnvError::NotRunning)));
     env.reset(1).unwrap();
     let err = env.step(3).unwrap_err();
-    assert!(err.to_string().contains("action 3 is out of range: this scenario has 3 actions"), "{err}");
+    assert!(
+        err.to_string().contains("action 3 is out of range: this scenario has 3 actions"),
+        "{err}"
+    );
     assert!(env.step(1).is_ok(), "the episode goes on after a bad index");
 }
 
@@ -249,7 +321,10 @@ fn prefetching_gives_the_same_episodes_and_survives_a_seed_it_did_not_prepare() 
         // libsumo goes to the prefetching environment.
         let reference = match kind {
             BackendKind::Traci => kind.open().unwrap(),
-            BackendKind::Libsumo => Box::new(cosim::backend::worker::WorkerBackend::new(&program, kind)) as Box<dyn cosim::backend::Backend>,
+            BackendKind::Libsumo => {
+                Box::new(cosim::backend::worker::WorkerBackend::new(&program, kind))
+                    as Box<dyn cosim::backend::Backend>
+            }
         };
         let mut plain = JunctionEnv::new(scenario.clone(), reference);
         let mut prefetching = JunctionEnv::prefetching(scenario.clone(), kind, &program).unwrap();
@@ -317,7 +392,11 @@ fn a_prefetching_env_whose_simulations_are_killed_loses_at_most_the_next_episode
     }
     std::thread::sleep(std::time::Duration::from_millis(100));
     env.play_then(52, Some(53), &mut Idle).unwrap();
-    assert_eq!(env.summary().and_then(|s| s.outcome), Some(Outcome::SimError), "the prepared episode was on a dead SUMO");
+    assert_eq!(
+        env.summary().and_then(|s| s.outcome),
+        Some(Outcome::SimError),
+        "the prepared episode was on a dead SUMO"
+    );
     for seed in 53..56 {
         env.play_then(seed, Some(seed + 1), &mut Idle).unwrap();
         let outcome = env.summary().and_then(|s| s.outcome);
@@ -333,24 +412,41 @@ fn a_challenger_comes_from_another_entry_timed_to_meet_the_ego_at_the_junction()
         let mut entries = std::collections::BTreeSet::new();
         for seed in 0..8 {
             let (obs, _) = env.reset(seed).unwrap();
-            assert!(obs.ids.iter().flatten().any(|id| id == "challenger"), "{name} {seed}: the challenger is observed");
+            assert!(
+                obs.ids.iter().flatten().any(|id| id == "challenger"),
+                "{name} {seed}: the challenger is observed"
+            );
             let vehicles = env.vehicles().unwrap();
-            let challenger = vehicles.iter().find(|v| v.id == "challenger").expect("the challenger is in the network");
+            let challenger = vehicles
+                .iter()
+                .find(|v| v.id == "challenger")
+                .expect("the challenger is in the network");
             let ego = env.ego().unwrap().clone();
             let scenario = env.scenario();
             let edge = cosim::env::action::edge_of(&challenger.lane).to_owned();
-            assert!(edge != scenario.scenario.ego.route[0] && !edge.starts_with(':'), "{name} {seed}: on {edge}");
+            assert!(
+                edge != scenario.scenario.ego.route[0] && !edge.starts_with(':'),
+                "{name} {seed}: on {edge}"
+            );
             let lane = scenario.net.lane(&challenger.lane).unwrap();
             // Both reach the junction at about the same time, each at its speed now.
             let theirs = (lane.length - challenger.lane_position) / challenger.speed;
-            let ours = (scenario.net.lane(&ego.lane).unwrap().length - ego.lane_position) / ego.speed;
-            assert!((theirs - ours).abs() < 1.0, "{name} {seed}: challenger {theirs:.2} s, ego {ours:.2} s from the junction");
+            let ours =
+                (scenario.net.lane(&ego.lane).unwrap().length - ego.lane_position) / ego.speed;
+            assert!(
+                (theirs - ours).abs() < 1.0,
+                "{name} {seed}: challenger {theirs:.2} s, ego {ours:.2} s from the junction"
+            );
             entries.insert(edge);
         }
         if name == "intersection" {
             assert!(entries.len() >= 2, "the arm is drawn per episode: {entries:?}");
         } else {
-            assert_eq!(entries.into_iter().collect::<Vec<_>>(), ["ring_west_south"], "it comes round the ring towards the ego's entry");
+            assert_eq!(
+                entries.into_iter().collect::<Vec<_>>(),
+                ["ring_west_south"],
+                "it comes round the ring towards the ego's entry"
+            );
         }
     }
 }

@@ -13,7 +13,18 @@ max_drac_mps2,cosim_version,sumo_version";
 fn eval_writes_an_episodes_table_python_can_read() {
     let dir = tempfile::tempdir().unwrap();
     let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
-        .args(["eval", "--policy", "random", "--episodes", "6", "--trials", "2", "--seed", "5", "--scenario"])
+        .args([
+            "eval",
+            "--policy",
+            "random",
+            "--episodes",
+            "6",
+            "--trials",
+            "2",
+            "--seed",
+            "5",
+            "--scenario",
+        ])
         .arg(root().join("scenarios/roundabout.toml"))
         .arg("--out")
         .arg(dir.path())
@@ -21,7 +32,13 @@ fn eval_writes_an_episodes_table_python_can_read() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    for part in ["random on roundabout, 2 trial(s) × 6 episodes", "collision", "success", "freezing", "sim_error"] {
+    for part in [
+        "random on roundabout, 2 trial(s) × 6 episodes",
+        "collision",
+        "success",
+        "freezing",
+        "sim_error",
+    ] {
         assert!(stdout.contains(part), "{part:?} in {stdout}");
     }
     let script = r#"
@@ -80,14 +97,26 @@ fn a_start_that_stays_occupied_is_a_no_start_episode_and_the_run_goes_on() {
     let dir = tempfile::tempdir().unwrap();
     let set_routes = blocked_start(dir.path());
     // The environment: the reset fails with a clear error, and the episode's outcome is no_start.
-    let mut env = crate::env::make_env("intersection", &[&set_routes], cosim::backend::BackendKind::Traci);
+    let mut env =
+        crate::env::make_env("intersection", &[&set_routes], cosim::backend::BackendKind::Traci);
     let err = env.reset(1).unwrap_err();
     assert!(err.ends_before_start(), "{err}");
     assert!(err.to_string().contains("could not be inserted"), "{err}");
     assert_eq!(env.summary().and_then(|s| s.outcome), Some(cosim::env::outcome::Outcome::NoStart));
     // A run records such episodes, excludes them from the rates and finishes.
     let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
-        .args(["eval", "--policy", "idle", "--episodes", "2", "--seed", "5", "--set", &set_routes, "--scenario"])
+        .args([
+            "eval",
+            "--policy",
+            "idle",
+            "--episodes",
+            "2",
+            "--seed",
+            "5",
+            "--set",
+            &set_routes,
+            "--scenario",
+        ])
         .arg(root().join("scenarios/intersection.toml"))
         .arg("--out")
         .arg(dir.path().join("eval"))
@@ -95,15 +124,25 @@ fn a_start_that_stays_occupied_is_a_no_start_episode_and_the_run_goes_on() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.lines().any(|l| l.trim_start().starts_with("no_start") && l.trim_end().ends_with('2')), "{stdout}");
+    assert!(
+        stdout
+            .lines()
+            .any(|l| l.trim_start().starts_with("no_start") && l.trim_end().ends_with('2')),
+        "{stdout}"
+    );
     let records = cosim::metrics::read_episodes(&dir.path().join("eval/episodes.parquet")).unwrap();
-    assert_eq!(records.iter().map(|r| r.outcome.as_str()).collect::<Vec<_>>(), ["no_start", "no_start"]);
+    assert_eq!(
+        records.iter().map(|r| r.outcome.as_str()).collect::<Vec<_>>(),
+        ["no_start", "no_start"]
+    );
 }
 
 #[test]
 fn a_count_that_makes_no_protocol_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    for (flag, value, named) in [("--episodes", "0", "episodes per trial"), ("--trials", "0", "trials")] {
+    for (flag, value, named) in
+        [("--episodes", "0", "episodes per trial"), ("--trials", "0", "trials")]
+    {
         let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
             .args(["eval", "--policy", "idle", flag, value, "--scenario"])
             .arg(root().join("scenarios/intersection.toml"))
@@ -113,7 +152,13 @@ fn a_count_that_makes_no_protocol_is_refused() {
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{flag} {value} must fail");
-        assert!(stderr.contains(named) && stderr.contains("at least one"), "{flag} {value}: {stderr}");
-        assert!(!dir.path().join("episodes.parquet").exists(), "nothing is written for {flag} {value}");
+        assert!(
+            stderr.contains(named) && stderr.contains("at least one"),
+            "{flag} {value}: {stderr}"
+        );
+        assert!(
+            !dir.path().join("episodes.parquet").exists(),
+            "nothing is written for {flag} {value}"
+        );
     }
 }

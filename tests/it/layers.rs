@@ -16,7 +16,9 @@ fn layers(lib: &str) -> Vec<String> {
 fn uses(text: &str) -> Vec<String> {
     let code = text.split("#[cfg(test)]").next().unwrap_or_default();
     code.match_indices("crate::")
-        .map(|(i, _)| code[i + 7..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect())
+        .map(|(i, _)| {
+            code[i + 7..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect()
+        })
         .collect()
 }
 
@@ -35,21 +37,26 @@ fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
 fn every_module_uses_only_the_layers_below_it() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let order = layers(&std::fs::read_to_string(src.join("lib.rs")).unwrap());
-    let rank: BTreeMap<&str, usize> = order.iter().enumerate().map(|(i, m)| (m.as_str(), i)).collect();
+    let rank: BTreeMap<&str, usize> =
+        order.iter().enumerate().map(|(i, m)| (m.as_str(), i)).collect();
     let declared: Vec<String> = std::fs::read_to_string(src.join("lib.rs"))
         .unwrap()
         .lines()
         .filter_map(|l| l.strip_prefix("pub mod ").map(|m| m.trim_end_matches(';').to_owned()))
         .collect();
     for module in &declared {
-        assert!(rank.contains_key(module.as_str()), "src/lib.rs declares {module} but its Layout does not list it");
+        assert!(
+            rank.contains_key(module.as_str()),
+            "src/lib.rs declares {module} but its Layout does not list it"
+        );
     }
     let mut files = Vec::new();
     sources(&src, &mut files);
     let mut upward = Vec::new();
     for file in files {
         let relative = file.strip_prefix(&src).unwrap();
-        let top = relative.iter().next().unwrap().to_string_lossy().trim_end_matches(".rs").to_owned();
+        let top =
+            relative.iter().next().unwrap().to_string_lossy().trim_end_matches(".rs").to_owned();
         let Some(&here) = rank.get(top.as_str()) else { continue };
         for used in uses(&std::fs::read_to_string(&file).unwrap()) {
             if let Some(&there) = rank.get(used.as_str())

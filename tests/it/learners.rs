@@ -68,7 +68,10 @@ fn each_q_network_learns_the_corridor_with_double_dqn() {
             ..DqnConfig::default()
         };
         let mut dqn = Dqn::new(kind, config, [ROWS, FEATURES], 2, 1).unwrap();
-        assert!(!optimal(|o| dqn.act(o, false)), "{kind:?}: the untrained network must not already be optimal");
+        assert!(
+            !optimal(|o| dqn.act(o, false)),
+            "{kind:?}: the untrained network must not already be optimal"
+        );
         let mut solved_at = None;
         for episode in 0..600 {
             let mut env = Corridor::new(episode % 2 == 0);
@@ -86,7 +89,9 @@ fn each_q_network_learns_the_corridor_with_double_dqn() {
                 break;
             }
         }
-        let steps = solved_at.unwrap_or_else(|| panic!("{kind:?}: the greedy policy never walked straight to the goal"));
+        let steps = solved_at.unwrap_or_else(|| {
+            panic!("{kind:?}: the greedy policy never walked straight to the goal")
+        });
         assert!(steps <= 5_000, "{kind:?}: solved after {steps} environment steps");
         assert!(optimal(|o| dqn.act(o, false)), "{kind:?}");
         assert!(dqn.gradient_steps > 0 && dqn.gradient_steps <= dqn.env_steps);
@@ -111,7 +116,10 @@ fn schedules() {
     assert_eq!(eps.at(0), 1.0);
     assert!((eps.at(15_000) - (0.05 + 0.95 * (-1f64).exp())).abs() < 1e-12);
     assert!((eps.at(1_000_000) - 0.05).abs() < 1e-9);
-    assert_eq!((linear(5e-4, 0.0), linear(5e-4, 0.5), linear(5e-4, 1.0), linear(0.1, 2.0)), (5e-4, 2.5e-4, 0.0, 0.0));
+    assert_eq!(
+        (linear(5e-4, 0.0), linear(5e-4, 0.5), linear(5e-4, 1.0), linear(0.1, 2.0)),
+        (5e-4, 2.5e-4, 0.0, 0.0)
+    );
 }
 
 use cosim::agent::actor_critic::{OnPolicy, OnPolicyConfig, clipped_policy_loss};
@@ -160,7 +168,8 @@ fn solve_with(config: OnPolicyConfig, budget: u64) -> Option<u64> {
     while learner.env_steps < budget {
         let obs = Tensor::stack(&corridors.iter().map(Corridor::obs).collect::<Vec<_>>(), 0);
         let actions = learner.act(&obs, true);
-        let (mut rewards, mut terminated, mut truncated, mut finals) = (vec![], vec![], vec![], vec![]);
+        let (mut rewards, mut terminated, mut truncated, mut finals) =
+            (vec![], vec![], vec![], vec![]);
         for (c, a) in corridors.iter_mut().zip(actions) {
             let (r, term, trunc) = c.step(a);
             rewards.push(r);
@@ -173,7 +182,9 @@ fn solve_with(config: OnPolicyConfig, budget: u64) -> Option<u64> {
             }
         }
         let next = Tensor::stack(&corridors.iter().map(Corridor::obs).collect::<Vec<_>>(), 0);
-        if learner.observe(&rewards, &terminated, &truncated, &next, &finals).is_some() && greedy_on_policy(&mut learner) {
+        if learner.observe(&rewards, &terminated, &truncated, &next, &finals).is_some()
+            && greedy_on_policy(&mut learner)
+        {
             return Some(learner.env_steps);
         }
     }

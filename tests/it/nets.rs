@@ -38,7 +38,9 @@ fn both_networks_run_120_s_with_traffic_on_every_arm() {
 #[test]
 fn density_scales_the_demand() {
     let base = load("roundabout");
-    let dense = Scenario::load(&scenario_path("roundabout"), &["traffic.density=2".parse().unwrap()]).unwrap();
+    let dense =
+        Scenario::load(&scenario_path("roundabout"), &["traffic.density=2".parse().unwrap()])
+            .unwrap();
     let (a, b) = (run(&base, 3, 300.0), run(&dense, 3, 300.0));
     let ratio = b.loaded as f64 / a.loaded as f64;
     assert!((1.6..2.4).contains(&ratio), "density 2 loaded {} vs {} vehicles", b.loaded, a.loaded);
@@ -49,7 +51,10 @@ fn anomalous_share_brings_drivers_who_ignore_right_of_way() {
     let overrides = ["traffic.anomalous_share=0.5".parse().unwrap()];
     let scenario = Scenario::load(&scenario_path("intersection"), &overrides).unwrap();
     let r = run(&scenario, 5, 300.0);
-    let (cars, anomalous) = (r.by_vtype.get("car").copied().unwrap_or(0), r.by_vtype.get("anomalous").copied().unwrap_or(0));
+    let (cars, anomalous) = (
+        r.by_vtype.get("car").copied().unwrap_or(0),
+        r.by_vtype.get("anomalous").copied().unwrap_or(0),
+    );
     assert!(cars > 20 && anomalous > 20, "{:?}", r.by_vtype);
     let share = anomalous as f64 / (cars + anomalous) as f64;
     assert!((0.35..0.65).contains(&share), "share {share}: {:?}", r.by_vtype);
@@ -58,9 +63,17 @@ fn anomalous_share_brings_drivers_who_ignore_right_of_way() {
 #[test]
 fn same_seed_same_simulation() {
     let scenario = load("intersection");
-    let (a, b, c) = (run(&scenario, 11, 200.0), run(&scenario, 11, 200.0), run(&scenario, 12, 200.0));
-    assert_eq!((a.loaded, &a.departed_by_edge, &a.arrived_by_edge), (b.loaded, &b.departed_by_edge, &b.arrived_by_edge));
-    assert_ne!((a.loaded, &a.arrived_by_edge), (c.loaded, &c.arrived_by_edge), "seeds 11 and 12 gave the same run");
+    let (a, b, c) =
+        (run(&scenario, 11, 200.0), run(&scenario, 11, 200.0), run(&scenario, 12, 200.0));
+    assert_eq!(
+        (a.loaded, &a.departed_by_edge, &a.arrived_by_edge),
+        (b.loaded, &b.departed_by_edge, &b.arrived_by_edge)
+    );
+    assert_ne!(
+        (a.loaded, &a.arrived_by_edge),
+        (c.loaded, &c.arrived_by_edge),
+        "seeds 11 and 12 gave the same run"
+    );
 }
 
 #[test]
@@ -69,7 +82,12 @@ fn sumocfg_files_open_as_they_are() {
     for name in ["intersection", "roundabout"] {
         let cfg = root().join("sumo_nets").join(format!("{name}.sumocfg"));
         let out = Command::new(&sumo).arg("-c").arg(&cfg).args(["--end", "30"]).output().unwrap();
-        assert!(out.status.success(), "sumo -c {}: {}", cfg.display(), String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "sumo -c {}: {}",
+            cfg.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
 }
 
@@ -84,8 +102,12 @@ fn committed_nets_are_what_their_sources_build() {
     assert!(status.status.success(), "build.sh: {}", String::from_utf8_lossy(&status.stderr));
     for name in ["intersection", "roundabout"] {
         let built = std::fs::read_to_string(out.path().join(format!("{name}.net.xml"))).unwrap();
-        let committed = std::fs::read_to_string(root().join(format!("sumo_nets/{name}.net.xml"))).unwrap();
-        assert!(built == committed, "sumo_nets/{name}.net.xml differs from what build.sh makes of its sources; rerun it");
+        let committed =
+            std::fs::read_to_string(root().join(format!("sumo_nets/{name}.net.xml"))).unwrap();
+        assert!(
+            built == committed,
+            "sumo_nets/{name}.net.xml differs from what build.sh makes of its sources; rerun it"
+        );
     }
 }
 
@@ -109,11 +131,17 @@ fn ego_routes_are_drivable_in_sumo() {
         )
         .unwrap();
         let mut args = scenario.sumo_args(1);
-        let cosim::sumo::args::Inputs::Files { routes: r, .. } = &mut args.inputs else { unreachable!() };
+        let cosim::sumo::args::Inputs::Files { routes: r, .. } = &mut args.inputs else {
+            unreachable!()
+        };
         *r = vec![routes];
         let r = headless::run(&args, 120.0).unwrap();
         let goal = ego.route.last().unwrap();
-        assert_eq!(r.arrived_by_edge.get(goal), Some(&1), "{name}: the ego did not arrive on {goal}: {r:?}");
+        assert_eq!(
+            r.arrived_by_edge.get(goal),
+            Some(&1),
+            "{name}: the ego did not arrive on {goal}: {r:?}"
+        );
     }
 }
 
@@ -128,8 +156,12 @@ fn the_intersection_carries_the_studys_demand_evenly() {
         let r = run(&scenario, seed, 1800.0);
         let per_s = |n: u64| n as f64 / 1800.0;
         for arm in ARMS {
-            let departed = per_s(r.departed_by_edge.get(&format!("{arm}_in")).copied().unwrap_or(0));
-            assert!((0.12..0.19).contains(&departed), "seed {seed}: {arm}_in inserted {departed:.3} veh/s: {r:?}");
+            let departed =
+                per_s(r.departed_by_edge.get(&format!("{arm}_in")).copied().unwrap_or(0));
+            assert!(
+                (0.12..0.19).contains(&departed),
+                "seed {seed}: {arm}_in inserted {departed:.3} veh/s: {r:?}"
+            );
         }
         let arrived = per_s(r.arrived_by_edge.values().sum());
         assert!((0.5..0.66).contains(&arrived), "seed {seed}: {arrived:.3} veh/s crossed: {r:?}");

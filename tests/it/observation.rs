@@ -33,11 +33,16 @@ const EPS: f64 = 1e-12;
 #[test]
 fn front_bumper_becomes_the_centre_and_headings_point_the_right_way() {
     // (angle, expected heading unit vector): SUMO's 0 is north, clockwise.
-    for (angle, (c, s)) in [(0.0, (0.0, 1.0)), (90.0, (1.0, 0.0)), (180.0, (0.0, -1.0)), (270.0, (-1.0, 0.0))] {
+    for (angle, (c, s)) in
+        [(0.0, (0.0, 1.0)), (90.0, (1.0, 0.0)), (180.0, (0.0, -1.0)), (270.0, (-1.0, 0.0))]
+    {
         let k = Kinematics::of(&vehicle("v", 10.0, 20.0, 4.0, angle));
         assert!((k.cos_h - c).abs() < EPS && (k.sin_h - s).abs() < EPS, "{angle}: {k:?}");
         // The centre is half a length (2.5 m) behind the front bumper.
-        assert!((k.x - (10.0 - 2.5 * c)).abs() < EPS && (k.y - (20.0 - 2.5 * s)).abs() < EPS, "{angle}: {k:?}");
+        assert!(
+            (k.x - (10.0 - 2.5 * c)).abs() < EPS && (k.y - (20.0 - 2.5 * s)).abs() < EPS,
+            "{angle}: {k:?}"
+        );
         assert!((k.vx - 4.0 * c).abs() < EPS && (k.vy - 4.0 * s).abs() < EPS, "{angle}: {k:?}");
     }
 }
@@ -48,10 +53,10 @@ fn rows_are_normalised_clipped_ordered_and_padded() {
     config.order = Order::Sorted;
     let ego = vehicle("ego", 0.0, -60.0, 9.0, 0.0);
     let others = [
-        vehicle("far", 150.0, -60.0, 20.0, 90.0),   // 150 m east: beyond ±100 m, clipped
-        vehicle("near", 10.0, -60.0, 40.0, 270.0),  // 10 m east, heading west at 40 m/s
-        vehicle("gone", 0.0, 200.0, 0.0, 0.0),      // 260 m away: out of the 180 m radius
-        ego.clone(),                                // the ego itself is not repeated
+        vehicle("far", 150.0, -60.0, 20.0, 90.0), // 150 m east: beyond ±100 m, clipped
+        vehicle("near", 10.0, -60.0, 40.0, 270.0), // 10 m east, heading west at 40 m/s
+        vehicle("gone", 0.0, 200.0, 0.0, 0.0),    // 260 m away: out of the 180 m radius
+        ego.clone(),                              // the ego itself is not repeated
     ];
     let obs = observe(&config, &ego, &others, &mut rng());
     assert_eq!((obs.rows, obs.features), (15, 7));
@@ -74,7 +79,9 @@ fn relative_frame_and_shuffled_order() {
     config.frame = ReferenceFrame::Relative;
     config.order = Order::Sorted;
     let ego = vehicle("ego", 0.0, -60.0, 8.0, 0.0);
-    let others: Vec<_> = (1..=6).map(|i| vehicle(&format!("v{i}"), 0.0, -60.0 + 10.0 * i as f64, 8.0, 0.0)).collect();
+    let others: Vec<_> = (1..=6)
+        .map(|i| vehicle(&format!("v{i}"), 0.0, -60.0 + 10.0 * i as f64, 8.0, 0.0))
+        .collect();
     let obs = observe(&config, &ego, &others, &mut rng());
     // The ego row stays absolute; the others are relative to it.
     assert!((obs.row(0)[2] as f64 + 0.625).abs() < 1e-6);
@@ -83,7 +90,8 @@ fn relative_frame_and_shuffled_order() {
     config.order = Order::Shuffled;
     let mut rows_taken = std::collections::BTreeSet::new();
     for seed in 0..20 {
-        let shuffled = observe(&config, &ego, &others, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
+        let shuffled =
+            observe(&config, &ego, &others, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
         assert_eq!(shuffled.ids[0].as_deref(), Some("ego"), "the ego stays first");
         let mut ids: Vec<_> = shuffled.ids[1..].iter().flatten().cloned().collect();
         ids.sort();
@@ -95,7 +103,10 @@ fn relative_frame_and_shuffled_order() {
                     let sorted_row = obs.ids.iter().position(|o| o.as_ref() == Some(id)).unwrap();
                     assert_eq!(shuffled.row(row), obs.row(sorted_row), "{id}'s row moves whole");
                 }
-                None => assert!(shuffled.row(row).iter().all(|v| *v == 0.0), "an empty row stays all zero"),
+                None => assert!(
+                    shuffled.row(row).iter().all(|v| *v == 0.0),
+                    "an empty row stays all zero"
+                ),
             }
         }
     }
@@ -117,7 +128,8 @@ fn vehicles_far_behind_the_ego_are_left_out_unless_it_sees_behind() {
         vehicle("far_behind", 0.0, -75.0, 9.0, 0.0),
     ];
     let seen = |config: &cosim::scenario::ObservationSpec| {
-        let mut ids: Vec<String> = observe(config, &ego, &others, &mut rng()).ids.into_iter().flatten().collect();
+        let mut ids: Vec<String> =
+            observe(config, &ego, &others, &mut rng()).ids.into_iter().flatten().collect();
         ids.sort();
         ids
     };
@@ -131,7 +143,8 @@ fn only_the_nearest_fill_the_rows() {
     let mut config = load("intersection").scenario.observation;
     config.order = Order::Sorted;
     let ego = vehicle("ego", 0.0, 0.0, 0.0, 0.0);
-    let others: Vec<_> = (1..=30).map(|i| vehicle(&format!("v{i:02}"), i as f64 * 3.0, 0.0, 0.0, 90.0)).collect();
+    let others: Vec<_> =
+        (1..=30).map(|i| vehicle(&format!("v{i:02}"), i as f64 * 3.0, 0.0, 0.0, 90.0)).collect();
     let obs = observe(&config, &ego, &others, &mut rng());
     let ids: Vec<_> = obs.ids.iter().flatten().cloned().collect();
     assert_eq!(ids.len(), 15);
@@ -151,12 +164,24 @@ fn the_studys_reward_terms() {
         top_index: 2,
     };
     // Intersection: −5 collision, +1 when the target speed is the top one, 1 on arrival.
-    assert_eq!(reward(&i, &d(false, false, false, 8.9, 1)).total, 0.0, "binary: not the top target");
-    assert_eq!(reward(&i, &d(false, false, false, 3.0, 2)).total, 1.0, "binary: the top target, whatever the speed");
+    assert_eq!(
+        reward(&i, &d(false, false, false, 8.9, 1)).total,
+        0.0,
+        "binary: not the top target"
+    );
+    assert_eq!(
+        reward(&i, &d(false, false, false, 3.0, 2)).total,
+        1.0,
+        "binary: the top target, whatever the speed"
+    );
     assert!((reward(&i, &d(true, false, false, 9.0, 2)).total - (-4.0)).abs() < EPS);
     assert!((reward(&i, &d(false, true, false, 3.0, 0)).total - 1.0).abs() < EPS);
     // The linear option: the speed mapped from [7, 9] m/s.
-    let linear = cosim::scenario::Reward { high_speed_by: cosim::scenario::SpeedMeasure::Speed, high_speed_range_mps: Some([7.0, 9.0]), ..i.clone() };
+    let linear = cosim::scenario::Reward {
+        high_speed_by: cosim::scenario::SpeedMeasure::Speed,
+        high_speed_range_mps: Some([7.0, 9.0]),
+        ..i.clone()
+    };
     assert!((reward(&linear, &d(false, false, false, 8.0, 1)).total - 0.5).abs() < EPS);
     // Roundabout: −1 collision, +0.5 × index/2, −0.05 per lane change, mapped from [−1.05, 1].
     let map = |x: f64| (x + 1.05) / 2.05;

@@ -32,7 +32,10 @@ fn is_fifo(path: &Path) -> bool {
 
 /// The names in `dir`, sorted: no temporary file may be left behind.
 fn names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<_> = fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<_> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     names.sort();
     names
 }
@@ -91,7 +94,11 @@ fn a_symlink_stays_a_link_and_its_target_gets_the_content() {
     write_atomically(&far, |w| w.write_all(b"new")).unwrap();
     assert_eq!(fs::read_to_string(&real).unwrap(), "new");
     for link in [&near, &far] {
-        assert!(fs::symlink_metadata(link).unwrap().file_type().is_symlink(), "{} is no longer a link", link.display());
+        assert!(
+            fs::symlink_metadata(link).unwrap().file_type().is_symlink(),
+            "{} is no longer a link",
+            link.display()
+        );
     }
     // A dangling link: its target is made, in its own folder.
     let dangling = dir.path().join("dangling.txt");
@@ -149,7 +156,8 @@ fn a_folder_that_cannot_be_written_to_is_named_in_the_error() {
     // Root writes anywhere: run cosim without the capabilities that let it (CAP_DAC_OVERRIDE).
     let mut cmd = if unsafe { libc::geteuid() } == 0 {
         let mut c = Command::new("setpriv");
-        c.args(["--inh-caps=-all", "--bounding-set=-all"]).arg(assert_cmd::cargo::cargo_bin("cosim"));
+        c.args(["--inh-caps=-all", "--bounding-set=-all"])
+            .arg(assert_cmd::cargo::cargo_bin("cosim"));
         c
     } else {
         Command::new(assert_cmd::cargo::cargo_bin("cosim"))
@@ -163,7 +171,15 @@ fn a_folder_that_cannot_be_written_to_is_named_in_the_error() {
         .expect("setpriv (util-linux) runs cosim without root's capabilities");
     let stderr = String::from_utf8_lossy(&out_put.stderr);
     assert!(!out_put.status.success(), "writing into a read-only folder succeeded: {stderr}");
-    assert_mentions(&stderr, &["cannot write", "cannot create a temporary file in its folder", &locked.display().to_string(), "Permission denied"]);
+    assert_mentions(
+        &stderr,
+        &[
+            "cannot write",
+            "cannot create a temporary file in its folder",
+            &locked.display().to_string(),
+            "Permission denied",
+        ],
+    );
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(names(&locked).is_empty());
 }
@@ -179,13 +195,28 @@ fn a_folder_as_target_is_refused_by_name() {
 fn the_usual_commands_leave_dev_null_a_character_device() {
     let dir = tempfile::tempdir().unwrap();
     let cosim = |args: &[&str]| {
-        let out = Command::new(assert_cmd::cargo::cargo_bin("cosim")).args(args).current_dir(root()).output().unwrap();
+        let out = Command::new(assert_cmd::cargo::cargo_bin("cosim"))
+            .args(args)
+            .current_dir(root())
+            .output()
+            .unwrap();
         assert!(out.status.success(), "cosim {args:?}: {}", String::from_utf8_lossy(&out.stderr));
     };
     let path = |name: &str| dir.path().join(name).display().to_string();
     let sumocfg = root().join("sumo_nets/intersection.sumocfg").display().to_string();
     cosim(&["-q", "trace", "--steps", "20", "--sumocfg", &sumocfg, "--out", &path("trace.csv")]);
-    cosim(&["-q", "eval", "--scenario", "scenarios/intersection.toml", "--policy", "idle", "--episodes", "2", "--out", &path("eval")]);
+    cosim(&[
+        "-q",
+        "eval",
+        "--scenario",
+        "scenarios/intersection.toml",
+        "--policy",
+        "idle",
+        "--episodes",
+        "2",
+        "--out",
+        &path("eval"),
+    ]);
     cosim(&["-q", "report", &path("eval"), "--out", &path("report")]);
     cosim(&["-q", "check", "scenarios/roundabout.toml"]);
     let meta = fs::symlink_metadata("/dev/null").expect("/dev/null exists");

@@ -11,7 +11,14 @@ use cosim::metrics::{EpisodeRecord, Place, RunLabels, write_episodes};
 
 use crate::support::root;
 
-fn record(run: &str, algo: &str, trial: u32, episode: u64, outcome: Outcome, reward: f64) -> EpisodeRecord {
+fn record(
+    run: &str,
+    algo: &str,
+    trial: u32,
+    episode: u64,
+    outcome: Outcome,
+    reward: f64,
+) -> EpisodeRecord {
     let labels = RunLabels {
         run_id: run.into(),
         scenario: "intersection".into(),
@@ -31,7 +38,10 @@ fn record(run: &str, algo: &str, trial: u32, episode: u64, outcome: Outcome, rew
         ..EpisodeSummary::default()
     };
     let at = Place { seed: episode, sumo_seed: episode, trial, episode, global_step: 0 };
-    EpisodeRecord { cosim_version: "test".into(), ..EpisodeRecord::new(&labels, at, 0.01, &summary) }
+    EpisodeRecord {
+        cosim_version: "test".into(),
+        ..EpisodeRecord::new(&labels, at, 0.01, &summary)
+    }
 }
 
 /// A trial of four episodes with `collisions` collisions (the rest successes).
@@ -39,7 +49,14 @@ fn trial(run: &str, algo: &str, trial: u32, collisions: usize) -> Vec<EpisodeRec
     (0..4)
         .map(|i| {
             let outcome = if i < collisions { Outcome::Collision } else { Outcome::Success };
-            record(run, algo, trial, u64::from(trial) * 10 + i as u64, outcome, if i < collisions { -5.0 } else { 1.0 })
+            record(
+                run,
+                algo,
+                trial,
+                u64::from(trial) * 10 + i as u64,
+                outcome,
+                if i < collisions { -5.0 } else { 1.0 },
+            )
         })
         .collect()
 }
@@ -53,7 +70,12 @@ fn tables() -> Vec<Vec<EpisodeRecord>> {
     let mut training = record("A", "dqn", 0, 500, Outcome::Collision, -5.0);
     training.phase = "train".into();
     a.push(training);
-    vec![a, [trial("B", "dqn", 0, 3), trial("B", "dqn", 1, 2)].concat(), [trial("C", "attn-dqn", 0, 0), trial("C", "attn-dqn", 1, 0)].concat(), d]
+    vec![
+        a,
+        [trial("B", "dqn", 0, 3), trial("B", "dqn", 1, 2)].concat(),
+        [trial("C", "attn-dqn", 0, 0), trial("C", "attn-dqn", 1, 0)].concat(),
+        d,
+    ]
 }
 
 fn close(a: f64, b: f64, tolerance: f64) -> bool {
@@ -67,12 +89,24 @@ fn the_summary_has_the_hand_computed_numbers() {
     assert_eq!(rows.iter().map(|r| r.algo.as_str()).collect::<Vec<_>>(), ["attn-dqn", "dqn"]);
     let (attn, dqn) = (&rows[0], &rows[1]);
     // DQN trials 50, 25, 75, 50: mean 50, sample std √(1250/3).
-    assert!(close(dqn.collision.0, 50.0, 1e-9) && close(dqn.collision.1, (1250.0f64 / 3.0).sqrt(), 1e-9), "{dqn:?}");
+    assert!(
+        close(dqn.collision.0, 50.0, 1e-9)
+            && close(dqn.collision.1, (1250.0f64 / 3.0).sqrt(), 1e-9),
+        "{dqn:?}"
+    );
     assert!(close(dqn.success.0, 50.0, 1e-9) && close(dqn.freezing.0, 0.0, 1e-12));
     // Attention trials 0, 0, 25, 25 (the sim_error left out): mean 12.5, std √(625/3).
-    assert!(close(attn.collision.0, 12.5, 1e-9) && close(attn.collision.1, (625.0f64 / 3.0).sqrt(), 1e-9), "{attn:?}");
+    assert!(
+        close(attn.collision.0, 12.5, 1e-9)
+            && close(attn.collision.1, (625.0f64 / 3.0).sqrt(), 1e-9),
+        "{attn:?}"
+    );
     assert_eq!((attn.n_runs, attn.n_trials, attn.n_episodes, attn.sim_error_count), (2, 4, 17, 1));
-    assert_eq!((dqn.n_runs, dqn.n_trials, dqn.n_episodes), (2, 4, 16), "training rows are not test episodes");
+    assert_eq!(
+        (dqn.n_runs, dqn.n_trials, dqn.n_episodes),
+        (2, 4, 16),
+        "training rows are not test episodes"
+    );
     // Mean reward per trial: DQN (−5·2 + 2)/4 = −2, −0.5, −3.5, −2 → mean −2.
     assert!(close(dqn.reward.0, -2.0, 1e-9), "{}", dqn.reward.0);
     // Runs: attention 0 and 25, DQN 37.5 and 62.5. Equal variances, two each: Welch's df = 2,
@@ -85,13 +119,19 @@ fn the_summary_has_the_hand_computed_numbers() {
     let half = 4.302_652_729_911 * 312.5f64.sqrt();
     assert!(close(w.ci_low, -37.5 - half, 1e-4) && close(w.ci_high, -37.5 + half, 1e-4), "{w:?}");
     assert!(dqn.collision_vs_dqn.is_none(), "DQN is not compared with itself");
-    assert!(close(dqn.min_ttc_median_s, 6.5, 1e-9), "median of 0..=3 and 10..=13, twice each: {}", dqn.min_ttc_median_s);
+    assert!(
+        close(dqn.min_ttc_median_s, 6.5, 1e-9),
+        "median of 0..=3 and 10..=13, twice each: {}",
+        dqn.min_ttc_median_s
+    );
 }
 
 #[test]
 fn student_t_quantiles_and_intervals() {
     // Table values of t(0.975).
-    for (df, t) in [(1.0, 12.706_204_736), (2.0, 4.302_652_730), (4.0, 2.776_445_105), (30.0, 2.042_272_456)] {
+    for (df, t) in
+        [(1.0, 12.706_204_736), (2.0, 4.302_652_730), (4.0, 2.776_445_105), (30.0, 2.042_272_456)]
+    {
         assert!(close(t95(df), t, 1e-6), "df {df}: {}", t95(df));
     }
     let (m, half) = mean_ci95(&[1.0, 2.0, 3.0]);
@@ -105,12 +145,18 @@ fn report_writes_its_tables_from_run_folders() {
     for (i, table) in tables().iter().enumerate() {
         write_episodes(&dir.path().join(format!("runs/{i}/episodes.parquet")), table).unwrap();
     }
-    let out = Process::new(assert_cmd::cargo::cargo_bin("cosim")).arg("report").arg(dir.path().join("runs")).output().unwrap();
+    let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .arg("report")
+        .arg(dir.path().join("runs"))
+        .output()
+        .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("| collision | 50.00 (20.41) | 12.50 (14.43) |"), "{stdout}");
     let report = dir.path().join("runs/report");
-    assert!(std::fs::read_to_string(report.join("summary.md")).unwrap().contains("## intersection"));
+    assert!(
+        std::fs::read_to_string(report.join("summary.md")).unwrap().contains("## intersection")
+    );
     let py = Process::new(root().join(".venv/bin/python"))
         .args(["-c", "import sys, pyarrow.parquet as pq; t = pq.read_table(sys.argv[1]); print(','.join(t.column_names)); print(t.num_rows)"])
         .arg(report.join("summary.parquet"))
@@ -125,16 +171,28 @@ collision_vs_dqn_ci_low,collision_vs_dqn_ci_high,collision_vs_dqn_p,no_start_cou
     );
     assert_eq!(text.lines().nth(1), Some("2"));
     // The pictures: PNG and SVG, at their sizes.
-    for (name, (w, h)) in [("training-intersection", (1400u32, 1000u32)), ("test-rates", (1400, 600))] {
+    for (name, (w, h)) in
+        [("training-intersection", (1400u32, 1000u32)), ("test-rates", (1400, 600))]
+    {
         let png = std::fs::read(report.join(format!("plots/{name}.png"))).unwrap();
         assert_eq!(&png[1..4], b"PNG", "{name}");
-        let size = (u32::from_be_bytes(png[16..20].try_into().unwrap()), u32::from_be_bytes(png[20..24].try_into().unwrap()));
+        let size = (
+            u32::from_be_bytes(png[16..20].try_into().unwrap()),
+            u32::from_be_bytes(png[20..24].try_into().unwrap()),
+        );
         assert_eq!(size, (w, h), "{name}");
         assert!(png.len() > 10_000, "{name}: {} bytes is too little to hold a figure", png.len());
         let svg = std::fs::read_to_string(report.join(format!("plots/{name}.svg"))).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("collision"), "{name}.svg");
     }
     let empty = tempfile::tempdir().unwrap();
-    let out = Process::new(assert_cmd::cargo::cargo_bin("cosim")).arg("report").arg(empty.path()).output().unwrap();
-    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("no episodes.parquet under"));
+    let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .arg("report")
+        .arg(empty.path())
+        .output()
+        .unwrap();
+    assert!(
+        !out.status.success()
+            && String::from_utf8_lossy(&out.stderr).contains("no episodes.parquet under")
+    );
 }

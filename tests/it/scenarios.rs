@@ -13,7 +13,10 @@ fn shipped_scenarios_validate_with_the_studys_numbers() {
     assert_eq!(s.actions.target_speeds_mps, [0.0, 4.5, 9.0]);
     assert_eq!((s.reward.collision, s.reward.high_speed, s.reward.arrived), (-5.0, 1.0, 1.0));
     assert_eq!(s.reward.high_speed_by, SpeedMeasure::TopTarget);
-    assert_eq!((s.episode.time_limit_s, s.episode.decision_period_s, s.episode.end_on_success), (13.0, 1.0, true));
+    assert_eq!(
+        (s.episode.time_limit_s, s.episode.decision_period_s, s.episode.end_on_success),
+        (13.0, 1.0, true)
+    );
     assert_eq!(s.steps_per_decision(), 10);
     assert_eq!((s.ego.start_distance_m, s.ego.goal_distance_m), (51.0, 25.0));
     // The south approach lane ends 11 m before the centre, 2 m right of the axis: the point
@@ -35,16 +38,23 @@ fn shipped_scenarios_validate_with_the_studys_numbers() {
 
     for o in [&i.scenario.observation, &r.scenario.observation] {
         assert_eq!((o.vehicles, o.features.len()), (15, 7));
-        assert_eq!((o.perception_radius_m, o.position_range_m, o.velocity_range_mps), (180.0, 100.0, 20.0));
-        assert_eq!((o.frame, o.order, o.clip, o.see_behind), (ReferenceFrame::Absolute, Order::Shuffled, true, false));
+        assert_eq!(
+            (o.perception_radius_m, o.position_range_m, o.velocity_range_mps),
+            (180.0, 100.0, 20.0)
+        );
+        assert_eq!(
+            (o.frame, o.order, o.clip, o.see_behind),
+            (ReferenceFrame::Absolute, Order::Shuffled, true, false)
+        );
     }
 }
 
 #[test]
 fn overrides_change_values_before_validation() {
     let path = crate::support::scenario_path("intersection");
-    let overrides = ["traffic.density=1.5", "observation.order=sorted", "actions.target_speeds_mps=[0, 5, 10]"]
-        .map(|o| o.parse().unwrap());
+    let overrides =
+        ["traffic.density=1.5", "observation.order=sorted", "actions.target_speeds_mps=[0, 5, 10]"]
+            .map(|o| o.parse().unwrap());
     let s = cosim::scenario::Scenario::load(&path, &overrides).unwrap().scenario;
     assert_eq!(s.traffic.density, 1.5);
     assert_eq!(s.observation.order, Order::Sorted);
@@ -67,11 +77,15 @@ fn unknown_key_is_refused_with_the_accepted_keys() {
 
 #[test]
 fn wrong_type_is_refused() {
-    let (_dir, path) = variant("intersection", |t| t.replace("vehicles = 15", "vehicles = \"many\""));
+    let (_dir, path) =
+        variant("intersection", |t| t.replace("vehicles = 15", "vehicles = \"many\""));
     let err = load_error(&path, &[]);
     let text = std::fs::read_to_string(&path).unwrap();
     let line = text.lines().position(|l| l.starts_with("vehicles = ")).unwrap() + 1;
-    assert_mentions(&err, &["intersection.toml", &format!("line {line}"), "vehicles", "expected usize"]);
+    assert_mentions(
+        &err,
+        &["intersection.toml", &format!("line {line}"), "vehicles", "expected usize"],
+    );
 }
 
 #[test]
@@ -83,11 +97,17 @@ fn unknown_action_lists_the_accepted_ones() {
 
 #[test]
 fn out_of_range_number_names_key_and_line() {
-    let (_dir, path) = variant("intersection", |t| t.replace("anomalous_share = 0.0", "anomalous_share = 1.5"));
+    let (_dir, path) =
+        variant("intersection", |t| t.replace("anomalous_share = 0.0", "anomalous_share = 1.5"));
     let err = load_error(&path, &[]);
-    assert_mentions(&err, &["intersection.toml:15", "traffic.anomalous_share", "1.5", "from 0 to 1"]);
+    assert_mentions(
+        &err,
+        &["intersection.toml:15", "traffic.anomalous_share", "1.5", "from 0 to 1"],
+    );
 
-    let (_dir, path) = variant("intersection", |t| t.replace("decision_period_s = 1.0", "decision_period_s = 0.25"));
+    let (_dir, path) = variant("intersection", |t| {
+        t.replace("decision_period_s = 1.0", "decision_period_s = 0.25")
+    });
     let err = load_error(&path, &[]);
     assert_mentions(&err, &["episode.decision_period_s", "whole number of SUMO steps"]);
 
@@ -97,9 +117,11 @@ fn out_of_range_number_names_key_and_line() {
 
 #[test]
 fn missing_files_are_named() {
-    let (_dir, path) = variant("intersection", |t| t.replace("intersection.net.xml", "nowhere.net.xml"));
+    let (_dir, path) =
+        variant("intersection", |t| t.replace("intersection.net.xml", "nowhere.net.xml"));
     assert_mentions(&load_error(&path, &[]), &["sumo.net", "nowhere.net.xml", "does not exist"]);
-    let (_dir, path) = variant("roundabout", |t| t.replace("roundabout.rou.xml", "nowhere.rou.xml"));
+    let (_dir, path) =
+        variant("roundabout", |t| t.replace("roundabout.rou.xml", "nowhere.rou.xml"));
     assert_mentions(&load_error(&path, &[]), &["sumo.routes", "nowhere.rou.xml", "does not exist"]);
     let missing = crate::support::root().join("scenarios/nowhere.toml");
     assert_mentions(&load_error(&missing, &[]), &["cannot read", "nowhere.toml"]);
@@ -111,30 +133,45 @@ fn malformed_net_is_reported_with_its_path() {
     let net = dir.path().join("broken.net.xml");
     std::fs::write(&net, "<net><edge id=\"a\"><lane id=\"a_0\" index=\"0\"></net>").unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
-    let nets = format!("{}/intersection.net.xml", crate::support::root().join("sumo_nets").display());
+    let nets =
+        format!("{}/intersection.net.xml", crate::support::root().join("sumo_nets").display());
     std::fs::write(&path, text.replace(&nets, &net.display().to_string())).unwrap();
     assert_mentions(&load_error(&path, &[]), &["sumo.net", "broken.net.xml"]);
 }
 
 #[test]
 fn ego_route_must_exist_in_the_net() {
-    let (_dir, path) = variant("intersection", |t| t.replace("[\"south_in\", \"west_out\"]", "[\"south_in\", \"moon_out\"]"));
+    let (_dir, path) = variant("intersection", |t| {
+        t.replace("[\"south_in\", \"west_out\"]", "[\"south_in\", \"moon_out\"]")
+    });
     let err = load_error(&path, &[]);
     assert_mentions(&err, &["ego.route", "\"moon_out\"", "intersection.net.xml", "west_out"]);
 
     // Edges that exist but do not connect (no U-turns in the net).
     let (_dir, path) = variant("intersection", |t| {
-        t.replace("[\"south_in\", \"west_out\"]", "[\"south_in\", \"south_out\"]").replace("goal_edge = \"west_out\"", "goal_edge = \"south_out\"")
+        t.replace("[\"south_in\", \"west_out\"]", "[\"south_in\", \"south_out\"]")
+            .replace("goal_edge = \"west_out\"", "goal_edge = \"south_out\"")
     });
-    assert_mentions(&load_error(&path, &[]), &["ego.route", "\"south_in\" has no connection to \"south_out\""]);
+    assert_mentions(
+        &load_error(&path, &[]),
+        &["ego.route", "\"south_in\" has no connection to \"south_out\""],
+    );
 
-    let (_dir, path) = variant("intersection", |t| t.replace("goal_edge = \"west_out\"", "goal_edge = \"east_out\""));
+    let (_dir, path) = variant("intersection", |t| {
+        t.replace("goal_edge = \"west_out\"", "goal_edge = \"east_out\"")
+    });
     assert_mentions(&load_error(&path, &[]), &["ego.goal_edge", "east_out", "not on ego.route"]);
 
-    let (_dir, path) = variant("intersection", |t| t.replace("start_distance_m = 51.0", "start_distance_m = 600.0"));
-    assert_mentions(&load_error(&path, &[]), &["ego.start_distance_m", "600 m from the junction centre"]);
+    let (_dir, path) = variant("intersection", |t| {
+        t.replace("start_distance_m = 51.0", "start_distance_m = 600.0")
+    });
+    assert_mentions(
+        &load_error(&path, &[]),
+        &["ego.start_distance_m", "600 m from the junction centre"],
+    );
 
-    let (_dir, path) = variant("intersection", |t| t.replace("vtype = \"ego\"", "vtype = \"spaceship\""));
+    let (_dir, path) =
+        variant("intersection", |t| t.replace("vtype = \"ego\"", "vtype = \"spaceship\""));
     assert_mentions(&load_error(&path, &[]), &["ego.vtype", "spaceship", "car", "anomalous"]);
 }
 
@@ -152,7 +189,8 @@ fn bad_overrides_are_refused() {
 
 #[test]
 fn options_cosim_manages_may_not_be_repeated() {
-    let (_dir, path) = variant("roundabout", |t| t.replace("extra_args = []", "extra_args = [\"--seed\", \"7\"]"));
+    let (_dir, path) =
+        variant("roundabout", |t| t.replace("extra_args = []", "extra_args = [\"--seed\", \"7\"]"));
     assert_mentions(&load_error(&path, &[]), &["sumo.extra_args", "--seed", "set by cosim"]);
 }
 
@@ -185,8 +223,16 @@ fn the_tasks_have_the_studys_geometry() {
     // before the ring's yield line, the ring's lanes run at radii of about 20 and 24 m, and
     // its path to 10 m along the north exit is about 85 m: 10.6 s at IDLE (8 m/s).
     let r = load("roundabout");
-    assert!((r.ego_path.approach_m - 20.0).abs() <= 2.0, "roundabout approach {:.1} m", r.ego_path.approach_m);
-    assert!((r.ego_path.length_m - 85.0).abs() <= 5.0, "roundabout path {:.1} m", r.ego_path.length_m);
+    assert!(
+        (r.ego_path.approach_m - 20.0).abs() <= 2.0,
+        "roundabout approach {:.1} m",
+        r.ego_path.approach_m
+    );
+    assert!(
+        (r.ego_path.length_m - 85.0).abs() <= 5.0,
+        "roundabout path {:.1} m",
+        r.ego_path.length_m
+    );
     let idle = r.free_road_time_s(8.0).unwrap();
     assert!((idle - 10.6).abs() <= 0.7, "roundabout at IDLE {idle:.1} s");
     assert!(r.free_road_time_s(16.0).unwrap() < 7.0 && r.free_road_time_s(0.0).is_none());
@@ -195,20 +241,34 @@ fn the_tasks_have_the_studys_geometry() {
         .edges
         .values()
         .filter(|e| e.id.starts_with("ring_"))
-        .flat_map(|e| e.lanes.iter().map(|l| l.shape.iter().map(|p| p.0.hypot(p.1)).sum::<f64>() / l.shape.len() as f64))
+        .flat_map(|e| {
+            e.lanes
+                .iter()
+                .map(|l| l.shape.iter().map(|p| p.0.hypot(p.1)).sum::<f64>() / l.shape.len() as f64)
+        })
         .collect();
     radii.sort_by(f64::total_cmp);
     let (inner, outer) = (radii[0], radii[radii.len() - 1]);
-    assert!((inner - 20.0).abs() <= 1.5 && (outer - 24.0).abs() <= 1.5, "ring lane radii {inner:.1} and {outer:.1} m");
+    assert!(
+        (inner - 20.0).abs() <= 1.5 && (outer - 24.0).abs() <= 1.5,
+        "ring lane radii {inner:.1} and {outer:.1} m"
+    );
     assert_eq!(r.scenario.episode.time_limit_s, 13.0);
     // Intersection (intersection-v0): the ego starts 40 m before the junction at 9 m/s and
     // succeeds 25 m along the exit, each within 5 m.
     let i = load("intersection");
-    assert!((i.ego_path.approach_m - 40.0).abs() <= 5.0, "intersection approach {:.1} m", i.ego_path.approach_m);
+    assert!(
+        (i.ego_path.approach_m - 40.0).abs() <= 5.0,
+        "intersection approach {:.1} m",
+        i.ego_path.approach_m
+    );
     assert!((i.scenario.ego.goal_distance_m - 25.0).abs() <= 5.0);
     assert_eq!(i.scenario.ego.start_speed_mps, 9.0);
     let top = i.free_road_time_s(9.0).unwrap();
-    assert!(top < i.scenario.episode.time_limit_s, "the goal is within reach at the top speed: {top:.1} s");
+    assert!(
+        top < i.scenario.episode.time_limit_s,
+        "the goal is within reach at the top speed: {top:.1} s"
+    );
     for lane in i.net.edges.values().filter(|e| !e.is_internal()).flat_map(|e| &e.lanes) {
         assert!((lane.speed - 10.0).abs() < 1e-6, "{}: speed limit {} m/s", lane.id, lane.speed);
     }

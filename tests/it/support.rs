@@ -60,4 +60,3 @@ pub fn children_named(name: &str) -> Vec<u32> {
     }
     pids
 }
-

@@ -28,7 +28,15 @@ fn the_grid_expands_and_shards_deterministically() {
     let (spec, cells) = load(&sweep_file(dir.path())).unwrap();
     assert_eq!(spec.episodes, 3);
     let ids: Vec<_> = cells.iter().map(|c| c.id.as_str()).collect();
-    assert_eq!(ids, ["intersection-dqn-s1-traffic.density_1.0", "intersection-dqn-s2-traffic.density_1.0", "intersection-ppo-s1-traffic.density_1.0", "intersection-ppo-s2-traffic.density_1.0"]);
+    assert_eq!(
+        ids,
+        [
+            "intersection-dqn-s1-traffic.density_1.0",
+            "intersection-dqn-s2-traffic.density_1.0",
+            "intersection-ppo-s1-traffic.density_1.0",
+            "intersection-ppo-s2-traffic.density_1.0"
+        ]
+    );
     assert_eq!(cells[0].overrides, ["traffic.density=1.0"]);
     let shards: Vec<Shard> = ["0/2", "1/2"].iter().map(|s| s.parse().unwrap()).collect();
     let share = |s: &Shard| (0..cells.len()).filter(|i| s.contains(*i)).collect::<Vec<_>>();
@@ -44,7 +52,14 @@ fn a_killed_sweep_resumes_with_only_the_unfinished_cells() {
     let file = sweep_file(dir.path());
     let out = dir.path().join("out");
     let cosim = assert_cmd::cargo::cargo_bin("cosim");
-    let mut first = Process::new(&cosim).arg("-q").arg("sweep").arg(&file).arg("--out").arg(&out).spawn().unwrap();
+    let mut first = Process::new(&cosim)
+        .arg("-q")
+        .arg("sweep")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .spawn()
+        .unwrap();
     // Kill it as soon as the first cell is complete (a second is then under way).
     let started = Instant::now();
     while !out.join("cells/intersection-dqn-s1-traffic.density_1.0/done").is_file() {
@@ -53,11 +68,26 @@ fn a_killed_sweep_resumes_with_only_the_unfinished_cells() {
     }
     first.kill().unwrap();
     first.wait().unwrap();
-    let done_before = std::fs::read_dir(out.join("cells")).unwrap().flatten().filter(|e| e.path().join("done").is_file()).count();
-    let out_text = Process::new(&cosim).arg("-q").arg("sweep").arg(&file).arg("--out").arg(&out).args(["--jobs", "2"]).output().unwrap();
+    let done_before = std::fs::read_dir(out.join("cells"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().join("done").is_file())
+        .count();
+    let out_text = Process::new(&cosim)
+        .arg("-q")
+        .arg("sweep")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .args(["--jobs", "2"])
+        .output()
+        .unwrap();
     assert!(out_text.status.success(), "{}", String::from_utf8_lossy(&out_text.stderr));
     let stdout = String::from_utf8_lossy(&out_text.stdout);
-    assert!(stdout.contains(&format!("{} cells run now, 4 of 4 done", 4 - done_before)), "{stdout} ({done_before} done before)");
+    assert!(
+        stdout.contains(&format!("{} cells run now, 4 of 4 done", 4 - done_before)),
+        "{stdout} ({done_before} done before)"
+    );
     for cell in std::fs::read_dir(out.join("cells")).unwrap().flatten() {
         let train = read_episodes(&cell.path().join("episodes.parquet")).unwrap();
         let test = read_episodes(&cell.path().join("test/episodes.parquet")).unwrap();

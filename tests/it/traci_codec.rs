@@ -8,7 +8,10 @@ use std::process::Command as Process;
 use bytes::BytesMut;
 use cosim::traci::codec::{self, DecodeError, Reader, SubscriptionResult, Value, put_value};
 use cosim::traci::constants::*;
-use cosim::traci::domain::{Color, Command, Domain, Filter, Subscription, control, gui, route, simulation, vehicle, vehicletype};
+use cosim::traci::domain::{
+    Color, Command, Domain, Filter, Subscription, control, gui, route, simulation, vehicle,
+    vehicletype,
+};
 use proptest::prelude::*;
 
 use crate::support::root;
@@ -20,7 +23,9 @@ fn python_messages() -> HashMap<String, String> {
     let out = Process::new(&python)
         .arg(root().join("tests/it/reference/traci_messages.py"))
         .output()
-        .unwrap_or_else(|e| panic!("cannot run {} (the set-up installs it): {e}", python.display()));
+        .unwrap_or_else(|e| {
+            panic!("cannot run {} (the set-up installs it): {e}", python.display())
+        });
     assert!(out.status.success(), "traci_messages.py: {}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8(out.stdout)
         .unwrap()
@@ -67,24 +72,46 @@ fn commands_match_the_official_python_client_byte_for_byte() {
         ("set_speed_mode", vec![vehicle::set_speed_mode("ego", 32).command]),
         ("change_lane", vec![vehicle::change_lane("ego", 1, 3.0).command]),
         ("slow_down", vec![vehicle::slow_down("ego", 4.5, 1.0).command]),
-        ("move_to_xy", vec![vehicle::move_to_xy("ego", "south_in", 0, 1.6, -60.0, 0.0, 1, 100.0).command]),
+        (
+            "move_to_xy",
+            vec![vehicle::move_to_xy("ego", "south_in", 0, 1.6, -60.0, 0.0, 1, 100.0).command],
+        ),
         ("add_full", vec![vehicle::add("ego", &add).command]),
         ("set_route", vec![vehicle::set_route("ego", &s(&["south_in", "west_out"])).command]),
         ("set_route_long", vec![vehicle::set_route("ego", &long_route).command]),
-        ("set_color", vec![vehicle::set_color("ego", Color { r: 220, g: 30, b: 30, a: 255 }).command]),
+        (
+            "set_color",
+            vec![vehicle::set_color("ego", Color { r: 220, g: 30, b: 30, a: 255 }).command],
+        ),
         ("set_parameter", vec![vehicle::set_parameter("ego", "key", "value").command]),
         ("remove", vec![vehicle::remove("ego", 2).command]),
         ("route_add", vec![route::add("r1", &s(&["a", "b", "c"])).command]),
         ("vtype_copy", vec![vehicletype::copy("car", "car2").command]),
         ("gui_offset", vec![gui::set_offset(gui::DEFAULT_VIEW, (10.0, -20.0)).command]),
-        ("subscribe_vehicle", Subscription::variables(Domain::VEHICLE, "ego", &[VAR_POSITION, VAR_SPEED]).commands()),
+        (
+            "subscribe_vehicle",
+            Subscription::variables(Domain::VEHICLE, "ego", &[VAR_POSITION, VAR_SPEED]).commands(),
+        ),
         (
             "subscribe_simulation",
-            Subscription::variables(Domain::SIMULATION, "", &[VAR_COLLIDING_VEHICLES_IDS, VAR_TIME]).between(0.0, 100.0).commands(),
+            Subscription::variables(
+                Domain::SIMULATION,
+                "",
+                &[VAR_COLLIDING_VEHICLES_IDS, VAR_TIME],
+            )
+            .between(0.0, 100.0)
+            .commands(),
         ),
         (
             "subscribe_context",
-            Subscription::context(Domain::VEHICLE, "ego", Domain::VEHICLE, 180.0, &[VAR_POSITION, VAR_SPEED, VAR_ANGLE]).commands(),
+            Subscription::context(
+                Domain::VEHICLE,
+                "ego",
+                Domain::VEHICLE,
+                180.0,
+                &[VAR_POSITION, VAR_SPEED, VAR_ANGLE],
+            )
+            .commands(),
         ),
     ];
     let filters = [
@@ -100,7 +127,8 @@ fn commands_match_the_official_python_client_byte_for_byte() {
         checked += 1;
     }
     for (name, filter) in filters {
-        let sub = Subscription::context(Domain::VEHICLE, "ego", Domain::VEHICLE, 1.0, &[]).filter(filter);
+        let sub =
+            Subscription::context(Domain::VEHICLE, "ego", Domain::VEHICLE, 1.0, &[]).filter(filter);
         assert_eq!(bytes_of(&sub.commands()[1..]), python[name], "{name}");
         checked += 1;
     }
@@ -120,7 +148,10 @@ fn golden_values_from_the_traci_protocol_docs() {
         (Value::String("ab".into()), "0c000000026162"),
         (Value::StringList(vec!["a".into(), "".into()]), "0e00000002000000016100000000"),
         (Value::DoubleList(vec![0.5]), "10000000013fe0000000000000"),
-        (Value::Compound(vec![Value::Int(7), Value::String("x".into())]), "0f0000000209000000070c0000000178"),
+        (
+            Value::Compound(vec![Value::Int(7), Value::String("x".into())]),
+            "0f0000000209000000070c0000000178",
+        ),
         (Value::Position2D(1.0, -1.0), "013ff0000000000000bff0000000000000"),
         (Value::Position3D(0.0, 0.0, 2.0), "03000000000000000000000000000000004000000000000000"),
         (Value::RoadMap("e".into(), 2.5, 1), "040000000165400400000000000001"),
@@ -146,7 +177,10 @@ fn status_and_response_replies_decode() {
     let reply = hex_bytes("0ba4ff0000000465727221");
     let mut r = Reader::new(&reply);
     let status = codec::read_status(&mut r).unwrap();
-    assert_eq!((status.command, status.result, status.description.as_str()), (0xa4, RTYPE_ERR, "err!"));
+    assert_eq!(
+        (status.command, status.result, status.description.as_str()),
+        (0xa4, RTYPE_ERR, "err!")
+    );
     let ok = hex_bytes("07a40000000000");
     let status = codec::read_status(&mut Reader::new(&ok)).unwrap();
     assert!(status.is_ok());
@@ -175,8 +209,13 @@ fn context_subscription_response_decodes() {
         }
     });
     let (id, mut body) = Reader::new(&b).command().unwrap();
-    let SubscriptionResult::Context(c) = codec::read_subscription(id, &mut body).unwrap() else { panic!("not a context") };
-    assert_eq!((c.object.as_str(), c.context_domain, c.objects.len()), ("ego", CMD_GET_VEHICLE_VARIABLE, 2));
+    let SubscriptionResult::Context(c) = codec::read_subscription(id, &mut body).unwrap() else {
+        panic!("not a context")
+    };
+    assert_eq!(
+        (c.object.as_str(), c.context_domain, c.objects.len()),
+        ("ego", CMD_GET_VEHICLE_VARIABLE, 2)
+    );
     assert_eq!(c.objects[0], ("a".to_owned(), vec![(VAR_SPEED, Ok(Value::Double(4.0)))]));
     assert_eq!(c.objects[1], ("b".to_owned(), vec![(VAR_SPEED, Err("gone".to_owned()))]));
 }
@@ -199,7 +238,10 @@ fn lengths_that_lie_are_refused_not_allocated() {
     // A command whose length is shorter than its own header, and one longer than the buffer.
     assert!(matches!(Reader::new(&[1, 0xa4]).command(), Err(DecodeError::Invalid { .. })));
     assert!(matches!(Reader::new(&[9, 0xa4, 0]).command(), Err(DecodeError::Truncated { .. })));
-    assert!(matches!(Reader::new(&[0, 0x7f, 0xff, 0xff, 0xff, 0xa4]).command(), Err(DecodeError::Truncated { .. })));
+    assert!(matches!(
+        Reader::new(&[0, 0x7f, 0xff, 0xff, 0xff, 0xa4]).command(),
+        Err(DecodeError::Truncated { .. })
+    ));
     assert!(matches!(Reader::new(&[0x99]).value(), Err(DecodeError::UnknownType { id: 0x99, .. })));
 }
 
@@ -213,17 +255,22 @@ fn value_strategy() -> impl Strategy<Value = Value> {
         any::<u8>().prop_map(Value::UByte),
         any::<i8>().prop_map(Value::Byte),
         any::<i32>().prop_map(Value::Int),
-        any::<f64>().prop_filter("NaN never equals itself", |v| !v.is_nan()).prop_map(Value::Double),
+        any::<f64>()
+            .prop_filter("NaN never equals itself", |v| !v.is_nan())
+            .prop_map(Value::Double),
         ".{0,12}".prop_map(Value::String),
         prop::collection::vec(".{0,6}", 0..5).prop_map(Value::StringList),
         prop::collection::vec(finite.clone(), 0..5).prop_map(Value::DoubleList),
         (finite.clone(), finite.clone()).prop_map(|(x, y)| Value::Position2D(x, y)),
-        (finite.clone(), finite.clone(), finite.clone()).prop_map(|(x, y, z)| Value::Position3D(x, y, z)),
+        (finite.clone(), finite.clone(), finite.clone())
+            .prop_map(|(x, y, z)| Value::Position3D(x, y, z)),
         (".{0,6}", finite.clone(), any::<u8>()).prop_map(|(e, p, l)| Value::RoadMap(e, p, l)),
         prop::collection::vec((finite.clone(), finite.clone()), 0..300).prop_map(Value::Polygon),
         any::<[u8; 4]>().prop_map(|[r, g, b, a]| Value::Color(r, g, b, a)),
     ];
-    leaf.prop_recursive(3, 24, 6, |inner| prop::collection::vec(inner, 0..6).prop_map(Value::Compound))
+    leaf.prop_recursive(3, 24, 6, |inner| {
+        prop::collection::vec(inner, 0..6).prop_map(Value::Compound)
+    })
 }
 
 proptest! {

@@ -44,7 +44,10 @@ fn message(parts: &[Vec<u8>]) -> Vec<u8> {
 }
 
 fn version_reply(api: i32) -> Vec<u8> {
-    message(&[ok(CMD_GETVERSION), command(CMD_GETVERSION, &[&api.to_be_bytes()[..], &string(SUMO)].concat())])
+    message(&[
+        ok(CMD_GETVERSION),
+        command(CMD_GETVERSION, &[&api.to_be_bytes()[..], &string(SUMO)].concat()),
+    ])
 }
 
 /// A get response command holding a double: `[response][var][object][TYPE_DOUBLE][value]`.
@@ -54,7 +57,10 @@ fn double_response(response: u8, var: u8, object: &str, value: f64) -> Vec<u8> {
 
 /// The right answer to `vehicle::speed(object)`, except possibly for the variable and object.
 fn speed_reply(var: u8, object: &str, value: f64) -> Vec<u8> {
-    message(&[ok(CMD_GET_VEHICLE_VARIABLE), double_response(RESPONSE_GET_VEHICLE_VARIABLE, var, object, value)])
+    message(&[
+        ok(CMD_GET_VEHICLE_VARIABLE),
+        double_response(RESPONSE_GET_VEHICLE_VARIABLE, var, object, value),
+    ])
 }
 
 /// A simulationStep reply announcing `count` subscription responses (and holding none).
@@ -134,8 +140,12 @@ fn options() -> ConnectOptions {
 }
 
 /// A client past the handshake with a fake SUMO that then follows `script`.
-async fn connected(script: Vec<Step>, options: &ConnectOptions) -> (Client, JoinHandle<Vec<Vec<u8>>>) {
-    let script = std::iter::once(Step::Answer(version_reply(SUPPORTED_API))).chain(script).collect();
+async fn connected(
+    script: Vec<Step>,
+    options: &ConnectOptions,
+) -> (Client, JoinHandle<Vec<Vec<u8>>>) {
+    let script =
+        std::iter::once(Step::Answer(version_reply(SUPPORTED_API))).chain(script).collect();
     let (addr, server) = serve(script).await;
     let client = Client::connect(addr, options).await.unwrap_or_else(|e| panic!("handshake: {e}"));
     (client, server)
@@ -185,7 +195,8 @@ fn protocol_detail<T: Debug>(result: Result<T, Error>) -> String {
 
 #[tokio::test]
 async fn refused_get_keeps_sumos_message_and_the_connection() {
-    let refusal = message(&[status(CMD_GET_VEHICLE_VARIABLE, RTYPE_ERR, "Vehicle 'ego' is not known")]);
+    let refusal =
+        message(&[status(CMD_GET_VEHICLE_VARIABLE, RTYPE_ERR, "Vehicle 'ego' is not known")]);
     let script = vec![Step::Answer(refusal), Step::Answer(speed_reply(VAR_SPEED, "ego", 13.9))];
     let (mut client, server) = connected(script, &options()).await;
 
@@ -199,23 +210,34 @@ async fn refused_get_keeps_sumos_message_and_the_connection() {
     };
     assert_eq!(e, expected);
     assert!(e.is_error() && !e.is_not_implemented());
-    assert_mentions(&e.to_string(), &["refused", "0xa4", "0x40", "\"ego\"", "Vehicle 'ego' is not known"]);
+    assert_mentions(
+        &e.to_string(),
+        &["refused", "0xa4", "0x40", "\"ego\"", "Vehicle 'ego' is not known"],
+    );
 
     assert_eq!(client.get(vehicle::speed("ego")).await.unwrap(), 13.9);
 
     drop(client);
     let requests = server.await.unwrap();
-    let get_speed_ego = [&[0, 0, 0, 14, 10, CMD_GET_VEHICLE_VARIABLE, VAR_SPEED][..], &string("ego")].concat();
-    assert_eq!(requests, [vec![0, 0, 0, 6, 2, CMD_GETVERSION], get_speed_ego.clone(), get_speed_ego]);
+    let get_speed_ego =
+        [&[0, 0, 0, 14, 10, CMD_GET_VEHICLE_VARIABLE, VAR_SPEED][..], &string("ego")].concat();
+    assert_eq!(
+        requests,
+        [vec![0, 0, 0, 6, 2, CMD_GETVERSION], get_speed_ego.clone(), get_speed_ego]
+    );
 }
 
 #[tokio::test]
 async fn not_implemented_set_is_a_command_error() {
-    let answer = message(&[status(CMD_SET_VEHICLE_VARIABLE, RTYPE_NOTIMPLEMENTED, "speed cannot be set")]);
+    let answer =
+        message(&[status(CMD_SET_VEHICLE_VARIABLE, RTYPE_NOTIMPLEMENTED, "speed cannot be set")]);
     let (mut client, _server) = connected(vec![Step::Answer(answer)], &options()).await;
     let e = command_error(client.set(vehicle::set_speed("ego", 5.0)).await);
     assert!(e.is_not_implemented() && !e.is_error(), "{e:?}");
-    assert_eq!((e.command, e.variable, e.object.as_str()), (CMD_SET_VEHICLE_VARIABLE, Some(VAR_SPEED), "ego"));
+    assert_eq!(
+        (e.command, e.variable, e.object.as_str()),
+        (CMD_SET_VEHICLE_VARIABLE, Some(VAR_SPEED), "ego")
+    );
     assert_eq!(e.message, "speed cannot be set");
     assert_mentions(&e.to_string(), &["does not implement", "0xc4", "speed cannot be set"]);
 }
@@ -260,15 +282,22 @@ async fn accepted_but_silent_fails_the_handshake_in_the_handshake_timeout() {
     // A reply timeout far beyond the test's patience: only the handshake timeout may end the wait.
     let (handshake_timeout, reply_timeout) = (Duration::from_millis(300), Duration::from_secs(600));
     let options = ConnectOptions { handshake_timeout, reply_timeout, ..options() };
-    let e = match tokio::time::timeout(Duration::from_secs(30), Client::connect(addr, &options)).await {
-        Err(_) => panic!("still waiting for the handshake after 30 s: the handshake timeout was not used"),
+    let e = match tokio::time::timeout(Duration::from_secs(30), Client::connect(addr, &options))
+        .await
+    {
+        Err(_) => {
+            panic!("still waiting for the handshake after 30 s: the handshake timeout was not used")
+        }
         Ok(Ok(_)) => panic!("connected to a server that never answered"),
         Ok(Err(e)) => e,
     };
     let timed_out = matches!(e, FatalError::NoHandshake { peer, timeout } if peer == addr && timeout == handshake_timeout);
     assert!(timed_out, "{e:?}");
     let text = e.to_string();
-    assert_mentions(&text, &["accepted the connection", "did not answer TraCI's version handshake within 0.3 s"]);
+    assert_mentions(
+        &text,
+        &["accepted the connection", "did not answer TraCI's version handshake within 0.3 s"],
+    );
     assert_mentions(&text, &[&addr.to_string()]);
 }
 
@@ -276,7 +305,8 @@ async fn accepted_but_silent_fails_the_handshake_in_the_handshake_timeout() {
 async fn the_handshake_timeout_is_for_the_handshake_only() {
     let (handshake_timeout, reply_timeout) = (Duration::from_millis(200), Duration::from_secs(5));
     let options = ConnectOptions { handshake_timeout, reply_timeout, ..options() };
-    let slow_reply = Step::AnswerAfter(Duration::from_millis(700), speed_reply(VAR_SPEED, "ego", 2.5));
+    let slow_reply =
+        Step::AnswerAfter(Duration::from_millis(700), speed_reply(VAR_SPEED, "ego", 2.5));
     let (mut client, _server) = connected(vec![slow_reply], &options).await;
     assert_eq!(client.get(vehicle::speed("ego")).await.unwrap(), 2.5);
 }
@@ -307,9 +337,21 @@ async fn command_lengths_that_lie_are_protocol_violations() {
     let cases = [
         ("a status longer than the message", message(&[status_200]), "ends early"),
         ("a status shorter than its header", message(&[status_1]), "shorter than its header"),
-        ("an extended status shorter than its header", message(&[status_extended_3]), "shorter than its header"),
-        ("a response longer than the message", message(&[ok(CMD_GET_VEHICLE_VARIABLE), response_200]), "ends early"),
-        ("bytes after the last reply", message(&[good[4..].to_vec(), vec![0xde, 0xad]]), "2 unread bytes"),
+        (
+            "an extended status shorter than its header",
+            message(&[status_extended_3]),
+            "shorter than its header",
+        ),
+        (
+            "a response longer than the message",
+            message(&[ok(CMD_GET_VEHICLE_VARIABLE), response_200]),
+            "ends early",
+        ),
+        (
+            "bytes after the last reply",
+            message(&[good[4..].to_vec(), vec![0xde, 0xad]]),
+            "2 unread bytes",
+        ),
     ];
     for (case, reply, expected) in cases {
         let detail = protocol_detail(speed_answered_by(Step::Answer(reply)).await);
@@ -321,7 +363,9 @@ async fn command_lengths_that_lie_are_protocol_violations() {
 async fn connection_dropped_mid_exchange_is_fatal() {
     let half_reply = speed_reply(VAR_SPEED, "ego", 1.0)[..7].to_vec();
     match fatal(speed_answered_by(Step::AnswerAndClose(Vec::new())).await) {
-        e @ FatalError::Closed { .. } => assert_mentions(&e.to_string(), &["closed the connection"]),
+        e @ FatalError::Closed { .. } => {
+            assert_mentions(&e.to_string(), &["closed the connection"])
+        }
         other => panic!("closed before answering: expected Closed, got {other:?}"),
     }
     match fatal(speed_answered_by(Step::AnswerAndClose(half_reply)).await) {
@@ -341,18 +385,26 @@ async fn silent_server_times_out() {
     let started = Instant::now();
     let e = fatal(client.get(vehicle::speed("ego")).await);
     assert!(started.elapsed() < Duration::from_secs(5), "took {:?}", started.elapsed());
-    assert!(matches!(e, FatalError::Timeout { timeout, .. } if timeout == options.reply_timeout), "{e:?}");
+    assert!(
+        matches!(e, FatalError::Timeout { timeout, .. } if timeout == options.reply_timeout),
+        "{e:?}"
+    );
     assert_mentions(&e.to_string(), &["did not answer within 300ms"]);
     // The late reply may still arrive: the client refuses to be used rather than hand it to
     // the next request.
     let again = fatal(client.get(vehicle::speed("ego")).await);
-    assert!(matches!(&again, FatalError::GivenUp { first } if first.contains("did not answer")), "{again:?}");
+    assert!(
+        matches!(&again, FatalError::GivenUp { first } if first.contains("did not answer")),
+        "{again:?}"
+    );
 }
 
 #[tokio::test]
 async fn huge_length_prefix_is_refused_at_once() {
     let started = Instant::now();
-    let detail = protocol_detail(speed_answered_by(Step::Answer(0x7fff_fff0u32.to_be_bytes().to_vec())).await);
+    let detail = protocol_detail(
+        speed_answered_by(Step::Answer(0x7fff_fff0u32.to_be_bytes().to_vec())).await,
+    );
     assert!(started.elapsed() < options().reply_timeout, "took {:?}", started.elapsed());
     assert_mentions(&detail, &["unreadable reply frame"]);
 }
@@ -364,7 +416,9 @@ async fn length_prefix_shorter_than_itself_is_a_protocol_violation() {
     for len in [0u32, 3] {
         let result = speed_answered_by(Step::Answer(len.to_be_bytes().to_vec())).await;
         match fatal(result) {
-            FatalError::Protocol { detail, .. } => assert_mentions(&detail, &["unreadable reply frame"]),
+            FatalError::Protocol { detail, .. } => {
+                assert_mentions(&detail, &["unreadable reply frame"])
+            }
             other => panic!("length prefix {len}: expected a protocol violation, got {other:?}"),
         }
     }
@@ -378,12 +432,18 @@ async fn answer_for_another_command_is_a_protocol_violation() {
     let cases = [
         (
             "a status for simulation",
-            message(&[ok(CMD_GET_SIM_VARIABLE), double_response(RESPONSE_GET_SIM_VARIABLE, VAR_SPEED, "ego", 1.0)]),
+            message(&[
+                ok(CMD_GET_SIM_VARIABLE),
+                double_response(RESPONSE_GET_SIM_VARIABLE, VAR_SPEED, "ego", 1.0),
+            ]),
             "answer for command 0xab where 0xa4 was asked",
         ),
         (
             "a simulation response",
-            message(&[ok(CMD_GET_VEHICLE_VARIABLE), double_response(RESPONSE_GET_SIM_VARIABLE, VAR_SPEED, "ego", 1.0)]),
+            message(&[
+                ok(CMD_GET_VEHICLE_VARIABLE),
+                double_response(RESPONSE_GET_SIM_VARIABLE, VAR_SPEED, "ego", 1.0),
+            ]),
             "response 0xbb where 0xb4 was expected",
         ),
     ];
@@ -397,10 +457,15 @@ async fn answer_for_another_command_is_a_protocol_violation() {
 async fn response_for_another_variable_or_object_is_a_protocol_violation() {
     let cases = [
         (VAR_ANGLE, "ego", "answer for variable 0x43 of \"ego\" where 0x40 of \"ego\" was asked"),
-        (VAR_SPEED, "other", "answer for variable 0x40 of \"other\" where 0x40 of \"ego\" was asked"),
+        (
+            VAR_SPEED,
+            "other",
+            "answer for variable 0x40 of \"other\" where 0x40 of \"ego\" was asked",
+        ),
     ];
     for (var, object, expected) in cases {
-        let detail = protocol_detail(speed_answered_by(Step::Answer(speed_reply(var, object, 1.0))).await);
+        let detail =
+            protocol_detail(speed_answered_by(Step::Answer(speed_reply(var, object, 1.0))).await);
         assert!(detail.contains(expected), "expected {expected:?} in {detail:?}");
     }
 }
@@ -410,7 +475,10 @@ async fn step_count_the_reply_cannot_hold_is_a_protocol_violation() {
     let script = vec![Step::Answer(step_reply(0)), Step::Answer(step_reply(1000))];
     let (mut client, _server) = connected(script, &options()).await;
     assert_eq!(client.step(0.0).await.unwrap(), []);
-    assert_mentions(&protocol_detail(client.step(0.0).await), &["announces 1000 subscription responses"]);
+    assert_mentions(
+        &protocol_detail(client.step(0.0).await),
+        &["announces 1000 subscription responses"],
+    );
 }
 
 // ---------------------------------------------------------------------------------------

@@ -70,14 +70,21 @@ fn trace_matches_the_official_python_client_value_for_value() {
             .unwrap();
         assert!(out.status.success(), "traci_trace.py: {}", String::from_utf8_lossy(&out.stderr));
         let (ours, reference) = (read_trace(&ours), read_trace(&reference));
-        assert!(ours.len() > 5000, "{name}: only {} rows: too little traffic to compare", ours.len());
+        assert!(
+            ours.len() > 5000,
+            "{name}: only {} rows: too little traffic to compare",
+            ours.len()
+        );
         assert_eq!(ours.last().unwrap()[0], "1200");
         assert_same_trace(&ours, &reference, name);
     }
 }
 
 fn values(results: &[(u8, Result<Value, String>)]) -> HashMap<u8, Value> {
-    results.iter().map(|(var, v)| (*var, v.clone().expect("subscribed variable has a value"))).collect()
+    results
+        .iter()
+        .map(|(var, v)| (*var, v.clone().expect("subscribed variable has a value")))
+        .collect()
 }
 
 #[tokio::test]
@@ -90,11 +97,22 @@ async fn subscriptions_return_what_the_getters_return() {
     assert!(ids.len() >= 4, "traffic after 40 s: {ids:?}");
     let ego = ids[0].clone();
     let vars = [VAR_POSITION, VAR_SPEED, VAR_ANGLE, VAR_LANE_ID];
-    let now = client.subscribe(&Subscription::variables(Domain::VEHICLE, &ego, &vars)).await.unwrap();
-    assert!(matches!(now, Some(SubscriptionResult::Variable(_))), "a subscription answers with the current values");
-    client.subscribe(&Subscription::context(Domain::VEHICLE, &ego, Domain::VEHICLE, 180.0, &vars)).await.unwrap();
+    let now =
+        client.subscribe(&Subscription::variables(Domain::VEHICLE, &ego, &vars)).await.unwrap();
+    assert!(
+        matches!(now, Some(SubscriptionResult::Variable(_))),
+        "a subscription answers with the current values"
+    );
     client
-        .subscribe(&Subscription::variables(Domain::SIMULATION, "", &[VAR_TIME, VAR_DEPARTED_VEHICLES_IDS]))
+        .subscribe(&Subscription::context(Domain::VEHICLE, &ego, Domain::VEHICLE, 180.0, &vars))
+        .await
+        .unwrap();
+    client
+        .subscribe(&Subscription::variables(
+            Domain::SIMULATION,
+            "",
+            &[VAR_TIME, VAR_DEPARTED_VEHICLES_IDS],
+        ))
         .await
         .unwrap();
     let mut compared = 0;
@@ -105,9 +123,14 @@ async fn subscriptions_return_what_the_getters_return() {
         }
         for result in &results {
             match result {
-                SubscriptionResult::Variable(v) if v.response == Domain::SIMULATION.subscribe_response() => {
+                SubscriptionResult::Variable(v)
+                    if v.response == Domain::SIMULATION.subscribe_response() =>
+                {
                     let got = values(&v.values);
-                    assert_eq!(got[&VAR_TIME], Value::Double(client.get(simulation::time()).await.unwrap()));
+                    assert_eq!(
+                        got[&VAR_TIME],
+                        Value::Double(client.get(simulation::time()).await.unwrap())
+                    );
                 }
                 SubscriptionResult::Variable(v) => {
                     assert_eq!(v.object, ego);
@@ -115,8 +138,14 @@ async fn subscriptions_return_what_the_getters_return() {
                     compared += 1;
                 }
                 SubscriptionResult::Context(c) => {
-                    assert_eq!((c.object.as_str(), c.context_domain), (ego.as_str(), CMD_GET_VEHICLE_VARIABLE));
-                    assert!(c.objects.iter().any(|(id, _)| *id == ego), "the context includes its own object");
+                    assert_eq!(
+                        (c.object.as_str(), c.context_domain),
+                        (ego.as_str(), CMD_GET_VEHICLE_VARIABLE)
+                    );
+                    assert!(
+                        c.objects.iter().any(|(id, _)| *id == ego),
+                        "the context includes its own object"
+                    );
                     for (id, results) in &c.objects {
                         assert_vehicle_matches(&mut client, id, &values(results)).await;
                         compared += 1;
@@ -173,9 +202,13 @@ async fn a_collision_forced_with_speed_mode_32_is_reported() {
             break;
         }
     }
-    let (colliding, collisions) = seen.expect("the follower with every safety check off hits the stopped leader");
+    let (colliding, collisions) =
+        seen.expect("the follower with every safety check off hits the stopped leader");
     assert!(colliding.contains(&"lead".to_owned()), "{colliding:?}");
-    let c = collisions.iter().find(|c| c.collider == "follow").expect("getCollisions names the collider");
+    let c = collisions
+        .iter()
+        .find(|c| c.collider == "follow")
+        .expect("getCollisions names the collider");
     assert_eq!((c.victim.as_str(), c.lane.as_str()), ("lead", "east_in_0"), "{c:?}");
     assert!(c.collider_speed > c.victim_speed, "{c:?}");
 }
@@ -186,7 +219,10 @@ async fn refused_commands_keep_the_connection_and_sumos_message() {
     let err = client.get(vehicle::speed("nobody")).await.unwrap_err();
     let Error::Command(e) = &err else { panic!("expected a command error, got {err}") };
     assert!(e.is_error() && e.message.contains("nobody"), "{e:?}");
-    assert_eq!((e.command, e.variable, e.object.as_str()), (CMD_GET_VEHICLE_VARIABLE, Some(VAR_SPEED), "nobody"));
+    assert_eq!(
+        (e.command, e.variable, e.object.as_str()),
+        (CMD_GET_VEHICLE_VARIABLE, Some(VAR_SPEED), "nobody")
+    );
     // The connection is fine: the next command works, and a batch reports per command.
     assert_eq!(client.get(simulation::time()).await.unwrap(), 0.0);
     let mut batch = Batch::new();
@@ -216,7 +252,10 @@ async fn a_sumo_that_cannot_start_is_reported_with_its_own_words() {
     let mut args = scenario_args("intersection", 1);
     args.extra.push("--no-such-option".into());
     let sumo = binary::find("sumo").unwrap();
-    let err = Client::launch(&sumo, &args, &ConnectOptions::default()).await.err().expect("SUMO refuses the option");
+    let err = Client::launch(&sumo, &args, &ConnectOptions::default())
+        .await
+        .err()
+        .expect("SUMO refuses the option");
     let text = err.to_string();
     assert!(matches!(err, FatalError::Process(_)), "{text}");
     assert!(text.contains("no-such-option"), "{text}");
@@ -242,17 +281,33 @@ async fn context_filters_narrow_the_context() {
     let mut client = launch(&scenario_args("roundabout", 4)).await;
     client.step(60.0).await.unwrap();
     let ids = client.get(vehicle::id_list()).await.unwrap();
-    let ego = ids.iter().find(|id| id.starts_with("south")).cloned().unwrap_or_else(|| ids[0].clone());
+    let ego =
+        ids.iter().find(|id| id.starts_with("south")).cloned().unwrap_or_else(|| ids[0].clone());
     let all = Subscription::context(Domain::VEHICLE, &ego, Domain::VEHICLE, 500.0, &[VAR_LANE_ID]);
-    let Some(SubscriptionResult::Context(everyone)) = client.subscribe(&all).await.unwrap() else { panic!("no context") };
+    let Some(SubscriptionResult::Context(everyone)) = client.subscribe(&all).await.unwrap() else {
+        panic!("no context")
+    };
     // Filters are commands of their own after the subscription: they shape the results of
     // the following steps, not the immediate answer to the subscribe command.
-    let same_lane = all.clone().filter(cosim::traci::Filter::Lanes(vec![0])).filter(cosim::traci::Filter::Downstream(100.0));
+    let same_lane = all
+        .clone()
+        .filter(cosim::traci::Filter::Lanes(vec![0]))
+        .filter(cosim::traci::Filter::Downstream(100.0));
     client.subscribe(&same_lane).await.unwrap();
     let results = client.step(0.0).await.unwrap();
-    let Some(SubscriptionResult::Context(narrow)) = results.into_iter().next() else { panic!("no context") };
-    assert!(everyone.objects.len() > narrow.objects.len(), "{} vs {}", everyone.objects.len(), narrow.objects.len());
-    assert!(narrow.objects.iter().any(|(id, _)| *id == ego), "the ego stays in its own filtered context");
+    let Some(SubscriptionResult::Context(narrow)) = results.into_iter().next() else {
+        panic!("no context")
+    };
+    assert!(
+        everyone.objects.len() > narrow.objects.len(),
+        "{} vs {}",
+        everyone.objects.len(),
+        narrow.objects.len()
+    );
+    assert!(
+        narrow.objects.iter().any(|(id, _)| *id == ego),
+        "the ego stays in its own filtered context"
+    );
 }
 
 #[test]
@@ -261,7 +316,9 @@ fn sumo_on_a_taken_port_is_reported_as_the_launch_retry_expects() {
     let taken = std::net::TcpListener::bind(("0.0.0.0", 0)).unwrap();
     let port = taken.local_addr().unwrap().port();
     let sumo = binary::find("sumo").unwrap();
-    let mut process = cosim::sumo::process::SumoProcess::spawn(&sumo, &scenario_args("intersection", 1), port).unwrap();
+    let mut process =
+        cosim::sumo::process::SumoProcess::spawn(&sumo, &scenario_args("intersection", 1), port)
+            .unwrap();
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
     let exited = loop {
         if let Some(e) = process.exited() {

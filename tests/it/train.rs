@@ -15,7 +15,8 @@ fn cosim(args: &[&str], paths: &[(&str, &Path)]) -> String {
         cmd.arg(flag).arg(path);
     }
     let out = cmd.output().unwrap();
-    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let text =
+        format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     assert!(out.status.success(), "cosim {args:?}: {text}");
     text
 }
@@ -27,8 +28,28 @@ fn every_algorithm_trains_on_both_scenarios_and_writes_its_run_folder() {
         for algo in ["dqn", "attn-dqn", "multiq-dqn", "a2c", "ppo"] {
             let out = dir.path().join(format!("{scenario}-{algo}"));
             let file = root().join(format!("scenarios/{scenario}.toml"));
-            cosim(&["train", "--algo", algo, "--episodes", "6", "--seed", "1", "--checkpoint-every", "3"], &[("--scenario", &file), ("--out", &out)]);
-            for f in ["config.toml", "scenario.toml", "episodes.parquet", "checkpoints/last.safetensors", "checkpoints/last.toml", "checkpoints/episode-3.safetensors"] {
+            cosim(
+                &[
+                    "train",
+                    "--algo",
+                    algo,
+                    "--episodes",
+                    "6",
+                    "--seed",
+                    "1",
+                    "--checkpoint-every",
+                    "3",
+                ],
+                &[("--scenario", &file), ("--out", &out)],
+            );
+            for f in [
+                "config.toml",
+                "scenario.toml",
+                "episodes.parquet",
+                "checkpoints/last.safetensors",
+                "checkpoints/last.toml",
+                "checkpoints/episode-3.safetensors",
+            ] {
                 assert!(out.join(f).is_file(), "{scenario}/{algo}: {f} missing");
             }
             let records = read_episodes(&out.join("episodes.parquet")).unwrap();
@@ -36,15 +57,34 @@ fn every_algorithm_trains_on_both_scenarios_and_writes_its_run_folder() {
                 // The study's A2C budget counts the first of its four environments' episodes,
                 // which plays episodes 0, 4, 8, ... (seeds from the run's first one).
                 let first_seed = cosim::run::seeds::train_seed(1, 0);
-                assert_eq!(records.iter().filter(|r| (r.at.seed - first_seed) % 4 == 0).count(), 6, "{scenario}/{algo}");
-                assert!(records.len() > 6 * 3, "{scenario}/{algo}: {} episodes over four environments", records.len());
+                assert_eq!(
+                    records.iter().filter(|r| (r.at.seed - first_seed).is_multiple_of(4)).count(),
+                    6,
+                    "{scenario}/{algo}"
+                );
+                assert!(
+                    records.len() > 6 * 3,
+                    "{scenario}/{algo}: {} episodes over four environments",
+                    records.len()
+                );
             } else {
                 assert_eq!(records.len(), 6, "{scenario}/{algo}");
             }
-            assert!(records.iter().all(|r| r.phase == "train" && r.algo == algo && r.scenario == scenario));
+            assert!(
+                records
+                    .iter()
+                    .all(|r| r.phase == "train" && r.algo == algo && r.scenario == scenario)
+            );
             let episodes: Vec<u64> = records.iter().map(|r| r.at.episode).collect();
-            assert_eq!(episodes, (0..records.len() as u64).collect::<Vec<_>>(), "{scenario}/{algo}: episodes in order");
-            assert!(out.join("checkpoints/best.safetensors").is_file(), "{scenario}/{algo}: a best checkpoint");
+            assert_eq!(
+                episodes,
+                (0..records.len() as u64).collect::<Vec<_>>(),
+                "{scenario}/{algo}: episodes in order"
+            );
+            assert!(
+                out.join("checkpoints/best.safetensors").is_file(),
+                "{scenario}/{algo}: a best checkpoint"
+            );
         }
     }
 }
@@ -54,10 +94,15 @@ fn a_resumed_run_continues_from_its_last_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let file = root().join("scenarios/intersection.toml");
-    cosim(&["train", "--algo", "dqn", "--episodes", "5", "--seed", "2"], &[("--scenario", &file), ("--out", &out)]);
+    cosim(
+        &["train", "--algo", "dqn", "--episodes", "5", "--seed", "2"],
+        &[("--scenario", &file), ("--out", &out)],
+    );
     let before = read_episodes(&out.join("episodes.parquet")).unwrap();
     // Ask for more episodes, as a user who extends a run would, and resume.
-    let config = std::fs::read_to_string(out.join("config.toml")).unwrap().replace("episodes = 5", "episodes = 9");
+    let config = std::fs::read_to_string(out.join("config.toml"))
+        .unwrap()
+        .replace("episodes = 5", "episodes = 9");
     std::fs::write(out.join("config.toml"), config).unwrap();
     cosim(&["train"], &[("--resume", &out)]);
     let after = read_episodes(&out.join("episodes.parquet")).unwrap();
@@ -74,10 +119,16 @@ fn a_checkpoint_is_evaluated_greedily_and_refused_where_it_does_not_fit() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let intersection = root().join("scenarios/intersection.toml");
-    cosim(&["train", "--algo", "attn-dqn", "--episodes", "4", "--seed", "3"], &[("--scenario", &intersection), ("--out", &out)]);
+    cosim(
+        &["train", "--algo", "attn-dqn", "--episodes", "4", "--seed", "3"],
+        &[("--scenario", &intersection), ("--out", &out)],
+    );
     let weights = out.join("checkpoints/last.safetensors");
     let eval = dir.path().join("eval");
-    let text = cosim(&["eval", "--episodes", "3"], &[("--scenario", &intersection), ("--checkpoint", &weights), ("--out", &eval)]);
+    let text = cosim(
+        &["eval", "--episodes", "3"],
+        &[("--scenario", &intersection), ("--checkpoint", &weights), ("--out", &eval)],
+    );
     assert!(text.contains("attn-dqn on intersection"), "{text}");
     assert_eq!(read_episodes(&eval.join("episodes.parquet")).unwrap().len(), 3);
     // The roundabout has five actions: this network has three.
@@ -100,10 +151,18 @@ fn a2c_and_ppo_are_tested_by_sampling_their_policy_unless_greedy() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let roundabout = root().join("scenarios/roundabout.toml");
-    cosim(&["train", "--algo", "ppo", "--episodes", "2", "--seed", "3"], &[("--scenario", &roundabout), ("--out", &out)]);
+    cosim(
+        &["train", "--algo", "ppo", "--episodes", "2", "--seed", "3"],
+        &[("--scenario", &roundabout), ("--out", &out)],
+    );
     let scenario = crate::support::load("roundabout");
     let weights = out.join("checkpoints/last.safetensors");
-    let obs = cosim::env::observation::Observation { rows: 15, features: 7, values: vec![0.1; 105], ids: vec![None; 15] };
+    let obs = cosim::env::observation::Observation {
+        rows: 15,
+        features: 7,
+        values: vec![0.1; 105],
+        ids: vec![None; 15],
+    };
     let actions = &scenario.scenario.actions.set;
     let chosen = |policy: &mut cosim::agent::policy::Policy| -> std::collections::BTreeSet<usize> {
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
@@ -112,14 +171,28 @@ fn a2c_and_ppo_are_tested_by_sampling_their_policy_unless_greedy() {
     // A barely trained policy is near uniform over five actions: sampling shows several.
     let mut sampled = cosim::run::eval::policy(None, Some(&weights), false, &scenario).unwrap();
     assert!(chosen(&mut sampled).len() >= 3, "PPO is tested by sampling");
-    assert_eq!(chosen(&mut cosim::run::eval::policy(None, Some(&weights), false, &scenario).unwrap().greedy()).len(), 1, "--greedy takes the argmax");
+    assert_eq!(
+        chosen(
+            &mut cosim::run::eval::policy(None, Some(&weights), false, &scenario).unwrap().greedy()
+        )
+        .len(),
+        1,
+        "--greedy takes the argmax"
+    );
     // The same seeds give the same sampled episodes.
     let eval = |name: &str, extra: &[&str]| {
         let folder = dir.path().join(name);
         let mut args = vec!["eval", "--episodes", "3", "--seed", "4"];
         args.extend_from_slice(extra);
-        cosim(&args, &[("--scenario", &roundabout), ("--checkpoint", &weights), ("--out", &folder)]);
-        read_episodes(&folder.join("episodes.parquet")).unwrap().into_iter().map(|r| (r.outcome, r.summary.steps, r.summary.reward)).collect::<Vec<_>>()
+        cosim(
+            &args,
+            &[("--scenario", &roundabout), ("--checkpoint", &weights), ("--out", &folder)],
+        );
+        read_episodes(&folder.join("episodes.parquet"))
+            .unwrap()
+            .into_iter()
+            .map(|r| (r.outcome, r.summary.steps, r.summary.reward))
+            .collect::<Vec<_>>()
     };
     assert_eq!(eval("a", &[]), eval("b", &[]));
     assert_eq!(eval("greedy", &["--greedy"]).len(), 3);
@@ -139,10 +212,15 @@ fn ctrl_c_stops_training_after_the_episode_and_keeps_everything_finished() {
     let monitor = out.join("monitor.csv");
     let started = std::time::Instant::now();
     while std::fs::read_to_string(&monitor).map_or(0, |t| t.lines().count()) < 2 + 3 {
-        assert!(started.elapsed() < std::time::Duration::from_secs(60), "no episodes streamed to monitor.csv");
+        assert!(
+            started.elapsed() < std::time::Duration::from_secs(60),
+            "no episodes streamed to monitor.csv"
+        );
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
-    assert!(Process::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    assert!(
+        Process::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success()
+    );
     let status = child.wait().unwrap();
     assert!(status.success(), "a clean exit after Ctrl-C: {status}");
     let streamed = std::fs::read_to_string(&monitor).unwrap();
@@ -152,7 +230,11 @@ fn ctrl_c_stops_training_after_the_episode_and_keeps_everything_finished() {
     let rows = lines.count();
     let table = read_episodes(&out.join("episodes.parquet")).unwrap();
     assert!(rows >= 3 && table.len() == rows, "{rows} streamed, {} in the table", table.len());
-    assert!(std::fs::read_to_string(out.join("checkpoints/last.toml")).unwrap().contains(&format!("episodes = {rows}")));
+    assert!(
+        std::fs::read_to_string(out.join("checkpoints/last.toml"))
+            .unwrap()
+            .contains(&format!("episodes = {rows}"))
+    );
     assert!(std::fs::read_to_string(out.join("manifest.toml")).unwrap().contains("traci_api = 22"));
 }
 
@@ -165,7 +247,20 @@ fn the_same_seed_trains_the_same_episodes_with_prefetch_and_environments_in_step
         let runs: Vec<_> = (0..2)
             .map(|k| {
                 let out = dir.path().join(format!("{algo}-{backend}-{k}"));
-                cosim(&["train", "--algo", algo, "--backend", backend, "--episodes", "8", "--seed", "3"], &[("--scenario", &file), ("--out", &out)]);
+                cosim(
+                    &[
+                        "train",
+                        "--algo",
+                        algo,
+                        "--backend",
+                        backend,
+                        "--episodes",
+                        "8",
+                        "--seed",
+                        "3",
+                    ],
+                    &[("--scenario", &file), ("--out", &out)],
+                );
                 let mut records = read_episodes(&out.join("episodes.parquet")).unwrap();
                 for r in &mut records {
                     (r.wall_time_s, r.run_id) = (0.0, String::new());

@@ -23,7 +23,9 @@ pub fn simulation_step(target_time: f64) -> Command {
 
 /// load: a new simulation from SUMO's command-line options.
 pub fn load(args: &[String]) -> Command {
-    Command::raw(CMD_LOAD, Expect::Status, |b| codec::put_value(b, &Value::StringList(args.to_vec())))
+    Command::raw(CMD_LOAD, Expect::Status, |b| {
+        codec::put_value(b, &Value::StringList(args.to_vec()))
+    })
 }
 
 pub fn set_order(order: i32) -> Command {

@@ -84,7 +84,13 @@ pub struct Command {
 
 impl Command {
     /// A get or set command on one variable of one object.
-    pub fn variable(cmd: u8, var: u8, object: &str, value: Option<&Value>, expect: Expect) -> Command {
+    pub fn variable(
+        cmd: u8,
+        var: u8,
+        object: &str,
+        value: Option<&Value>,
+        expect: Expect,
+    ) -> Command {
         let mut bytes = BytesMut::with_capacity(16 + object.len());
         codec::put_variable_command(&mut bytes, cmd, var, object, value);
         Command { id: cmd, variable: Some(var), object: object.to_owned(), expect, bytes }
@@ -117,8 +123,20 @@ impl<T: FromValue> Get<T> {
 
 impl<T> Get<T> {
     /// A getter whose reply needs its own decoder (e.g. getCollisions).
-    pub fn with_decoder(domain: Domain, var: u8, object: &str, param: Option<Value>, decode: Decoder<T>) -> Get<T> {
-        let command = Command::variable(domain.get(), var, object, param.as_ref(), Expect::Response(domain.get_response()));
+    pub fn with_decoder(
+        domain: Domain,
+        var: u8,
+        object: &str,
+        param: Option<Value>,
+        decode: Decoder<T>,
+    ) -> Get<T> {
+        let command = Command::variable(
+            domain.get(),
+            var,
+            object,
+            param.as_ref(),
+            Expect::Response(domain.get_response()),
+        );
         Get { command, decode, _result: PhantomData }
     }
 }
@@ -127,7 +145,11 @@ impl<T> Get<T> {
 pub fn decode_value<T: FromValue>(r: &mut Reader<'_>) -> Result<T, DecodeError> {
     let offset = r.offset();
     let value = r.value()?;
-    T::from_value(value).map_err(|found| DecodeError::WrongType { offset, expected: T::EXPECTED, found })
+    T::from_value(value).map_err(|found| DecodeError::WrongType {
+        offset,
+        expected: T::EXPECTED,
+        found,
+    })
 }
 
 /// A command that changes something; its reply is a status.
@@ -357,7 +379,13 @@ impl Subscription {
     }
 
     /// `variables` of every object of `context_domain` within `range` metres of `object`.
-    pub fn context(domain: Domain, object: &str, context_domain: Domain, range: f64, variables: &[u8]) -> Subscription {
+    pub fn context(
+        domain: Domain,
+        object: &str,
+        context_domain: Domain,
+        range: f64,
+        variables: &[u8],
+    ) -> Subscription {
         Subscription {
             context: Some(Context { domain: context_domain, range, filters: Vec::new() }),
             ..Subscription::variables(domain, object, variables)

@@ -1,9 +1,9 @@
 //! The simulation (`traci.simulation`), one line per variable.
 
 use super::{Domain, Get};
+use crate::getters;
 use crate::traci::codec::{DecodeError, Reader, Value};
 use crate::traci::constants::*;
-use crate::getters;
 
 pub const DOMAIN: Domain = Domain::SIMULATION;
 
@@ -61,19 +61,29 @@ fn decode_collisions(r: &mut Reader<'_>) -> Result<Vec<Collision>, DecodeError> 
     match r.ubyte()? {
         TYPE_COMPOUND => {}
         other => {
-            return Err(DecodeError::WrongType { offset, expected: "compound", found: crate::traci::codec::type_name(other) });
+            return Err(DecodeError::WrongType {
+                offset,
+                expected: "compound",
+                found: crate::traci::codec::type_name(other),
+            });
         }
     }
     let _declared_items = r.int()?;
     let n = match r.value()? {
         Value::Int(n) if n >= 0 => n as usize,
-        other => return Err(DecodeError::Invalid { offset: r.offset(), what: format!("collision count {other:?}") }),
+        other => {
+            return Err(DecodeError::Invalid {
+                offset: r.offset(),
+                what: format!("collision count {other:?}"),
+            });
+        }
     };
     // Each collision takes far more than 9 bytes: a count the rest cannot hold is refused.
     if n.saturating_mul(9) > r.remaining() {
         return Err(DecodeError::Truncated { offset: r.offset(), needed: n * 9 - r.remaining() });
     }
-    let string = |r: &mut Reader<'_>| -> Result<String, DecodeError> { super::decode_value::<String>(r) };
+    let string =
+        |r: &mut Reader<'_>| -> Result<String, DecodeError> { super::decode_value::<String>(r) };
     let double = |r: &mut Reader<'_>| -> Result<f64, DecodeError> { super::decode_value::<f64>(r) };
     (0..n)
         .map(|_| {
