@@ -292,19 +292,7 @@ fn apply(py: Python<'_>, vehicle: &Bound<'_, PyAny>, control: &Control) -> PyRes
 /// A vehicle's state from one entry of a context subscription's results ({variable: value}),
 /// read in one pass over the entry.
 fn state_from_results(id: String, values: &Bound<'_, PyDict>) -> PyResult<VehicleState> {
-    let mut v = VehicleState {
-        id,
-        x: 0.0,
-        y: 0.0,
-        speed: 0.0,
-        angle: 0.0,
-        lane: String::new(),
-        lane_index: 0,
-        lane_position: 0.0,
-        length: 0.0,
-        width: 0.0,
-        distance: 0.0,
-    };
+    let mut v = VehicleState { id, ..VehicleState::default() };
     let mut seen = 0;
     for (var, value) in values.iter() {
         match var.extract::<u8>()? {

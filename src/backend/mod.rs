@@ -38,7 +38,7 @@ pub(crate) const EVENT_VARS: [u8; 5] = [
 ];
 
 /// A vehicle as the backends report it. Positions are SUMO's: the front bumper's centre.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct VehicleState {
     pub id: String,
     pub x: f64,

@@ -331,19 +331,7 @@ impl Backend for TraciBackend {
 /// A vehicle's state from its [`VEHICLE_VARS`] results.
 fn vehicle_state(id: String, values: &[VarResult]) -> Result<VehicleState, BackendError> {
     let bad = |what: &str| BackendError::Lost(format!("TraCI: vehicle {id:?}: {what}"));
-    let mut v = VehicleState {
-        id: id.clone(),
-        x: 0.0,
-        y: 0.0,
-        speed: 0.0,
-        angle: 0.0,
-        lane: String::new(),
-        lane_index: 0,
-        lane_position: 0.0,
-        length: 0.0,
-        width: 0.0,
-        distance: 0.0,
-    };
+    let mut v = VehicleState { id: id.clone(), ..VehicleState::default() };
     for (var, value) in values {
         let value = value.as_ref().map_err(|e| bad(e))?;
         match (*var, value) {

@@ -83,19 +83,15 @@ pub(super) fn vector_decisions(
             start(backend, &scenario_of, first + i as u64)
                 .map_err(|e| BackendError::Refused(e.to_string()))
         });
-        let times = starts.into_iter().collect::<Result<Vec<f64>, _>>()?;
-        let start = times.iter().copied().fold(f64::NAN, f64::max);
-        anyhow::ensure!(
-            times.iter().all(|t| *t == start),
-            "the members' episodes started at different times: {times:?}"
-        );
-        let mut now = start;
+        // Each member's ego departs when its start is free: their clocks may differ a little.
+        let mut now = starts.into_iter().collect::<Result<Vec<f64>, _>>()?;
         for k in 0..DECISIONS_PER_EPISODE.min(rounds - done) {
             let controls =
                 vec![Control::SetSpeed { id: EGO.into(), speed: SPEEDS[k as usize % 3] }];
-            now += 1.0;
+            now.iter_mut().for_each(|t| *t += 1.0);
+            let steps = now.iter().map(|&t| (controls.clone(), t)).collect();
             let started = Instant::now();
-            let reports = vec.step_all(vec![(controls, now); n]);
+            let reports = vec.step_all(steps);
             timed += started.elapsed();
             done += 1;
             if reports.iter().any(|r| r.as_ref().map_or(true, |r| r.watched.is_empty())) {

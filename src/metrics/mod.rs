@@ -6,6 +6,7 @@
 pub mod plots;
 pub mod report;
 pub mod stats;
+pub mod summary;
 
 use std::path::{Path, PathBuf};
 
@@ -62,15 +63,17 @@ pub struct RunLabels {
 }
 
 impl EpisodeRecord {
-    /// The row of one episode: its run's labels, where it stands in the run, and its summary
-    /// (an episode without an outcome is a sim_error).
+    /// The row of one episode that ended: its run's labels, where it stands in the run, and
+    /// its summary, which has its outcome (a lost simulation's is sim_error); one without is
+    /// refused, never recorded as some outcome.
     pub fn new(
         labels: &RunLabels,
         at: Place,
         wall_time_s: f64,
         summary: &EpisodeSummary,
-    ) -> EpisodeRecord {
-        EpisodeRecord {
+    ) -> Result<EpisodeRecord, MetricsError> {
+        let outcome = summary.outcome.ok_or(MetricsError::NoOutcome { seed: at.seed })?;
+        Ok(EpisodeRecord {
             run_id: labels.run_id.clone(),
             scenario: labels.scenario.clone(),
             algo: labels.algo.clone(),
@@ -78,11 +81,11 @@ impl EpisodeRecord {
             phase: labels.phase.clone(),
             at,
             wall_time_s,
-            outcome: summary.outcome.unwrap_or(Outcome::SimError),
+            outcome,
             summary: summary.clone(),
             cosim_version: env!("CARGO_PKG_VERSION").into(),
             sumo_version: labels.sumo_version.clone(),
-        }
+        })
     }
 }
 
@@ -119,6 +122,8 @@ pub enum MetricsError {
     },
     #[error(transparent)]
     Write(#[from] WriteError),
+    #[error("the episode of seed {seed} has no outcome: it has not ended, so it has no row")]
+    NoOutcome { seed: u64 },
 }
 
 fn outcomes() -> String {

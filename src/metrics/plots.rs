@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::report::SummaryRow;
 use super::stats::mean_ci95;
+use super::summary::SummaryRow;
 use super::{EpisodeRecord, Rates};
 
 #[derive(Debug, thiserror::Error)]
@@ -194,13 +194,7 @@ fn training_panels<DB: DrawingBackend>(
                     PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
                 });
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 14))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        draw_legend(&mut chart)?;
     }
     root.present().map_err(|e| e.to_string())
 }
@@ -277,13 +271,7 @@ fn test_bars<DB: DrawingBackend>(
             });
             chart.draw_series(errors).map_err(|e| e.to_string())?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 14))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        draw_legend(&mut chart)?;
     }
     root.present().map_err(|e| e.to_string())
 }
@@ -348,4 +336,17 @@ pub fn save_svg(
             .map_err(draw_err(path))?;
     }
     Ok(crate::atomic_file::write_atomically(path, |w| w.write_all(text.as_bytes()))?)
+}
+
+/// The legend of a chart's labelled series, in the plots' one style.
+fn draw_legend<'a, DB: DrawingBackend + 'a, X: Ranged, Y: Ranged>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, 14))
+        .draw()
+        .map_err(|e| e.to_string())
 }

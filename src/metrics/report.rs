@@ -1,39 +1,15 @@
-//! The report's numbers (DESIGN.md §5.1) from nothing but `episodes.parquet` files: the
-//! study's table per (scenario, algorithm) — collision, success and freezing rates as mean
-//! (std) % over trials, blocked and sim_error counts, total reward, surrogate-safety medians
-//! — and each algorithm against DQN over runs (difference of mean run collision rates, its
-//! 95% CI and Welch's p-value).
+//! The report of `cosim report` and `cosim run`: every `episodes.parquet` under some folders
+//! read, their summary ([`super::summary`]) written as `summary.parquet` and `summary.md`,
+//! and the pictures drawn ([`super::plots`]).
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
-use super::stats::{Welch, mean, median, std, welch};
-use super::{EpisodeRecord, EpisodesTable, MetricsError, Rates, read_table};
+use super::stats::Welch;
+use super::summary::{SummaryRow, summarize};
+use super::{EpisodeRecord, EpisodesTable, MetricsError, read_table};
 use crate::atomic_file::write_atomically;
-use crate::env::outcome::Outcome;
-
-/// One row of `summary.parquet`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SummaryRow {
-    pub scenario: String,
-    pub algo: String,
-    pub n_runs: usize,
-    pub n_trials: usize,
-    pub n_episodes: usize,
-    pub collision: (f64, f64),
-    pub success: (f64, f64),
-    pub freezing: (f64, f64),
-    pub blocked_count: usize,
-    pub no_start_count: usize,
-    pub sim_error_count: usize,
-    pub reward: (f64, f64),
-    pub min_ttc_median_s: f64,
-    pub min_pet_median_s: f64,
-    /// This algorithm's collision rate against DQN's, over runs.
-    pub collision_vs_dqn: Option<Welch>,
-}
 
 /// Every `episodes.parquet` under `roots` (files or folders, searched recursively), sorted.
 pub fn find_tables(roots: &[PathBuf]) -> Vec<PathBuf> {
@@ -58,77 +34,6 @@ pub fn find_tables(roots: &[PathBuf]) -> Vec<PathBuf> {
 /// Every table of `tables`, read whole (each error names its file).
 pub fn read_tables(tables: &[PathBuf]) -> Result<Vec<(PathBuf, EpisodesTable)>, MetricsError> {
     tables.iter().map(|p| Ok((p.clone(), read_table(p)?))).collect()
-}
-
-/// A trial's rates (percent of its episodes that count in rates: not no_start, not
-/// sim_error) and mean reward.
-struct Trial {
-    run: String,
-    rates: Rates,
-}
-
-fn trials(records: &[&EpisodeRecord]) -> Vec<Trial> {
-    let mut groups: BTreeMap<(&str, u32), Vec<&EpisodeRecord>> = BTreeMap::new();
-    for r in records {
-        groups.entry((r.run_id.as_str(), r.at.trial)).or_default().push(r);
-    }
-    groups
-        .into_iter()
-        .map(|((run, _), episodes)| Trial { run: run.to_owned(), rates: Rates::of(episodes) })
-        .filter(|t| t.rates.counted() > 0)
-        .collect()
-}
-
-/// A run's collision rate: the mean of its trials'.
-fn run_rates(trials: &[Trial]) -> Vec<f64> {
-    let mut runs: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
-    for t in trials {
-        runs.entry(t.run.as_str()).or_default().push(t.rates.collision);
-    }
-    runs.values().map(|v| mean(v)).collect()
-}
-
-/// The summary of test episodes, one row per (scenario, algorithm), sorted.
-pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
-    let mut groups: BTreeMap<(&str, &str), Vec<&EpisodeRecord>> = BTreeMap::new();
-    for r in records.iter().filter(|r| r.phase == "test") {
-        groups.entry((r.scenario.as_str(), r.algo.as_str())).or_default().push(r);
-    }
-    let by_group: BTreeMap<(&str, &str), Vec<Trial>> =
-        groups.iter().map(|(k, v)| (*k, trials(v))).collect();
-    groups
-        .iter()
-        .map(|(&(scenario, algo), episodes)| {
-            let t = &by_group[&(scenario, algo)];
-            let stat = |f: fn(&Rates) -> f64| {
-                let v: Vec<f64> = t.iter().map(|t| f(&t.rates)).collect();
-                (mean(&v), std(&v))
-            };
-            let runs: std::collections::BTreeSet<&str> =
-                episodes.iter().map(|r| r.run_id.as_str()).collect();
-            let vs_dqn = match by_group.get(&(scenario, "dqn")) {
-                Some(dqn) if algo != "dqn" => welch(&run_rates(t), &run_rates(dqn)),
-                _ => None,
-            };
-            SummaryRow {
-                scenario: scenario.to_owned(),
-                algo: algo.to_owned(),
-                n_runs: runs.len(),
-                n_trials: t.len(),
-                n_episodes: episodes.len(),
-                collision: stat(|r| r.collision),
-                success: stat(|r| r.success),
-                freezing: stat(|r| r.freezing),
-                blocked_count: episodes.iter().filter(|r| r.outcome == Outcome::Blocked).count(),
-                no_start_count: episodes.iter().filter(|r| r.outcome == Outcome::NoStart).count(),
-                sim_error_count: episodes.iter().filter(|r| r.outcome == Outcome::SimError).count(),
-                reward: stat(|r| r.mean_reward),
-                min_ttc_median_s: median(episodes.iter().filter_map(|r| r.summary.min_ttc_s)),
-                min_pet_median_s: median(episodes.iter().filter_map(|r| r.summary.min_pet_s)),
-                collision_vs_dqn: vs_dqn,
-            }
-        })
-        .collect()
 }
 
 /// The summary as a table with DESIGN.md §5.1's columns, then `no_start_count`.

@@ -57,7 +57,7 @@ impl Book {
         self.first_env_episodes += u64::from(first_env);
         let episode = self.records.len() as u64;
         let at = Place { seed, sumo_seed, trial: 0, episode, global_step: learner.env_steps() };
-        let record = EpisodeRecord::new(&self.labels, at, clock.elapsed().as_secs_f64(), summary);
+        let record = EpisodeRecord::new(&self.labels, at, clock.elapsed().as_secs_f64(), summary)?;
         let outcome = record.outcome;
         self.folder.monitor(&record)?;
         self.records.push(record);

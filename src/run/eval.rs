@@ -125,7 +125,7 @@ pub fn evaluate(
             global_step += player.decisions;
             let wall = started.elapsed().as_secs_f64();
             let at = Place { seed, sumo_seed: played.sumo_seed, trial, episode, global_step };
-            records.push(EpisodeRecord::new(&labels, at, wall, &played.summary));
+            records.push(EpisodeRecord::new(&labels, at, wall, &played.summary)?);
             if records.len().is_multiple_of(FLUSH_EVERY) {
                 write_episodes(&table, &records)?;
             }

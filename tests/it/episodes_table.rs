@@ -50,7 +50,7 @@ fn records(run: &str) -> Vec<EpisodeRecord> {
                 episode,
                 global_step: 10 * episode,
             };
-            EpisodeRecord::new(&labels, at, 0.01, &summary)
+            EpisodeRecord::new(&labels, at, 0.01, &summary).unwrap()
         })
         .collect();
     let unstarted = EpisodeSummary { outcome: Some(Outcome::NoStart), ..EpisodeSummary::default() };
@@ -59,7 +59,8 @@ fn records(run: &str) -> Vec<EpisodeRecord> {
         Place { seed: 200, sumo_seed: 9, trial: 1, episode: 8, global_step: 70 },
         0.0,
         &unstarted,
-    ));
+    )
+    .unwrap());
     records
 }
 

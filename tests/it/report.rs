@@ -5,8 +5,8 @@ use std::process::Command as Process;
 
 use cosim::env::EpisodeSummary;
 use cosim::env::outcome::Outcome;
-use cosim::metrics::report::summarize;
 use cosim::metrics::stats::{mean_ci95, t95, welch};
+use cosim::metrics::summary::summarize;
 use cosim::metrics::{EpisodeRecord, Place, RunLabels, write_episodes};
 
 use crate::support::root;
@@ -40,7 +40,7 @@ fn record(
     let at = Place { seed: episode, sumo_seed: episode, trial, episode, global_step: 0 };
     EpisodeRecord {
         cosim_version: "test".into(),
-        ..EpisodeRecord::new(&labels, at, 0.01, &summary)
+        ..EpisodeRecord::new(&labels, at, 0.01, &summary).unwrap()
     }
 }
 
