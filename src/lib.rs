@@ -17,7 +17,7 @@
 //! - [`metrics`]: episode records and `episodes.parquet`, rates, statistics, the study's
 //!   tables and plots.
 //! - [`env`]: `JunctionEnv`, the gymnasium-shaped environment (its one episode start,
-//!   actions, observation, reward, outcomes), prefetching and vectors of it.
+//!   actions, observation, reward, outcomes), prefetching, vectors of it, and traces.
 //! - [`backend`]: trait `Backend` over TraCI and libsumo, worker processes, vectors of
 //!   simulations.
 //! - [`traci`]: the native async TraCI client (codec, connection, client, domain tables).

@@ -1,19 +1,15 @@
 //! `cosim trace`: every vehicle's state at every step of a simulation, as CSV, with the exact
-//! SUMO arguments beside it, so that any other client or backend can replay the same run and
-//! be compared value for value.
+//! SUMO arguments beside it (see [`crate::env::trace`]).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
 
-use crate::atomic_file::write_atomically;
 use crate::backend::traci::TraciBackend;
-use crate::backend::{Backend, BackendKind, Control};
-use crate::env::EGO_SPEED_MODE;
-use crate::env::action::EGO;
+use crate::backend::{Backend, BackendKind};
+use crate::env::trace::{TraceSpec, record, write};
 use crate::sumo::SumoArgs;
-use crate::sumo::args::DEFAULT_STEP_LENGTH_S;
 use crate::traci::ConnectOptions;
 
 #[derive(Debug, clap::Args)]
@@ -52,15 +48,6 @@ pub struct Args {
     pub ego_depart_pos: f64,
 }
 
-/// The header of a trace file.
-pub const HEADER: &str = "step,time,id,x,y,speed,angle,lane";
-
-/// The arguments file that goes beside `csv`: `trace.csv` → `trace.sumo-args.txt`.
-pub fn args_path(csv: &Path) -> PathBuf {
-    let stem = csv.file_stem().and_then(|s| s.to_str()).unwrap_or("trace");
-    csv.with_file_name(format!("{stem}.sumo-args.txt"))
-}
-
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (mut backend, sumo_args): (Box<dyn Backend>, _) = match (&args.sumocfg, args.connect) {
         (Some(path), _) => {
@@ -84,23 +71,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         (None, None) => unreachable!("clap requires --sumocfg or --connect"),
     };
-    let rows = trace(backend.as_mut(), &args)?;
+    let spec = TraceSpec {
+        steps: args.steps,
+        ego_route: args.ego_route.clone(),
+        ego_depart_pos: args.ego_depart_pos,
+    };
+    let rows = record(backend.as_mut(), &spec)?;
     backend.close()?;
-    if let Some(sumo_args) = &sumo_args {
-        write_atomically(&args_path(&args.out), |w| {
-            for a in sumo_args.to_args() {
-                writeln!(w, "{a}")?;
-            }
-            Ok(())
-        })?;
-    }
-    write_atomically(&args.out, |w| {
-        writeln!(w, "{HEADER}")?;
-        for row in &rows {
-            writeln!(w, "{row}")?;
-        }
-        Ok(())
-    })?;
+    write(&args.out, &rows, sumo_args.as_ref())?;
     tracing::info!(
         "{} rows over {} steps written to {}",
         rows.len(),
@@ -108,56 +86,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.out.display()
     );
     Ok(())
-}
-
-fn trace(backend: &mut dyn Backend, args: &Args) -> anyhow::Result<Vec<String>> {
-    let steps_per_second = (1.0 / DEFAULT_STEP_LENGTH_S).round() as u64;
-    let mut rows = Vec::new();
-    let mut ego_driving = !args.ego_route.is_empty();
-    for step in 1..=args.steps {
-        if crate::interrupt::requested() {
-            tracing::warn!("interrupted after {} steps: writing what was recorded", step - 1);
-            break;
-        }
-        if ego_driving {
-            backend.apply(&ego_controls(step, steps_per_second, args))?;
-        }
-        let report = backend.step(step as f64 * DEFAULT_STEP_LENGTH_S)?;
-        ego_driving &= !report.arrived.iter().any(|id| id == EGO);
-        for v in backend.vehicles()? {
-            rows.push(format!(
-                "{step},{},{},{},{},{},{},{}",
-                report.time, v.id, v.x, v.y, v.speed, v.angle, v.lane
-            ));
-        }
-    }
-    Ok(rows)
-}
-
-/// The scripted ego of `--ego-route`: inserted before the first step, then a new target speed
-/// every second.
-fn ego_controls(step: u64, steps_per_second: u64, args: &Args) -> Vec<Control> {
-    const SPEEDS: [f64; 3] = [0.0, 4.5, 9.0];
-    let id = EGO.to_owned();
-    match step {
-        1 => vec![Control::AddVehicle {
-            id: id.clone(),
-            route: args.ego_route.clone(),
-            vtype: "DEFAULT_VEHTYPE".into(),
-            depart_lane: "best".into(),
-            depart_pos: args.ego_depart_pos,
-            depart_speed: 0.0,
-        }],
-        2 => vec![
-            Control::SetSpeedMode { id, mode: EGO_SPEED_MODE },
-            Control::SetSpeed { id: EGO.into(), speed: SPEEDS[2] },
-        ],
-        s if s % steps_per_second == 0 => {
-            vec![Control::SetSpeed {
-                id,
-                speed: SPEEDS[(s / steps_per_second) as usize % SPEEDS.len()],
-            }]
-        }
-        _ => Vec::new(),
-    }
 }

@@ -12,6 +12,7 @@ pub mod observation;
 pub mod outcome;
 mod prefetch;
 pub mod reward;
+pub mod trace;
 pub mod vector;
 
 use rand::SeedableRng;

@@ -54,13 +54,15 @@ fn records(run: &str) -> Vec<EpisodeRecord> {
         })
         .collect();
     let unstarted = EpisodeSummary { outcome: Some(Outcome::NoStart), ..EpisodeSummary::default() };
-    records.push(EpisodeRecord::new(
-        &labels,
-        Place { seed: 200, sumo_seed: 9, trial: 1, episode: 8, global_step: 70 },
-        0.0,
-        &unstarted,
-    )
-    .unwrap());
+    records.push(
+        EpisodeRecord::new(
+            &labels,
+            Place { seed: 200, sumo_seed: 9, trial: 1, episode: 8, global_step: 70 },
+            0.0,
+            &unstarted,
+        )
+        .unwrap(),
+    );
     records
 }
 

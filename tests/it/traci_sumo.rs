@@ -26,7 +26,7 @@ async fn launch(args: &SumoArgs) -> Client {
 fn read_trace(path: &Path) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some(cosim::cli::trace::HEADER));
+    assert_eq!(lines.next(), Some(cosim::env::trace::HEADER));
     lines.map(|l| l.split(',').map(str::to_owned).collect()).collect()
 }
 
@@ -58,7 +58,7 @@ fn trace_matches_the_official_python_client_value_for_value() {
             .status()
             .unwrap();
         assert!(status.success());
-        let args_file = cosim::cli::trace::args_path(&ours);
+        let args_file = cosim::env::trace::args_path(&ours);
         let reference = dir.path().join(format!("{name}.python.csv"));
         let out = Process::new(root().join(".venv/bin/python"))
             .arg(root().join("scripts/reference/traci_trace.py"))
