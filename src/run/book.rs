@@ -132,9 +132,12 @@ impl Book {
         Ok(learner.save(&self.folder.checkpoint(name), &meta)?)
     }
 
-    /// `last` and the episodes table, together.
+    /// The episodes table and `last`, together: the table first, so that whatever fails
+    /// (a checkpoint that cannot be written) the finished episodes are on disk. A resumed run
+    /// keeps only the episodes `last` has learned from.
     pub(super) fn checkpoint(&self, learner: &dyn Trained) -> anyhow::Result<()> {
-        self.save(learner, "last")?;
-        self.folder.write_episodes(&self.records)
+        let table = self.folder.write_episodes(&self.records);
+        let last = self.save(learner, "last");
+        table.and(last)
     }
 }

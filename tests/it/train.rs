@@ -273,3 +273,27 @@ fn the_same_seed_trains_the_same_episodes_with_prefetch_and_environments_in_step
         assert_eq!(seeds.len(), 8, "{algo} on {backend}: every episode a seed of its own");
     }
 }
+
+#[test]
+fn a_run_that_fails_writes_its_finished_episodes_first() {
+    // A checkpoint that cannot be written (its folder is a file) fails the run at episode 3;
+    // the three finished episodes are on disk all the same.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("checkpoints"), "not a folder").unwrap();
+    let run = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .args(["-q", "train", "--algo", "dqn", "--episodes", "6", "--seed", "1"])
+        .args(["--checkpoint-every", "3", "--scenario"])
+        .arg(root().join("scenarios/intersection.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "the run must fail: {stderr}");
+    assert!(stderr.contains("checkpoints") && !stderr.contains("panicked"), "{stderr}");
+    let kept = read_episodes(&out.join("episodes.parquet")).unwrap();
+    assert_eq!(kept.len(), 3, "the finished episodes are written before the error ends the run");
+    assert_eq!(kept.iter().map(|r| r.at.episode).collect::<Vec<_>>(), [0, 1, 2]);
+}
