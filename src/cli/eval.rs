@@ -46,6 +46,14 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // clap's `requires` does not hold where a conflicting flag is given instead.
+    if let (true, Some(baseline)) = (args.greedy, args.policy) {
+        anyhow::bail!(
+            "--greedy applies to a checkpoint (A2C and PPO sample their policy without it); \
+             --policy {} has no policy to sample",
+            baseline.name()
+        );
+    }
     let protocol =
         Protocol::new(args.trials, args.episodes, args.seed).context("--trials and --episodes")?;
     let scenario = Scenario::load(&args.scenario, &args.overrides)?;

@@ -162,3 +162,21 @@ fn a_count_that_makes_no_protocol_is_refused() {
         );
     }
 }
+
+#[test]
+fn greedy_is_refused_for_a_policy_that_needs_no_training() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .args(["eval", "--policy", "idle", "--greedy", "--scenario"])
+        .arg(root().join("scenarios/intersection.toml"))
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "--greedy with --policy must fail");
+    assert!(
+        stderr.contains("--greedy applies to a checkpoint") && stderr.contains("idle"),
+        "{stderr}"
+    );
+}
