@@ -2,11 +2,16 @@
 """The decision loop of cosim's benchmark, in SUMO's official Python `traci` client.
 
     .venv/bin/python scripts/reference/traci_decision_loop.py ARGS_FILE DECISIONS
-        [--context standing|ahead|after] [--libsumo]
+        [--context standing|ahead|after] [--libsumo] [--sumo-seeds S1,S2,...]
+        [--route E1,E2] [--depart-pos M] [--depart-speed V] [--start-speed V] [--clearance M]
 
-Episodes as cosim runs them: load the simulation (SUMO arguments from ARGS_FILE), warm up
-30 s, insert the ego 60 m south of the junction, subscribe to the step's events (the five
-simulation variables cosim's backends report); then up to 13 decisions of one second each:
+Episodes as cosim's environment starts them (cosim bench passes the scenario's figures): load
+the simulation (SUMO arguments from ARGS_FILE, the next SUMO seed of --sumo-seeds), warm up
+30 s, remove the vehicles within --clearance of the ego's start on its first edge, insert the
+ego there, step until it has departed, drop its safe speed and right of way (speed mode 38,
+lane-change mode 1) and set its start target speed, step once; the step's events (the five
+simulation variables cosim's backends report) are subscribed. Then up to 13 decisions of one
+second each:
 setSpeed, simulationStep to the next second, and the vehicles within 180 m of the ego (a
 context subscription with the 9 variables cosim's backends report) with the step's events.
 (cosim's TraCI backend reads the events with getters batched into one message after the
@@ -37,6 +42,13 @@ parser.add_argument("args_file")
 parser.add_argument("decisions", type=int)
 parser.add_argument("--context", choices=["standing", "ahead", "after"], default="after")
 parser.add_argument("--libsumo", action="store_true")
+parser.add_argument("--sumo-seeds", default="", help="SUMO seeds of the episodes, in order (default 1, 2, ...)")
+parser.add_argument("--route", default="south_in,west_out")
+parser.add_argument("--depart-pos", type=float, default=149.0)
+parser.add_argument("--depart-speed", type=float, default=9.0)
+parser.add_argument("--start-speed", type=float, default=9.0, help="the ego's first target speed")
+parser.add_argument("--clearance", type=float, default=20.0)
+parser.add_argument("--step-length", type=float, default=0.1)
 options = parser.parse_args()
 
 if options.libsumo:
@@ -44,7 +56,10 @@ if options.libsumo:
 else:
     import traci
 
-WARMUP_S, DECISIONS_PER_EPISODE, RANGE_M = 30.0, 13, 180.0
+WARMUP_S, DECISIONS_PER_EPISODE, RANGE_M, MAX_INSERTION_WAIT_S = 30.0, 13, 180.0, 60.0
+# The ego's speed mode (acceleration limits kept, safe speed and right of way dropped) and
+# lane-change mode, as cosim's environment sets them (env::EGO_SPEED_MODE, EGO_LANE_CHANGE_MODE).
+EGO_SPEED_MODE, EGO_LANE_CHANGE_MODE = 0b100110, 0b01
 # What cosim's backends subscribe to (backend::VEHICLE_VARS and backend::EVENT_VARS).
 CONTEXT_VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LANE_INDEX,
                 tc.VAR_LANEPOSITION, tc.VAR_LENGTH, tc.VAR_WIDTH, tc.VAR_DISTANCE]
@@ -67,15 +82,33 @@ def subscribe_context(begin=tc.INVALID_DOUBLE_VALUE, end=tc.INVALID_DOUBLE_VALUE
     traci.vehicle.subscribeContext("ego", tc.CMD_GET_VEHICLE_VARIABLE, RANGE_M, CONTEXT_VARS, begin, end)
 
 
-def start_episode(args, seed):
-    traci.load(args + ["--seed", str(seed)])
+def start_episode(args, sumo_seed):
+    """The episode's start, untimed; the simulated time after it, or None (no start)."""
+    traci.load(args + ["--seed", str(sumo_seed)])
     traci.simulation.subscribe(EVENT_VARS)
     traci.simulationStep(WARMUP_S)
-    traci.route.add("ego_route", ["south_in", "west_out"])
-    traci.vehicle.add("ego", "ego_route", typeID="ego", departPos="140", departSpeed="9")
-    traci.simulationStep()
+    route = options.route.split(",")
+    for v in traci.vehicle.getIDList():
+        if traci.vehicle.getRoadID(v) == route[0] and abs(traci.vehicle.getLanePosition(v) - options.depart_pos) < options.clearance:
+            traci.vehicle.remove(v)
+    traci.route.add("ego_route", route)
+    traci.vehicle.add("ego", "ego_route", typeID="ego", departLane="first", departPos=str(options.depart_pos),
+                      departSpeed=str(options.depart_speed))
+    now = traci.simulation.getTime()
+    deadline = now + MAX_INSERTION_WAIT_S
+    while True:
+        traci.simulationStep(now + options.step_length)
+        now = traci.simulation.getTime()
+        if "ego" in traci.simulation.getSubscriptionResults().get(tc.VAR_DEPARTED_VEHICLES_IDS, ()):
+            break
+        if now >= deadline:
+            return None
+    traci.vehicle.setSpeedMode("ego", EGO_SPEED_MODE)
+    traci.vehicle.setLaneChangeMode("ego", EGO_LANE_CHANGE_MODE)
+    traci.vehicle.setSpeed("ego", options.start_speed)
     if options.context == "standing":
         subscribe_context()
+    traci.simulationStep(now + options.step_length)
     return traci.simulation.getTime()
 
 
@@ -99,10 +132,13 @@ def main():
     base = [a for i, a in enumerate(args) if a != "--seed" and (i == 0 or args[i - 1] != "--seed")]
     home = os.environ.get("SUMO_HOME")
     traci.start([os.path.join(home, "bin", "sumo") if home else "sumo"] + args)
-    timed, sumo_cpu, done, seed = 0.0, 0.0, 0, 1
+    seeds = [int(s) for s in options.sumo_seeds.split(",") if s] or None
+    timed, sumo_cpu, done, episode = 0.0, 0.0, 0, 0
     while done < options.decisions:
-        now = start_episode(base, seed)
-        seed += 1
+        now = start_episode(base, seeds[episode % len(seeds)] if seeds else episode + 1)
+        episode += 1
+        if now is None:
+            continue
         for k in range(DECISIONS_PER_EPISODE):
             if done >= options.decisions:
                 break

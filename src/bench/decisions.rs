@@ -10,6 +10,15 @@ use crate::backend::{Backend, BackendError, Control};
 use crate::env::action::EGO;
 use crate::scenario::LoadedScenario;
 
+/// The scenario of the decision figures: its own, without the challenger (the Python reference
+/// loop, `scripts/reference/traci_decision_loop.py`, starts episodes as the environment does
+/// but inserts no challenger).
+pub(super) fn decision_scenario(scenario: &LoadedScenario) -> LoadedScenario {
+    let mut plain = scenario.clone();
+    plain.scenario.traffic.challenger = false;
+    plain
+}
+
 /// The untimed start of an episode, as the environment makes it; the simulated time after it.
 fn start(backend: &mut dyn Backend, scenario: &LoadedScenario, seed: u64) -> anyhow::Result<f64> {
     Ok(crate::env::start_episode(backend, scenario, false, seed)?.report.time)

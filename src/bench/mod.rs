@@ -28,7 +28,7 @@ use crate::env::JunctionEnv;
 use crate::env::vector::VecEnv;
 use crate::scenario::LoadedScenario;
 use crate::traci::ConnectOptions;
-use decisions::{Timing, backend_decisions, vector_decisions};
+use decisions::{Timing, backend_decisions, decision_scenario, vector_decisions};
 use env::{env_rate, vector_rate};
 use learners::{learners, train_rate};
 use sumo::{parallel_ceiling, python_decisions, raw_sumo};
@@ -172,27 +172,29 @@ pub fn run(
             repeat(options, || Ok(per_decision_us(raw_sumo(scenario, raw_n)?, raw_n)))?,
         ));
     }
+    // The decision figures' episodes: the environment's start without the challenger, which
+    // the Python reference loop does not insert, so that every loop times the same decisions.
+    let plain = decision_scenario(scenario);
     if options.wants("backends") {
         progress("traci backend");
-        let mut traci = TraciBackend::new({
-            crate::exec::cpu::stay_on_current_cpu();
-            ConnectOptions::default()
-        })?;
+        // The client and the SUMO it starts share this thread's CPU.
+        crate::exec::cpu::stay_on_current_cpu();
+        let mut traci = TraciBackend::new(ConnectOptions::default())?;
         let timings = repeat(options, || {
-            backend_decisions(&mut traci, scenario, n, TraciBackend::sumo_cpu_time)
+            backend_decisions(&mut traci, &plain, n, TraciBackend::sumo_cpu_time)
         })?;
         figures.extend(decision_figures("traci_backend", &timings, n));
         traci.close()?;
         progress("libsumo backend");
         let mut libsumo = LibsumoBackend::new()?;
-        let timings = repeat(options, || backend_decisions(&mut libsumo, scenario, n, |_| None))?;
+        let timings = repeat(options, || backend_decisions(&mut libsumo, &plain, n, |_| None))?;
         figures.extend(decision_figures("libsumo_backend", &timings, n));
         libsumo.close()?;
     }
     if options.wants("python") {
         for (label, lib) in [("python_traci", false), ("python_libsumo", true)] {
             progress(label);
-            let timings = repeat(options, || python_decisions(options, scenario, n, lib))?;
+            let timings = repeat(options, || python_decisions(options, &plain, n, lib))?;
             figures.extend(decision_figures(label, &timings, n));
         }
     }

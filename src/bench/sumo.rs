@@ -90,14 +90,30 @@ pub(super) fn python_decisions(
 ) -> anyhow::Result<Timing> {
     let dir = tempfile::tempdir()?;
     let args_file = dir.path().join("sumo-args.txt");
-    std::fs::write(&args_file, scenario.sumo_args(1).to_args().join("\n"))?;
+    // The environment's own SUMO arguments (the ego's SSM device included); the script sets
+    // each episode's seed.
+    std::fs::write(&args_file, crate::env::episode_args(scenario, 0).to_args().join("\n"))?;
+    let s = &scenario.scenario;
+    // The same episodes as cosim's loop: its seeds 1, 2, ... as SUMO seeds (enough for the
+    // shortest episodes).
+    let seeds: Vec<String> =
+        (1..=n + 1).map(|seed| crate::env::sumo_seed(seed).to_string()).collect();
+    let start_speed =
+        crate::env::action::Driver::new(&s.actions, s.ego.start_speed_mps).target_speed();
     let sumo = binary::find("sumo")?;
     let home = sumo.parent().and_then(Path::parent).map(Path::to_path_buf).unwrap_or_default();
     let mut command = Command::new(options.repo.join(".venv/bin/python"));
     command
         .arg(options.repo.join("scripts/reference/traci_decision_loop.py"))
         .arg(&args_file)
-        .arg(n.to_string());
+        .arg(n.to_string())
+        .args(["--sumo-seeds", &seeds.join(",")])
+        .args(["--route", &s.ego.route.join(",")])
+        .args(["--depart-pos", &scenario.start_lane_pos_m.to_string()])
+        .args(["--depart-speed", &s.ego.start_speed_mps.to_string()])
+        .args(["--start-speed", &start_speed.to_string()])
+        .args(["--clearance", &crate::env::START_CLEARANCE_M.to_string()])
+        .args(["--step-length", &s.sumo.step_length_s.to_string()]);
     if libsumo {
         command.arg("--libsumo");
     }
