@@ -33,16 +33,7 @@ fn records(run: &str) -> Vec<EpisodeRecord> {
             let collision = i < 2 - u64::from(trial);
             let (outcome, reward) =
                 if collision { (Outcome::Collision, -5.0) } else { (Outcome::Success, 1.0) };
-            let summary = EpisodeSummary {
-                steps: 10,
-                sim_time_s: 10.0,
-                reward,
-                outcome: Some(outcome),
-                mean_speed_mps: 5.0,
-                distance_m: 50.0,
-                min_ttc_s: Some(1.0 + episode as f64),
-                ..EpisodeSummary::default()
-            };
+            let summary = crate::support::summary(outcome, reward, 1.0 + episode as f64);
             let at = Place {
                 seed: 100 + episode,
                 sumo_seed: 7 + episode,

@@ -137,44 +137,36 @@ fn a_start_that_stays_occupied_is_a_no_start_episode_and_the_run_goes_on() {
     );
 }
 
+/// Runs `cosim eval` on the intersection with `args` into `dir`, which must fail; its stderr.
+fn eval_refused(args: &[&str], dir: &std::path::Path) -> String {
+    let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .arg("eval")
+        .args(args)
+        .arg("--scenario")
+        .arg(root().join("scenarios/intersection.toml"))
+        .arg("--out")
+        .arg(dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!out.status.success(), "cosim eval {args:?} must fail: {stderr}");
+    assert!(!dir.join("episodes.parquet").exists(), "nothing is written for {args:?}");
+    stderr
+}
+
 #[test]
 fn a_count_that_makes_no_protocol_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    for (flag, value, named) in
-        [("--episodes", "0", "episodes per trial"), ("--trials", "0", "trials")]
-    {
-        let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
-            .args(["eval", "--policy", "idle", flag, value, "--scenario"])
-            .arg(root().join("scenarios/intersection.toml"))
-            .arg("--out")
-            .arg(dir.path())
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{flag} {value} must fail");
-        assert!(
-            stderr.contains(named) && stderr.contains("at least one"),
-            "{flag} {value}: {stderr}"
-        );
-        assert!(
-            !dir.path().join("episodes.parquet").exists(),
-            "nothing is written for {flag} {value}"
-        );
+    for (flag, named) in [("--episodes", "episodes per trial"), ("--trials", "trials")] {
+        let stderr = eval_refused(&["--policy", "idle", flag, "0"], dir.path());
+        assert!(stderr.contains(named) && stderr.contains("at least one"), "{flag} 0: {stderr}");
     }
 }
 
 #[test]
 fn greedy_is_refused_for_a_policy_that_needs_no_training() {
     let dir = tempfile::tempdir().unwrap();
-    let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
-        .args(["eval", "--policy", "idle", "--greedy", "--scenario"])
-        .arg(root().join("scenarios/intersection.toml"))
-        .arg("--out")
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "--greedy with --policy must fail");
+    let stderr = eval_refused(&["--policy", "idle", "--greedy"], dir.path());
     assert!(
         stderr.contains("--greedy applies to a checkpoint") && stderr.contains("idle"),
         "{stderr}"

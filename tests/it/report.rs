@@ -3,7 +3,6 @@
 
 use std::process::Command as Process;
 
-use cosim::env::EpisodeSummary;
 use cosim::env::outcome::Outcome;
 use cosim::metrics::stats::{mean_ci95, t95, welch};
 use cosim::metrics::summary::summarize;
@@ -27,16 +26,7 @@ fn record(
         phase: "test".into(),
         sumo_version: "1.28.0".into(),
     };
-    let summary = EpisodeSummary {
-        steps: 10,
-        sim_time_s: 10.0,
-        reward,
-        outcome: Some(outcome),
-        mean_speed_mps: 5.0,
-        distance_m: 50.0,
-        min_ttc_s: Some(episode as f64),
-        ..EpisodeSummary::default()
-    };
+    let summary = crate::support::summary(outcome, reward, episode as f64);
     let at = Place { seed: episode, sumo_seed: episode, trial, episode, global_step: 0 };
     EpisodeRecord {
         cosim_version: "test".into(),

@@ -60,3 +60,22 @@ pub fn children_named(name: &str) -> Vec<u32> {
     }
     pids
 }
+
+/// A test episode's summary: 10 decisions over 10 s at 5 m/s, 50 m driven, with `outcome`,
+/// `reward` and a minimum TTC of `min_ttc_s`.
+pub fn summary(
+    outcome: cosim::env::outcome::Outcome,
+    reward: f64,
+    min_ttc_s: f64,
+) -> cosim::env::EpisodeSummary {
+    cosim::env::EpisodeSummary {
+        steps: 10,
+        sim_time_s: 10.0,
+        reward,
+        outcome: Some(outcome),
+        mean_speed_mps: 5.0,
+        distance_m: 50.0,
+        min_ttc_s: Some(min_ttc_s),
+        ..Default::default()
+    }
+}
