@@ -11,18 +11,3 @@ pub fn train_seed(seed: u64, episode: u64) -> u64 {
 pub fn test_seed(seed: u64, trial: u32, episodes_per_trial: u64, episode: u64) -> u64 {
     (1 << 40) + seed.wrapping_mul(1 << 24) + u64::from(trial) * episodes_per_trial + episode
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn training_and_test_seeds_are_disjoint() {
-        // The largest training seed of a run seed below 2^20 with fewer than 2^20 episodes
-        // stays below the smallest test seed.
-        let largest_train = train_seed((1 << 20) - 1, (1 << 20) - 1);
-        assert!(largest_train < test_seed(0, 0, 100, 0));
-        assert_eq!(test_seed(3, 1, 100, 5), test_seed(3, 0, 100, 105));
-        assert_ne!(test_seed(3, 0, 100, 0), test_seed(4, 0, 100, 0));
-    }
-}

@@ -10,6 +10,7 @@ mod episodes_table;
 mod eval;
 mod layers;
 mod learners;
+mod library;
 mod nets;
 mod observation;
 mod output_files;
