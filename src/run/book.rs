@@ -89,21 +89,18 @@ impl Book {
         Ok(())
     }
 
-    fn rate(&self, outcome: Outcome) -> f64 {
-        Rates::of_outcomes(self.rolling.iter().map(|&o| (o, 0.0))).percent(outcome)
-    }
-
     /// The progress bar's message (speed, rolling rates) and position.
     fn show_progress(&self, learner: &dyn Trained) {
         let rate = (learner.env_steps() - self.steps_before) as f64
             / self.started.elapsed().as_secs_f64().max(1e-9);
+        let rolling = Rates::of_outcomes(self.rolling.iter().map(|&o| (o, 0.0)));
         self.progress.set_message(format!(
             "{} {:.0} steps/s, last {}: collision {:.0}% success {:.0}%",
             self.config.run.algo.name(),
             rate,
             self.rolling.len(),
-            self.rate(Outcome::Collision),
-            self.rate(Outcome::Success)
+            rolling.percent(Outcome::Collision),
+            rolling.percent(Outcome::Success)
         ));
         self.progress.set_position(self.budget_used());
     }

@@ -10,7 +10,7 @@ use crate::agent::policy::Policy;
 use crate::agent::{AgentConfig, Algo};
 use crate::backend::BackendKind;
 use crate::config::{Override, split_agent, with_overrides};
-use crate::scenario::Scenario;
+use crate::scenario::{LoadedScenario, Scenario};
 
 /// What to train, how, and how to test it.
 #[derive(Debug, Clone)]
@@ -35,6 +35,23 @@ pub fn agent_config(overrides: &[Override]) -> anyhow::Result<AgentConfig> {
     Ok(with_overrides(&AgentConfig::default(), &agent, "the agent settings")?)
 }
 
+/// The settings of a new training run of `algo`: the scenario with its overrides applied,
+/// and the run and agent configuration.
+fn new_run(
+    scenario: &Path,
+    run: RunConfig,
+    overrides: &[Override],
+) -> anyhow::Result<(LoadedScenario, TrainConfig)> {
+    anyhow::ensure!(
+        run.episodes > 0,
+        "{} training episodes: a training run needs at least one",
+        run.episodes
+    );
+    let (_, scenario_overrides) = split_agent(overrides);
+    let scenario = Scenario::load(scenario, &scenario_overrides)?;
+    Ok((scenario, TrainConfig { run, agent: agent_config(overrides)? }))
+}
+
 /// A new training run of `algo` in `out`, scenario and agent overrides applied.
 pub fn new_trainer(
     scenario: &Path,
@@ -43,15 +60,8 @@ pub fn new_trainer(
     out: &Path,
     program: &Path,
 ) -> anyhow::Result<Trainer> {
-    anyhow::ensure!(
-        run.episodes > 0,
-        "{} training episodes: a training run needs at least one",
-        run.episodes
-    );
-    let (_, scenario_overrides) = split_agent(overrides);
-    let scenario = Scenario::load(scenario, &scenario_overrides)?;
-    let agent = agent_config(overrides)?;
-    Trainer::create(scenario, TrainConfig { run, agent }, out, program)
+    let (scenario, config) = new_run(scenario, run, overrides)?;
+    Trainer::create(scenario, config, out, program)
 }
 
 /// What a job left: the checkpoint it tested and the test's episodes.
@@ -70,15 +80,14 @@ pub fn train_and_test(job: &Job, program: &Path) -> anyhow::Result<Done> {
         backend: job.backend,
         checkpoint_every: job.checkpoint_every,
     };
-    let mut trainer = new_trainer(&job.scenario, run, &job.overrides, &job.out, program)?;
+    let (scenario, config) = new_run(&job.scenario, run, &job.overrides)?;
+    let mut trainer = Trainer::create(scenario.clone(), config.clone(), &job.out, program)?;
     trainer.run()?;
     let best = trainer.checkpoint_path("best");
     let tested = if best.is_file() { best } else { trainer.checkpoint_path("last") };
     drop(trainer);
-    let (_, scenario_overrides) = split_agent(&job.overrides);
-    let scenario = Scenario::load(&job.scenario, &scenario_overrides)?;
-    let mut policy =
-        Policy::trained(&tested, &super::folder::agent_config_of(&tested)?, &scenario)?;
+    // The trained network, on the scenario it was trained on.
+    let mut policy = Policy::trained(&tested, &config.agent, &scenario)?;
     let test = evaluate(
         scenario,
         &mut policy,
