@@ -1,8 +1,10 @@
 //! Makes `target/*/cosim` run without LD_LIBRARY_PATH: rpaths to libtorch (from torch-sys's
 //! build output) and to the libpython that pyo3 links, and the paths the embedded interpreter
-//! needs at start-up baked in as compile-time environment variables.
+//! needs at start-up baked in as compile-time environment variables; and the native backend's
+//! C shim, built against the C++ library of SUMO's wheel.
 
 use std::env;
+use std::path::PathBuf;
 use std::process::Command;
 
 fn main() {
@@ -58,4 +60,49 @@ fn main() {
     if let Ok(sumo_home) = env::var("SUMO_HOME") {
         println!("cargo:rustc-env=COSIM_SUMO_HOME={sumo_home}");
     }
+    build_native_shim();
+}
+
+/// The native backend's C shim (src/backend/native.cc), built as a shared library against the
+/// C++ library and headers of SUMO's wheel; where they are missing, the backend says why.
+fn build_native_shim() {
+    println!("cargo:rerun-if-changed=src/backend/native.cc");
+    match native_shim() {
+        Ok((path, home)) => {
+            println!("cargo:rustc-env=COSIM_NATIVE_SHIM={}", path.display());
+            println!("cargo:rustc-env=COSIM_NATIVE_SUMO_HOME={}", home.display());
+        }
+        Err(reason) => {
+            println!("cargo:warning=the native backend is not built: {reason}");
+            println!("cargo:rustc-env=COSIM_NATIVE_UNAVAILABLE={reason}");
+        }
+    }
+}
+
+fn native_shim() -> Result<(PathBuf, PathBuf), String> {
+    let home = PathBuf::from(env::var("SUMO_HOME").map_err(|_| "SUMO_HOME is not set")?);
+    let (include, lib) = (home.join("include"), home.join("lib64"));
+    if !include.join("libsumo/libsumo.h").is_file() || !lib.join("libsumocpp.so").is_file() {
+        return Err(format!("{} has no include/libsumo or lib64/libsumocpp.so", home.display()));
+    }
+    let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
+    let shim = out.join("libcosim_native.so");
+    let compiler = env::var("CXX").unwrap_or_else(|_| "c++".to_owned());
+    let output = Command::new(&compiler)
+        .args(["-O2", "-std=c++17", "-shared", "-fPIC", "-o"])
+        .arg(&shim)
+        .arg("src/backend/native.cc")
+        .arg(format!("-I{}", include.display()))
+        .arg(format!("-L{}", lib.display()))
+        .arg("-lsumocpp")
+        .arg(format!("-Wl,-rpath,{}", lib.display()))
+        .output()
+        .map_err(|e| format!("cannot run the C++ compiler {compiler}: {e}"))?;
+    if !output.status.success() {
+        return Err(format!(
+            "{compiler} failed on src/backend/native.cc: {}",
+            String::from_utf8_lossy(&output.stderr).lines().next().unwrap_or("")
+        ));
+    }
+    Ok((shim, home))
 }

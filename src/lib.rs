@@ -18,8 +18,8 @@
 //!   tables and plots.
 //! - [`env`]: `JunctionEnv`, the gymnasium-shaped environment (its one episode start,
 //!   actions, observation, reward, outcomes), prefetching, vectors of it, and traces.
-//! - [`backend`]: trait `Backend` over TraCI and libsumo, worker processes, vectors of
-//!   simulations.
+//! - [`backend`]: trait `Backend` over TraCI, libsumo and SUMO's C++ library, worker
+//!   processes, vectors of simulations.
 //! - [`traci`]: the native async TraCI client (codec, connection, client, domain tables).
 //! - [`scenario`]: a scenario file — network, demand, ego route and goal, horizon, actions,
 //!   reward, observation — validated against its network; builds its SUMO command line.
@@ -35,8 +35,8 @@
 //! # Data flow
 //!
 //! `scenarios/X.toml` + `--set` → [`config`] → [`scenario::LoadedScenario`] →
-//! [`sumo::SumoArgs`] → [`backend::Backend`] (TraCI | libsumo, in-process or in a worker) →
-//! [`env::JunctionEnv`] → [`agent`] (a learner, driven by [`run::train`]) → [`metrics`]
+//! [`sumo::SumoArgs`] → [`backend::Backend`] (TraCI | libsumo | native, in-process or in a
+//! worker) → [`env::JunctionEnv`] → [`agent`] (a learner, driven by [`run::train`]) → [`metrics`]
 //! (`episodes.parquet`).
 
 pub mod agent;

@@ -12,6 +12,7 @@
 //! this is one evaluation per advance, where subscribing ahead for the target time would be
 //! two (measured: ~12 µs each for ~10 vehicles). Both backends report the same values.
 
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use pyo3::prelude::*;
@@ -192,10 +193,7 @@ impl Backend for LibsumoBackend {
                     states.push(state_from_results(vid.extract()?, values.cast::<PyDict>()?)?);
                 }
                 states.sort_by(|a, b| a.id.cmp(&b.id));
-                if let Some(i) = states.iter().position(|v| v.id == *id) {
-                    let own = states.remove(i);
-                    states.insert(0, own);
-                }
+                super::watched_first(&mut states, id);
                 report.watched = states;
             }
             if !report.colliding.is_empty() {
@@ -245,6 +243,29 @@ impl Backend for LibsumoBackend {
     fn vehicle_parameter(&mut self, id: &str, key: &str) -> Result<String, BackendError> {
         with_python(|py| {
             libsumo(py)?.getattr("vehicle")?.call_method1("getParameter", (id, key))?.extract()
+        })
+        .map_err(failed)
+    }
+
+    fn save_state(&mut self, path: &Path) -> Result<(), BackendError> {
+        let path = path.to_string_lossy();
+        with_python(|py| {
+            libsumo(py)?.getattr("simulation")?.call_method1("saveState", (path.as_ref(),))?;
+            Ok(())
+        })
+        .map_err(failed)
+    }
+
+    fn load_state(&mut self, path: &Path) -> Result<f64, BackendError> {
+        self.watched = None;
+        self.pending.clear();
+        let path = path.to_string_lossy();
+        with_python(|py| {
+            let simulation = libsumo(py)?.getattr("simulation")?;
+            let time = simulation.call_method1("loadState", (path.as_ref(),))?.extract()?;
+            // Loading a state drops every subscription.
+            simulation.call_method1("subscribe", (EVENT_VARS.to_vec(),))?;
+            Ok(time)
         })
         .map_err(failed)
     }

@@ -1,7 +1,10 @@
 //! Simulation backends: one small synchronous trait with exactly what the environment needs,
-//! and its two implementations — [`traci::TraciBackend`] (a SUMO process driven by cosim's
-//! TraCI client) and [`libsumo::LibsumoBackend`] (SUMO in this process, through SUMO's
-//! libsumo Python module hosted by [`python`]).
+//! and its three implementations — [`traci::TraciBackend`] (a SUMO process driven by cosim's
+//! TraCI client), [`libsumo::LibsumoBackend`] (SUMO in this process, through SUMO's libsumo
+//! Python module hosted by [`python`]) and [`native::NativeBackend`] (SUMO in this process,
+//! through SUMO's C++ library, without Python).
+
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
@@ -9,6 +12,7 @@ use crate::sumo::SumoArgs;
 use crate::traci::constants::*;
 
 pub mod libsumo;
+pub mod native;
 pub mod python;
 pub mod traci;
 pub mod vector;
@@ -36,6 +40,14 @@ pub(crate) const EVENT_VARS: [u8; 5] = [
     VAR_COLLIDING_VEHICLES_IDS,
     VAR_TELEPORT_STARTING_VEHICLES_IDS,
 ];
+
+/// Puts the watched vehicle `id` first among its surroundings, the others keeping their order.
+pub(crate) fn watched_first(states: &mut Vec<VehicleState>, id: &str) {
+    if let Some(i) = states.iter().position(|v| v.id == id) {
+        let own = states.remove(i);
+        states.insert(0, own);
+    }
+}
 
 /// A vehicle as the backends report it. Positions are SUMO's: the front bumper's centre.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -154,6 +166,12 @@ pub trait Backend: Send {
     fn vehicles(&mut self) -> Result<Vec<VehicleState>, BackendError>;
     /// A vehicle's generic parameter (e.g. its SSM device's `device.ssm.minTTC`).
     fn vehicle_parameter(&mut self, vehicle: &str, key: &str) -> Result<String, BackendError>;
+    /// Saves the simulation's state (vehicles, flows, and with `--save-state.rng` the random
+    /// number generators) to `path`: SUMO's XML, gzip-compressed for a `.gz` name.
+    fn save_state(&mut self, path: &Path) -> Result<(), BackendError>;
+    /// Replaces the loaded simulation's state with the one saved at `path` (same network and
+    /// inputs); returns the state's time. The watch is dropped.
+    fn load_state(&mut self, path: &Path) -> Result<f64, BackendError>;
     /// Ends the simulation.
     fn close(&mut self) -> Result<(), BackendError>;
 }
@@ -166,13 +184,30 @@ pub enum BackendKind {
     Libsumo,
     /// A SUMO process driven over TCP by cosim's TraCI client.
     Traci,
+    /// SUMO in this process through its C++ library, without Python.
+    Native,
 }
 
 impl BackendKind {
+    /// Whether its simulation lives in this process (one per process).
+    pub fn in_process(self) -> bool {
+        matches!(self, BackendKind::Libsumo | BackendKind::Native)
+    }
+
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendKind::Libsumo => "libsumo",
+            BackendKind::Traci => "traci",
+            BackendKind::Native => "native",
+        }
+    }
+
     /// A backend of this kind, not yet loaded.
     pub fn open(self) -> Result<Box<dyn Backend>, BackendError> {
         Ok(match self {
             BackendKind::Libsumo => Box::new(libsumo::LibsumoBackend::new()?),
+            BackendKind::Native => Box::new(native::NativeBackend::new()?),
             BackendKind::Traci => {
                 // Its SUMO starts from this thread at the first load, and shares its CPU.
                 crate::exec::cpu::stay_on_current_cpu();
@@ -183,11 +218,11 @@ impl BackendKind {
 
     /// A backend of this kind whose simulation runs in a process of its own, started by the
     /// thread that first loads it (and on its CPU): a SUMO server for TraCI, a worker started
-    /// from `program` (the cosim binary) for libsumo. One of several at once.
-    pub fn open_apart(self, program: &std::path::Path) -> Result<Box<dyn Backend>, BackendError> {
+    /// from `program` (the cosim binary) for the in-process kinds. One of several at once.
+    pub fn open_apart(self, program: &Path) -> Result<Box<dyn Backend>, BackendError> {
         Ok(match self {
-            BackendKind::Libsumo => {
-                Box::new(worker::WorkerBackend::new(program, BackendKind::Libsumo))
+            BackendKind::Libsumo | BackendKind::Native => {
+                Box::new(worker::WorkerBackend::new(program, self))
             }
             BackendKind::Traci => {
                 Box::new(traci::TraciBackend::new(crate::traci::ConnectOptions::default())?)

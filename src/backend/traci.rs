@@ -11,7 +11,7 @@
 //! one where subscribing ahead for the target time cost two (≈ 12 µs each for ~10 vehicles).
 //! The event getters report what happened over all internal steps of the advance.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use super::{Backend, BackendError, Collision, Control, StepReport, VEHICLE_VARS, VehicleState};
 use crate::sumo::{SumoArgs, binary};
@@ -266,10 +266,7 @@ impl Backend for TraciBackend {
                     .map(|(id, values)| vehicle_state(id, &values))
                     .collect::<Result<_, _>>()?;
                 // The watched vehicle first, the others in SUMO's order.
-                if let Some(i) = report.watched.iter().position(|v| v.id == *id) {
-                    let own = report.watched.remove(i);
-                    report.watched.insert(0, own);
-                }
+                super::watched_first(&mut report.watched, id);
             }
         }
         Ok(report)
@@ -317,6 +314,27 @@ impl Backend for TraciBackend {
         let client =
             self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
         runtime.block_on(client.get(vehicle::parameter(id, key))).map_err(classify)
+    }
+
+    fn save_state(&mut self, path: &Path) -> Result<(), BackendError> {
+        let runtime = &self.runtime;
+        let client =
+            self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        runtime
+            .block_on(client.set(simulation::save_state(&path.to_string_lossy())))
+            .map_err(classify)
+    }
+
+    fn load_state(&mut self, path: &Path) -> Result<f64, BackendError> {
+        self.watched = None;
+        self.pending = Batch::new();
+        let runtime = &self.runtime;
+        let client =
+            self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        runtime
+            .block_on(client.set(simulation::load_state(&path.to_string_lossy())))
+            .map_err(classify)?;
+        runtime.block_on(client.get(simulation::time())).map_err(classify)
     }
 
     fn close(&mut self) -> Result<(), BackendError> {

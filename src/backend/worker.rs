@@ -34,6 +34,8 @@ pub enum Request {
         vehicle: String,
         key: String,
     },
+    SaveState(PathBuf),
+    LoadState(PathBuf),
     Close,
 }
 
@@ -44,6 +46,7 @@ pub enum Response {
     Step(StepReport),
     Vehicles(Vec<VehicleState>),
     Text(String),
+    Time(f64),
     Failed(BackendError),
 }
 
@@ -62,6 +65,10 @@ pub fn serve(backend: &mut dyn Backend, request: Request) -> Response {
         Request::Vehicles => backend.vehicles().map_or_else(Response::Failed, Response::Vehicles),
         Request::VehicleParameter { vehicle, key } => {
             backend.vehicle_parameter(&vehicle, &key).map_or_else(Response::Failed, Response::Text)
+        }
+        Request::SaveState(path) => done(backend.save_state(&path)),
+        Request::LoadState(path) => {
+            backend.load_state(&path).map_or_else(Response::Failed, Response::Time)
         }
         Request::Close => done(backend.close()),
     }
@@ -142,10 +149,7 @@ struct Worker {
 impl Worker {
     fn spawn(program: &Path, kind: BackendKind) -> Result<Worker, BackendError> {
         let mut command = Command::new(program);
-        let kind_name = match kind {
-            BackendKind::Libsumo => "libsumo",
-            BackendKind::Traci => "traci",
-        };
+        let kind_name = kind.name();
         command
             .args(["worker", "--backend", kind_name])
             .stdin(Stdio::piped())
@@ -264,6 +268,20 @@ impl Backend for WorkerBackend {
             Response::Text(text) => Ok(text),
             other => {
                 Err(BackendError::Lost(format!("the worker answered {other:?} to a parameter")))
+            }
+        }
+    }
+
+    fn save_state(&mut self, path: &Path) -> Result<(), BackendError> {
+        self.expect_done(&Request::SaveState(path.to_owned()))
+    }
+
+    fn load_state(&mut self, path: &Path) -> Result<f64, BackendError> {
+        self.pending.clear();
+        match self.call(&Request::LoadState(path.to_owned()))? {
+            Response::Time(time) => Ok(time),
+            other => {
+                Err(BackendError::Lost(format!("the worker answered {other:?} to a state load")))
             }
         }
     }

@@ -11,6 +11,7 @@
 mod decisions;
 mod env;
 mod learners;
+mod resets;
 mod sumo;
 
 use std::path::PathBuf;
@@ -21,6 +22,7 @@ use serde::Serialize;
 
 use crate::agent::Algo;
 use crate::backend::libsumo::LibsumoBackend;
+use crate::backend::native::NativeBackend;
 use crate::backend::traci::TraciBackend;
 use crate::backend::vector::VecBackend;
 use crate::backend::{Backend, BackendKind};
@@ -31,7 +33,7 @@ use crate::traci::ConnectOptions;
 use decisions::{Timing, backend_decisions, decision_scenario, vector_decisions};
 use env::{env_rate, vector_rate};
 use learners::{learners, train_rate};
-use sumo::{parallel_ceiling, python_decisions, raw_sumo};
+use sumo::{CppReference, parallel_ceiling, python_decisions, raw_sumo};
 
 pub(crate) const DECISIONS_PER_EPISODE: u64 = 13;
 /// highway-env's intersection-v0, stepped alone on this kind of machine (the figure).
@@ -98,7 +100,8 @@ pub struct BenchOptions {
 }
 
 /// The groups of figures, in the order they are measured (`--only` takes these names).
-pub const GROUPS: [&str; 7] = ["raw", "backends", "python", "env", "vector", "learners", "train"];
+pub const GROUPS: [&str; 8] =
+    ["raw", "backends", "python", "resets", "env", "vector", "learners", "train"];
 
 impl BenchOptions {
     fn wants(&self, group: &str) -> bool {
@@ -190,6 +193,16 @@ pub fn run(
         let timings = repeat(options, || backend_decisions(&mut libsumo, &plain, n, |_| None))?;
         figures.extend(decision_figures("libsumo_backend", &timings, n));
         libsumo.close()?;
+        progress("native backend");
+        let mut native = NativeBackend::new()?;
+        let timings = repeat(options, || backend_decisions(&mut native, &plain, n, |_| None))?;
+        figures.extend(decision_figures("native_backend", &timings, n));
+        native.close()?;
+        progress("C++ reference loop");
+        let build_dir = tempfile::tempdir()?;
+        let cpp = CppReference::build(options, build_dir.path())?;
+        let timings = repeat(options, || cpp.decisions(&plain, n))?;
+        figures.extend(decision_figures("cpp_reference", &timings, n));
     }
     if options.wants("python") {
         for (label, lib) in [("python_traci", false), ("python_libsumo", true)] {
@@ -199,13 +212,20 @@ pub fn run(
         }
     }
     compare_decisions(&mut figures);
-    for kind in
-        [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("env"))
+    if options.wants("resets") {
+        progress("episode starts");
+        let mut native = NativeBackend::new()?;
+        figures.extend(resets::reset_figures(&mut native, scenario, options)?);
+        native.close()?;
+    }
+    for kind in [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native]
+        .into_iter()
+        .filter(|_| options.wants("env"))
     {
         for prefetch in [false, true] {
             progress(&format!("env loop {kind:?}{}", if prefetch { " with prefetch" } else { "" }));
             let name =
-                format!("env_loop_{}{}", kind_name(kind), if prefetch { "_prefetch" } else { "" });
+                format!("env_loop_{}{}", kind.name(), if prefetch { "_prefetch" } else { "" });
             let mut env = match prefetch {
                 true => JunctionEnv::prefetching(scenario.clone(), kind, &options.program)?,
                 false => JunctionEnv::new(scenario.clone(), kind.open()?),
@@ -243,7 +263,7 @@ pub fn run(
         [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector"))
     {
         figures.extend(scaling(
-            &format!("vector_steps_{}", kind_name(kind)),
+            &format!("vector_steps_{}", kind.name()),
             "decisions/s (in step, no resets)",
             |members| {
                 progress(&format!("vector of simulations {kind:?} N={members}"));
@@ -260,7 +280,7 @@ pub fn run(
     {
         let actions = scenario.scenario.actions.set.len();
         figures.extend(scaling(
-            &format!("vector_{}", kind_name(kind)),
+            &format!("vector_{}", kind.name()),
             "decisions/s (in step, resets prefetched)",
             |members| {
                 progress(&format!("vector of environments {kind:?} N={members}"));
@@ -304,11 +324,16 @@ fn compare_decisions(figures: &mut [Figure]) {
         .iter()
         .map(|f| cosim_of(&f.name).and_then(|name| Some((name, find(figures, name)?))))
         .collect();
+    let cpp = find(figures, "cpp_reference");
     for (f, cosim) in figures.iter_mut().zip(cosim) {
         let client = f.name.ends_with("_client");
         let mut notes = Vec::new();
         if let (Some(floor), false, true) = (floor, client, f.name != "raw_sumo") {
             notes.push(format!("{:.2} × raw SUMO", f.median / floor));
+        }
+        let backend = f.name.ends_with("_backend") || f.name.starts_with("python_");
+        if let (Some(cpp), true, false) = (cpp, backend, client) {
+            notes.push(format!("{:.3} × the C++ reference loop", f.median / cpp));
         }
         match (cosim, floor) {
             (Some((name, us)), _) if client => {
@@ -325,10 +350,6 @@ fn compare_decisions(figures: &mut [Figure]) {
         }
         f.note = notes.join("; ");
     }
-}
-
-fn kind_name(kind: BackendKind) -> String {
-    format!("{kind:?}").to_lowercase()
 }
 
 /// Figures `{prefix}_n{N}` for vectors of N = 1, 2, … members (`measure(N)` makes one and

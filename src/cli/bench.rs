@@ -23,8 +23,7 @@ pub struct Args {
     /// Decisions per repetition.
     #[arg(long, default_value_t = 650)]
     pub decisions: u64,
-    /// Only these groups of figures (comma-separated): raw, backends, python, vector,
-    /// learners, train.
+    /// Only these groups of figures (comma-separated).
     #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(GROUPS))]
     pub only: Vec<String>,
 }

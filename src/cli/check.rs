@@ -53,6 +53,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             })
             .map_err(|e| e.to_string()),
     );
+    report("native", crate::backend::native::probe().map_err(|e| e.to_string()));
     report("libtorch", probe_libtorch());
 
     let files = if args.scenarios.is_empty() {

@@ -35,7 +35,8 @@ pub struct Cli {
 pub enum Command {
     /// The main job: train the default agent on the scenario of a network, test it, report.
     Run(run::Args),
-    /// Speed figures side by side: raw SUMO, both backends, Python clients, vectors, learners.
+    /// Speed figures side by side: raw SUMO, every backend, the C++ and Python reference loops,
+    /// episode starts, vectors, learners.
     Bench(bench::Args),
     /// Probe SUMO, libsumo and libtorch, validate scenario files, optionally simulate them.
     Check(check::Args),

@@ -161,11 +161,8 @@ impl JunctionEnv {
         let Some(cpus) = prefetch_pair() else {
             return Ok(JunctionEnv::new(scenario, kind.open()?));
         };
-        // libsumo's own simulation stays in this process (its decisions cost no pipe).
-        let active = match kind {
-            BackendKind::Traci => kind.open_apart(program)?,
-            BackendKind::Libsumo => kind.open()?,
-        };
+        // An in-process simulation stays in this process (its decisions cost no pipe).
+        let active = if kind.in_process() { kind.open()? } else { kind.open_apart(program)? };
         let standby = kind.open_apart(program)?;
         Ok(JunctionEnv::new(scenario, active).with_standby(standby, cpus))
     }

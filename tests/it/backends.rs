@@ -1,11 +1,11 @@
-//! The two backends: the same SUMO arguments and seed give the same trajectories, value for
-//! value, with and without an ego under TraCI control; libsumo holds one simulation per process.
+//! The three backends: the same SUMO arguments and seed give the same trajectories, value for
+//! value, with and without an ego under TraCI control; libsumo and the native backend hold one
+//! simulation per process; saved states restore the traffic on each.
 
 use std::path::Path;
 use std::process::Command as Process;
 
-use cosim::backend::libsumo::LibsumoBackend;
-use cosim::backend::{Backend, BackendError, BackendKind, Control};
+use cosim::backend::{BackendError, BackendKind, Control};
 
 use crate::support::{children_named, load, root};
 
@@ -28,7 +28,7 @@ fn trace(net: &str, backend: &str, ego: Option<&[&str]>, out: &Path) -> String {
 }
 
 #[test]
-fn both_backends_write_the_same_trace() {
+fn every_backend_writes_the_same_trace() {
     let dir = tempfile::tempdir().unwrap();
     let intersection: &[&str] = &["south_in", "west_out"];
     let roundabout: &[&str] = &["south_in", "ring_south_east", "ring_east_north", "north_out"];
@@ -36,45 +36,92 @@ fn both_backends_write_the_same_trace() {
         for ego in [None, Some(route)] {
             let case = format!("{net}{}", if ego.is_some() { " with an ego" } else { "" });
             let traci = trace(net, "traci", ego, &dir.path().join("traci.csv"));
-            let libsumo = trace(net, "libsumo", ego, &dir.path().join("libsumo.csv"));
             let rows = traci.lines().count();
             assert!(rows > 5000, "{case}: only {rows} rows");
             let ego_rows = traci.lines().filter(|l| l.contains(",ego,")).count();
             assert_eq!(ego_rows > 100, ego.is_some(), "{case}: {ego_rows} ego rows");
-            if let Some(i) = traci.lines().zip(libsumo.lines()).position(|(a, b)| a != b) {
-                panic!(
-                    "{case}: first difference at line {}:\n traci   {}\n libsumo {}",
-                    i + 1,
-                    traci.lines().nth(i).unwrap(),
-                    libsumo.lines().nth(i).unwrap()
-                );
+            for other in ["libsumo", "native"] {
+                let theirs = trace(net, other, ego, &dir.path().join(format!("{other}.csv")));
+                if let Some(i) = traci.lines().zip(theirs.lines()).position(|(a, b)| a != b) {
+                    panic!(
+                        "{case}: first difference at line {}:\n traci   {}\n {other:<7} {}",
+                        i + 1,
+                        traci.lines().nth(i).unwrap(),
+                        theirs.lines().nth(i).unwrap()
+                    );
+                }
+                assert_eq!(rows, theirs.lines().count(), "{case}: {other}");
             }
-            assert_eq!(rows, libsumo.lines().count(), "{case}");
         }
     }
 }
 
 #[test]
-fn a_second_libsumo_in_one_process_is_refused() {
-    let mut first = LibsumoBackend::new().expect("the first libsumo simulation");
-    let err = LibsumoBackend::new().err().expect("a second one is refused");
-    assert!(
-        matches!(&err, BackendError::Unavailable(m) if m.contains("one simulation per process")),
-        "{err}"
-    );
-    // The first is untouched by the refusal and runs.
-    first.load(&load("intersection").sumo_args(1)).unwrap();
-    assert!((first.step(5.0).unwrap().time - 5.0).abs() < 1e-9);
-    drop(first);
-    // Once the first is gone, a new one may start.
-    assert!(LibsumoBackend::new().is_ok());
+fn a_second_in_process_simulation_is_refused() {
+    for kind in [BackendKind::Libsumo, BackendKind::Native] {
+        let mut first = kind.open().expect("the first simulation in this process");
+        let err = kind.open().err().expect("a second one is refused");
+        assert!(
+            matches!(&err, BackendError::Unavailable(m) if m.contains("one simulation per process")),
+            "{kind:?}: {err}"
+        );
+        // The first is untouched by the refusal and runs.
+        first.load(&load("intersection").sumo_args(1)).unwrap();
+        assert!((first.step(5.0).unwrap().time - 5.0).abs() < 1e-9, "{kind:?}");
+        drop(first);
+        // Once the first is gone, a new one may start.
+        assert!(kind.open().is_ok(), "{kind:?}");
+    }
+}
+
+/// What SUMO's saved state carries, on every backend: the traffic restored as it was saved
+/// (every vehicle's position, speed, lane and distance), whatever ran in between.
+#[test]
+fn a_saved_state_restores_the_traffic_on_every_backend() {
+    let dir = tempfile::tempdir().unwrap();
+    let program = assert_cmd::cargo::cargo_bin("cosim");
+    for kind in [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native] {
+        let mut backend = kind.open_apart(&program).unwrap();
+        // Refused before anything is loaded, without a panic.
+        backend.load_state(&dir.path().join("none.xml")).unwrap_err();
+        backend.load(&load("intersection").sumo_args(5)).unwrap();
+        backend.step(30.0).unwrap();
+        let saved = backend.vehicles().unwrap();
+        assert!(saved.len() > 5, "{kind:?}: traffic to save: {saved:?}");
+        let file = |format: &str| dir.path().join(format!("{kind:?}.{format}"));
+        for format in ["xml", "xml.gz"] {
+            backend.save_state(&file(format)).unwrap();
+            assert!(file(format).is_file(), "{kind:?}: {}", file(format).display());
+        }
+        for format in ["xml", "xml.gz"] {
+            backend.step(47.0).unwrap();
+            assert_ne!(backend.vehicles().unwrap(), saved, "{kind:?}: the traffic moved on");
+            assert!((backend.load_state(&file(format)).unwrap() - 30.0).abs() < 1e-9, "{kind:?}");
+            let restored = backend.vehicles().unwrap();
+            assert_eq!(restored.len(), saved.len(), "{kind:?} {format}");
+            for (a, b) in saved.iter().zip(&restored) {
+                assert_eq!((&a.id, &a.lane), (&b.id, &b.lane), "{kind:?} {format}");
+                for (x, y) in [(a.x, b.x), (a.y, b.y), (a.speed, b.speed), (a.distance, b.distance)]
+                {
+                    assert!((x - y).abs() < 0.01, "{kind:?} {format}: {a:?} became {b:?}");
+                }
+            }
+            // The simulation goes on from the state, with the step's events.
+            let report = backend.step(40.0).unwrap();
+            assert!((report.time - 40.0).abs() < 1e-9, "{kind:?}");
+            assert!(!report.departed.is_empty(), "{kind:?} {format}: departures after the state");
+        }
+        let missing = backend.load_state(&dir.path().join("missing.xml")).unwrap_err();
+        assert!(missing.to_string().contains("missing.xml"), "{kind:?}: {missing}");
+        backend.close().unwrap();
+    }
 }
 
 /// The same scripted episode on each backend: the watched ego's surroundings and the events.
 #[test]
-fn both_backends_report_the_same_steps() {
+fn every_backend_reports_the_same_steps() {
     let args = load("intersection").sumo_args(3);
-    let reports: Vec<_> = [BackendKind::Traci, BackendKind::Libsumo]
+    let reports: Vec<_> = [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native]
         .into_iter()
         .map(|kind| {
             let mut backend = kind.open().unwrap();
@@ -104,7 +151,8 @@ fn both_backends_report_the_same_steps() {
             steps
         })
         .collect();
-    assert_eq!(reports[0], reports[1]);
+    assert_eq!(reports[0], reports[1], "TraCI and libsumo");
+    assert_eq!(reports[0], reports[2], "TraCI and native");
     let first = &reports[0][0];
     assert_eq!(
         first.watched.first().map(|v| v.id.as_str()),
@@ -131,7 +179,11 @@ fn alive(pid: u32) -> bool {
 #[test]
 fn a_killed_member_is_lost_then_restarted_while_the_others_go_on() {
     let program = assert_cmd::cargo::cargo_bin("cosim");
-    for (kind, process) in [(BackendKind::Libsumo, "cosim"), (BackendKind::Traci, "sumo")] {
+    for (kind, process) in [
+        (BackendKind::Libsumo, "cosim"),
+        (BackendKind::Native, "cosim"),
+        (BackendKind::Traci, "sumo"),
+    ] {
         let mut vec = cosim::backend::vector::VecBackend::new(kind, 2, &program);
         let args: Vec<_> = (1..=2).map(|seed| load("roundabout").sumo_args(seed)).collect();
         assert!(vec.load_all(&args).iter().all(Result::is_ok));
@@ -208,7 +260,11 @@ fn a_killed_or_interrupted_cosim_leaves_no_sumo_behind() {
 #[test]
 fn a_panic_in_the_driver_leaves_no_worker_or_sumo_behind() {
     let program = assert_cmd::cargo::cargo_bin("cosim");
-    for (kind, process) in [(BackendKind::Libsumo, "cosim"), (BackendKind::Traci, "sumo")] {
+    for (kind, process) in [
+        (BackendKind::Libsumo, "cosim"),
+        (BackendKind::Native, "cosim"),
+        (BackendKind::Traci, "sumo"),
+    ] {
         let pids = std::sync::Mutex::new(Vec::new());
         let outcome = std::panic::catch_unwind(|| {
             let mut vec = cosim::backend::vector::VecBackend::new(kind, 2, &program);
@@ -228,7 +284,7 @@ fn a_panic_in_the_driver_leaves_no_worker_or_sumo_behind() {
 
 #[test]
 fn a_refused_control_is_reported_and_the_simulation_goes_on() {
-    for kind in [BackendKind::Traci, BackendKind::Libsumo] {
+    for kind in [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native] {
         let mut backend = kind.open().unwrap();
         backend.load(&load("roundabout").sumo_args(1)).unwrap();
         backend.apply(&[Control::SetSpeed { id: "nobody".into(), speed: 3.0 }]).unwrap();

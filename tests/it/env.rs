@@ -260,7 +260,7 @@ fn scripted(env: &mut JunctionEnv, seed: u64) -> (Vec<Step>, Outcome) {
 }
 
 #[test]
-fn the_same_seed_gives_the_same_episode_twice_and_on_both_backends() {
+fn the_same_seed_gives_the_same_episode_twice_and_on_every_backend() {
     for name in ["roundabout", "intersection"] {
         let mut traci = make_env(name, &[], BackendKind::Traci);
         let first = scripted(&mut traci, 21);
@@ -270,6 +270,9 @@ fn the_same_seed_gives_the_same_episode_twice_and_on_both_backends() {
         assert_ne!(first.0[0].obs, other.0[0].obs, "{name}: another seed, other traffic");
         let mut libsumo = make_env(name, &[], BackendKind::Libsumo);
         assert_eq!(first, scripted(&mut libsumo, 21), "{name}: libsumo and TraCI");
+        drop(libsumo);
+        let mut native = make_env(name, &[], BackendKind::Native);
+        assert_eq!(first, scripted(&mut native, 21), "{name}: native and TraCI");
         assert!(
             first.0[0].obs.ids.iter().filter(|id| id.is_some()).count() > 2,
             "{name}: traffic in view"
@@ -316,16 +319,10 @@ fn a_sumo_that_dies_mid_episode_ends_it_as_sim_error_and_the_next_reset_recovers
 fn prefetching_gives_the_same_episodes_and_survives_a_seed_it_did_not_prepare() {
     let program = std::path::PathBuf::from(env!("CARGO_BIN_EXE_cosim"));
     let scenario = Scenario::load(&scenario_path("intersection"), &[]).unwrap();
-    for kind in [BackendKind::Traci, BackendKind::Libsumo] {
-        // The reference without prefetch; for libsumo in a worker, as this process's one
-        // libsumo goes to the prefetching environment.
-        let reference = match kind {
-            BackendKind::Traci => kind.open().unwrap(),
-            BackendKind::Libsumo => {
-                Box::new(cosim::backend::worker::WorkerBackend::new(&program, kind))
-                    as Box<dyn cosim::backend::Backend>
-            }
-        };
+    for kind in [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native] {
+        // The reference without prefetch; for an in-process kind in a worker, as this
+        // process's one simulation of that kind goes to the prefetching environment.
+        let reference = kind.open_apart(&program).unwrap();
         let mut plain = JunctionEnv::new(scenario.clone(), reference);
         let mut prefetching = JunctionEnv::prefetching(scenario.clone(), kind, &program).unwrap();
         // 33 was prepared but 40 is asked for: it is started on the spot.

@@ -1,6 +1,6 @@
 //! The simulation (`traci.simulation`), one line per variable.
 
-use super::{Domain, Get};
+use super::{Domain, Get, Set};
 use crate::getters;
 use crate::traci::codec::{DecodeError, Reader, Value};
 use crate::traci::constants::*;
@@ -31,6 +31,16 @@ getters! { DOMAIN;
     /// The network's bounding box: lower-left and upper-right corners.
     net_boundary() -> Vec<(f64, f64)> = VAR_NET_BOUNDING_BOX;
     parameter(id, key: &str) -> String = VAR_PARAMETER;
+}
+
+/// Saves the simulation's state to `file` (XML, gzip-compressed for a `.gz` name).
+pub fn save_state(file: &str) -> Set {
+    Set::new(DOMAIN, CMD_SAVE_SIMSTATE, "", Value::String(file.to_owned()))
+}
+
+/// Replaces the simulation's state with one saved before (same network and inputs).
+pub fn load_state(file: &str) -> Set {
+    Set::new(DOMAIN, CMD_LOAD_SIMSTATE, "", Value::String(file.to_owned()))
 }
 
 /// One collision, as SUMO's `simulation.getCollisions` reports it.

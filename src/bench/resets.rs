@@ -1,0 +1,89 @@
+//! Episode starts timed by part, on one backend: loading the simulation with the episode's
+//! seed, the warm-up, and the same traffic restored from a saved state instead (SUMO's
+//! `loadState`, as XML and as gzip-compressed XML), and saving one.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use super::{BenchOptions, Figure, repeat};
+use crate::backend::Backend;
+use crate::scenario::LoadedScenario;
+
+/// Episodes per repetition.
+const STARTS: u64 = 20;
+
+/// The times of one repetition, each summed over its episodes.
+#[derive(Default)]
+struct Parts {
+    load: Duration,
+    warmup: Duration,
+    save: Duration,
+    from_xml: Duration,
+    from_gz: Duration,
+}
+
+fn timed<T>(f: impl FnOnce() -> T) -> (T, Duration) {
+    let started = Instant::now();
+    let value = f();
+    (value, started.elapsed())
+}
+
+fn measure(
+    backend: &mut dyn Backend,
+    scenario: &LoadedScenario,
+    dir: &Path,
+) -> anyhow::Result<Parts> {
+    let mut parts = Parts::default();
+    let warmup = scenario.scenario.traffic.warmup_s;
+    let state = |seed: u64, ext: &str| dir.join(format!("{seed}.{ext}"));
+    for seed in 1..=STARTS {
+        let args = crate::env::episode_args(scenario, crate::env::sumo_seed(seed));
+        let (loaded, load) = timed(|| backend.load(&args));
+        loaded?;
+        let (stepped, warm) = timed(|| backend.step(warmup));
+        stepped?;
+        let (saved, save) = timed(|| backend.save_state(&state(seed, "xml")));
+        saved?;
+        backend.save_state(&state(seed, "xml.gz"))?;
+        (parts.load, parts.warmup, parts.save) =
+            (parts.load + load, parts.warmup + warm, parts.save + save);
+    }
+    for seed in 1..=STARTS {
+        for (ext, total) in [("xml", &mut parts.from_xml), ("xml.gz", &mut parts.from_gz)] {
+            let (restored, took) = timed(|| backend.load_state(&state(seed, ext)));
+            restored?;
+            *total += took;
+        }
+    }
+    Ok(parts)
+}
+
+/// The reset figures (ms per episode start) on `backend`, each start from a state against
+/// the start from a load and warm-up.
+pub(super) fn reset_figures(
+    backend: &mut dyn Backend,
+    scenario: &LoadedScenario,
+    options: &BenchOptions,
+) -> anyhow::Result<Vec<Figure>> {
+    let dir = tempfile::tempdir()?;
+    let runs = repeat(options, || measure(backend, scenario, dir.path()))?;
+    let ms = |part: fn(&Parts) -> Duration| -> Vec<f64> {
+        runs.iter().map(|p| part(p).as_secs_f64() * 1e3 / STARTS as f64).collect()
+    };
+    let from_load = Figure::new("reset_from_load", "ms/start", ms(|p| p.load + p.warmup));
+    let mut figures = vec![
+        Figure::new("reset_load", "ms/start", ms(|p| p.load)),
+        Figure::new("reset_warmup", "ms/start", ms(|p| p.warmup)),
+        Figure::new("save_state", "ms/state (XML)", ms(|p| p.save)),
+    ];
+    for (name, part) in [
+        ("reset_from_state_xml", (|p: &Parts| p.from_xml) as fn(&Parts) -> Duration),
+        ("reset_from_state_xml_gz", |p: &Parts| p.from_gz),
+    ] {
+        let mut figure = Figure::new(name, "ms/start", ms(part));
+        figure.note = format!("{:.2} × reset_from_load", figure.median / from_load.median);
+        figures.push(figure);
+    }
+    figures.insert(2, from_load);
+    Ok(figures)
+}
