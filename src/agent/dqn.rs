@@ -3,15 +3,20 @@
 //! target network every `target_update` gradient steps, one gradient step per environment
 //! step once the buffer holds a batch, and ε-greedy exploration on an exponential schedule.
 //! Time-limit truncation bootstraps; termination does not.
+//!
+//! A gradient step is a short run of tensor ops: the forwards, the gradient as one flat buffer,
+//! its clamp and Adam each a few whole-buffer ops ([`super::flat`]), and nothing read back to
+//! the host.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use tch::nn::{self, OptimizerConfig};
+use tch::nn;
 use tch::{Device, Kind, Tensor};
 
+use super::flat::{Adam, FlatParams};
 use super::nets::{AttentionConfig, QNet};
-use super::replay::Replay;
+use super::replay::{Batch, Replay};
 use super::schedule::Exponential;
 
 /// Which Q-network.
@@ -80,9 +85,12 @@ pub struct Dqn {
     actions: i64,
     vs: nn::VarStore,
     q: QNet,
-    target_vs: nn::VarStore,
+    params: FlatParams,
+    /// Kept for the target network's variables (owned by the var store).
+    _target_vs: nn::VarStore,
     target: QNet,
-    optimizer: nn::Optimizer,
+    target_params: FlatParams,
+    adam: Adam,
     replay: Replay,
     rng: ChaCha8Rng,
     /// Environment steps seen, gradient steps taken.
@@ -126,26 +134,31 @@ impl Dqn {
         tch::manual_seed(seed as i64);
         let vs = nn::VarStore::new(Device::Cpu);
         let q = build(kind, &config, &vs.root(), shape, actions);
-        let mut target_vs = nn::VarStore::new(Device::Cpu);
+        let params = FlatParams::new(&vs);
+        let target_vs = nn::VarStore::new(Device::Cpu);
         let target = build(kind, &config, &target_vs.root(), shape, actions);
-        target_vs.copy(&vs)?;
-        let optimizer = nn::Adam::default().build(&vs, config.learning_rate)?;
+        let target_params = FlatParams::new(&target_vs);
+        let adam = Adam::new(params.values(), config.learning_rate);
         let replay = Replay::new(config.buffer_size, &shape);
-        Ok(Dqn {
+        let dqn = Dqn {
             kind,
             shape,
             actions,
             vs,
             q,
-            target_vs,
+            params,
+            _target_vs: target_vs,
             target,
-            optimizer,
+            target_params,
+            adam,
             replay,
             rng: ChaCha8Rng::seed_from_u64(seed),
             env_steps: 0,
             gradient_steps: 0,
             config,
-        })
+        };
+        dqn.update_target();
+        Ok(dqn)
     }
 
     pub fn kind(&self) -> QNetKind {
@@ -154,10 +167,6 @@ impl Dqn {
 
     pub fn var_store(&self) -> &nn::VarStore {
         &self.vs
-    }
-
-    pub fn var_store_mut(&mut self) -> &mut nn::VarStore {
-        &mut self.vs
     }
 
     pub fn network(&self) -> &QNet {
@@ -182,7 +191,7 @@ impl Dqn {
     }
 
     /// Stores a transition and, once the buffer holds a batch, takes one gradient step;
-    /// returns its loss.
+    /// returns its loss (a scalar tensor, read only if wanted).
     pub fn observe(
         &mut self,
         obs: &Tensor,
@@ -190,32 +199,51 @@ impl Dqn {
         reward: f64,
         next_obs: &Tensor,
         terminated: bool,
-    ) -> Option<f64> {
+    ) -> Option<Tensor> {
         self.env_steps += 1;
         self.replay.push(obs, action, reward, next_obs, terminated);
         if self.replay.len() < self.config.batch_size {
             return None;
         }
         let batch = self.replay.sample(self.config.batch_size, &mut self.rng);
+        Some(self.learn(&batch))
+    }
+
+    /// One gradient step on `batch` (and the target network's copy when due); returns the loss.
+    pub fn learn(&mut self, batch: &Batch) -> Tensor {
+        // The next observations' forwards without the graph: one forward over observations and
+        // next observations together would double the backward's matmuls, which cost more
+        // than the forward's ops it saves.
+        let next = batch.next_obs();
         let target = tch::no_grad(|| {
             double_dqn_target(
                 &batch.rewards,
                 &batch.terminated,
-                &self.q.forward(&batch.next_obs),
-                &self.target.forward(&batch.next_obs),
+                &self.q.forward(&next),
+                &self.target.forward(&next),
                 self.config.gamma,
             )
         });
-        let q =
-            self.q.forward(&batch.obs).gather(1, &batch.actions.unsqueeze(1), false).squeeze_dim(1);
+        let q = self
+            .q
+            .forward(&batch.obs())
+            .gather(1, &batch.actions.unsqueeze(1), false)
+            .squeeze_dim(1);
         let loss = q.mse_loss(&target, tch::Reduction::Mean);
-        self.optimizer.backward_step_clip(&loss, self.config.gradient_clamp);
+        let mut grad = self.params.gradient(&loss);
+        let clamp = self.config.gradient_clamp;
+        let _ = grad.clamp_(-clamp, clamp);
+        self.adam.step(self.params.values(), &grad);
         self.gradient_steps += 1;
         if self.gradient_steps.is_multiple_of(self.config.target_update) {
-            // The networks have the same layout by construction.
-            self.target_vs.copy(&self.vs).expect("same layout");
+            self.update_target();
         }
-        Some(loss.double_value(&[]))
+        loss.detach()
+    }
+
+    /// The hard copy of the online network to the target network (same layout by construction).
+    fn update_target(&self) {
+        tch::no_grad(|| self.target_params.values().shallow_clone().copy_(self.params.values()));
     }
 
     pub fn observation_shape(&self) -> [i64; 2] {
@@ -229,7 +257,11 @@ impl Dqn {
     /// Loads network weights (and copies them to the target network).
     pub fn load_weights(&mut self, path: &std::path::Path) -> Result<(), tch::TchError> {
         self.vs.load(path)?;
-        self.target_vs.copy(&self.vs)
+        // Loading copies into the variables; binding them again keeps the flat buffer theirs
+        // whatever the loader did with their storage.
+        self.params = FlatParams::new(&self.vs);
+        self.update_target();
+        Ok(())
     }
 }
 

@@ -61,19 +61,15 @@ impl Module for Mlp {
     }
 }
 
-/// Scaled dot-product attention of `query` over `key`/`value` (`[batch, heads, n, d]`), with
-/// `mask` (`[batch, 1, 1, entities]`, true = absent) giving absent entities exactly zero
-/// weight. Returns the output and the weights.
-fn attention(query: &Tensor, key: &Tensor, value: &Tensor, mask: &Tensor) -> (Tensor, Tensor) {
-    let d = *query.size().last().expect("4-d query") as f64;
-    let scores = query.matmul(&key.transpose(-2, -1)) / d.sqrt();
-    let weights = scores.masked_fill(mask, f64::NEG_INFINITY).softmax(-1, Kind::Float);
-    // A row whose every entity is absent would be NaN: give it zeros instead.
-    let weights = weights.nan_to_num(0.0, 0.0, 0.0);
-    (weights.matmul(value), weights)
+/// Softmax of attention `scores` over the last dimension with `absent` entities (true,
+/// broadcast to `scores`) at exactly zero weight; a row whose every entity is absent gets zeros.
+fn masked_softmax(scores: &Tensor, absent: &Tensor) -> Tensor {
+    scores.masked_fill(absent, f64::NEG_INFINITY).internal_safe_softmax(-1, Kind::Float)
 }
 
-/// Multi-head attention projections (no biases, as in rl-agents).
+/// Multi-head attention projections (no biases, as in rl-agents): query, key and value
+/// `[features, features]` each (saved under those names), their heads the consecutive
+/// `features / heads` rows.
 #[derive(Debug)]
 struct Projections {
     query: nn::Linear,
@@ -102,26 +98,51 @@ impl Projections {
         }
     }
 
-    /// `x: [batch, n, features]` → `[batch, heads, n, features / heads]`.
-    fn split(&self, x: &Tensor) -> Tensor {
-        let (b, n, f) = x.size3().expect("[batch, entities, features]");
-        x.view([b, n, self.heads, f / self.heads]).permute([0, 2, 1, 3])
+    /// Self-attention of `all` (`[batch, n, features]`, every row queries) with `absent`
+    /// (`[batch, n]`): the combined output `[batch, n, features]`. Q, K and V in one matmul
+    /// and libtorch's fused scaled dot-product attention.
+    fn attend_all(&self, all: &Tensor, absent: &Tensor) -> Tensor {
+        let (b, n, f) = all.size3().expect("[batch, entities, features]");
+        let weights = Tensor::cat(&[&self.query.ws, &self.key.ws, &self.value.ws], 0);
+        // [3, batch, heads, n, features / heads]
+        let qkv = all
+            .matmul(&weights.tr())
+            .view([b, n, 3, self.heads, f / self.heads])
+            .permute([2, 0, 3, 1, 4]);
+        let present = absent.logical_not().view([b, 1, 1, n]);
+        let out = Tensor::scaled_dot_product_attention(
+            &qkv.get(0),
+            &qkv.get(1),
+            &qkv.get(2),
+            Some(present),
+            0.0,
+            false,
+            None,
+            false,
+        );
+        out.permute([0, 2, 1, 3]).reshape([b, n, f]).apply(&self.combine)
     }
 
-    /// Attention of `queries` (`[batch, q, features]`) over `all` (`[batch, n, features]`):
-    /// the combined output `[batch, q, features]` and the weights `[batch, heads, q, n]`.
-    fn attend(&self, queries: &Tensor, all: &Tensor, absent: &Tensor) -> (Tensor, Tensor) {
-        let (b, q, f) = queries.size3().expect("[batch, queries, features]");
-        let n = all.size()[1];
-        let mask = absent.view([b, 1, 1, n]);
-        let (out, weights) = attention(
-            &self.split(&queries.apply(&self.query)),
-            &self.split(&all.apply(&self.key)),
-            &self.split(&all.apply(&self.value)),
-            &mask,
-        );
-        let out = out.permute([0, 2, 1, 3]).contiguous().view([b, q, f]);
-        (out.apply(&self.combine), weights)
+    /// Attention of one query per batch element, from `ego` (`[batch, features]`), over
+    /// `all` (`[batch, n, features]`) with `absent` (`[batch, n]`): the combined output
+    /// `[batch, features]` and the weights `[batch, heads, n]`.
+    ///
+    /// Computed as q·(W_k x) = (W_kᵀ q)·x and Σ w (W_v x) = W_v (Σ w x) per head: the ego's
+    /// query goes through the key projection and the weighted sum of the rows through the value
+    /// projection once, instead of every row through both.
+    fn attend_ego(&self, ego: &Tensor, all: &Tensor, absent: &Tensor) -> (Tensor, Tensor) {
+        let (b, n, f) = all.size3().expect("[batch, entities, features]");
+        let (h, d) = (self.heads, f / self.heads);
+        // [heads, batch, d]
+        let query = ego.apply(&self.query).view([b, h, d]).transpose(0, 1);
+        // [batch, heads, features]
+        let keyed = query.bmm(&self.key.ws.view([h, d, f])).transpose(0, 1);
+        let scores = keyed.bmm(&all.transpose(1, 2)) / (d as f64).sqrt();
+        let weights = masked_softmax(&scores, &absent.view([b, 1, n]));
+        // [heads, batch, d] → [batch, features]
+        let mixed = weights.bmm(all).transpose(0, 1);
+        let out = mixed.bmm(&self.value.ws.view([h, d, f]).transpose(1, 2));
+        (out.transpose(0, 1).reshape([b, f]).apply(&self.combine), weights)
     }
 }
 
@@ -184,19 +205,19 @@ impl EgoAttentionNet {
 
     /// Q-values `[batch, actions]` and the ego's attention weights `[batch, heads, rows]`.
     pub fn forward_with_attention(&self, x: &Tensor) -> (Tensor, Tensor) {
-        let rows = x.size()[1];
-        let absent = x.narrow(2, self.presence_index, 1).squeeze_dim(2).lt(0.5);
-        let ego = x.narrow(1, 0, 1).apply(&self.ego_embedding);
-        let others = x.narrow(1, 1, rows - 1).apply(&self.others_embedding);
-        let mut all = Tensor::cat(&[&ego, &others], 1);
-        if let Some(layer) = &self.self_attention {
-            let (out, _) = layer.attend(&all, &all, &absent);
-            all = (out + &all) / 2.0;
-        }
-        let ego = all.narrow(1, 0, 1);
-        let (out, weights) = self.ego_attention.attend(&ego, &all, &absent);
-        let combined = ((out + &ego) / 2.0).squeeze_dim(1).apply(&self.norm);
-        (combined.apply(&self.output), weights.squeeze_dim(2))
+        let absent = x.select(2, self.presence_index).lt(0.5);
+        // Each embedding in whole-batch matmuls on the observation as it lies: the others'
+        // MLP over every row, whose ego row then takes the ego's own embedding.
+        let ego = x.select(1, 0).apply(&self.ego_embedding);
+        let all = x.apply(&self.others_embedding).slice_scatter(&ego.unsqueeze(1), 1, 0, 1, 1);
+        let all = match &self.self_attention {
+            Some(layer) => (layer.attend_all(&all, &absent) + &all) / 2.0,
+            None => all,
+        };
+        let ego = all.select(1, 0);
+        let (out, weights) = self.ego_attention.attend_ego(&ego, &all, &absent);
+        let combined = ((out + &ego) / 2.0).apply(&self.norm);
+        (combined.apply(&self.output), weights)
     }
 }
 

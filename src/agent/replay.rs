@@ -1,42 +1,61 @@
 //! The replay buffer of the DQN learners, in tensors allocated once: a ring of transitions
-//! (observation, action, reward, next observation, terminated) sampled uniformly.
+//! (observation, action, reward, next observation, terminated) sampled uniformly. Observations
+//! and next observations share one buffer, and rewards and termination flags another, so that
+//! a batch is three gathers.
 
 use rand::RngExt;
 use tch::{Device, Kind, Tensor};
 
 pub struct Replay {
-    obs: Tensor,
-    next_obs: Tensor,
+    /// Observation `i` at row `i`, its next observation at row `capacity + i`.
+    states: Tensor,
     actions: Tensor,
-    rewards: Tensor,
-    terminated: Tensor,
+    /// Reward and terminated (1/0) of transition `i` at row `i`.
+    scalars: Tensor,
     capacity: i64,
     len: i64,
     next: i64,
 }
 
-/// A sampled batch.
+/// A sampled batch of `n` transitions.
 pub struct Batch {
-    pub obs: Tensor,
+    /// `[2n, rows, features]`: the `n` observations, then their `n` next observations.
+    pub states: Tensor,
     pub actions: Tensor,
     pub rewards: Tensor,
-    pub next_obs: Tensor,
     /// 1 where the episode ended by itself (no bootstrap), 0 otherwise (truncation included).
     pub terminated: Tensor,
+}
+
+impl Batch {
+    /// The number of transitions.
+    pub fn len(&self) -> i64 {
+        self.actions.size()[0]
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    pub fn obs(&self) -> Tensor {
+        self.states.narrow(0, 0, self.len())
+    }
+
+    pub fn next_obs(&self) -> Tensor {
+        self.states.narrow(0, self.len(), self.len())
+    }
 }
 
 impl Replay {
     /// Room for `capacity` transitions of observations shaped `shape`.
     pub fn new(capacity: i64, shape: &[i64]) -> Replay {
-        let mut full = vec![capacity];
+        let mut full = vec![2 * capacity];
         full.extend_from_slice(shape);
         let f = (Kind::Float, Device::Cpu);
         Replay {
-            obs: Tensor::zeros(full.as_slice(), f),
-            next_obs: Tensor::zeros(full.as_slice(), f),
+            states: Tensor::zeros(full.as_slice(), f),
             actions: Tensor::zeros([capacity], (Kind::Int64, Device::Cpu)),
-            rewards: Tensor::zeros([capacity], f),
-            terminated: Tensor::zeros([capacity], f),
+            scalars: Tensor::zeros([capacity, 2], f),
             capacity,
             len: 0,
             next: 0,
@@ -62,11 +81,11 @@ impl Replay {
         terminated: bool,
     ) {
         let i = self.next;
-        self.obs.get(i).copy_(obs);
-        self.next_obs.get(i).copy_(next_obs);
+        self.states.get(i).copy_(obs);
+        self.states.get(self.capacity + i).copy_(next_obs);
         let _ = self.actions.get(i).fill_(action);
-        let _ = self.rewards.get(i).fill_(reward);
-        let _ = self.terminated.get(i).fill_(f64::from(u8::from(terminated)));
+        let scalars = [reward as f32, f32::from(u8::from(terminated))];
+        self.scalars.get(i).copy_(&Tensor::from_slice(&scalars));
         self.next = (self.next + 1) % self.capacity;
         self.len = (self.len + 1).min(self.capacity);
     }
@@ -74,13 +93,15 @@ impl Replay {
     /// `size` transitions drawn uniformly (with replacement) with `rng`.
     pub fn sample(&self, size: i64, rng: &mut impl rand::Rng) -> Batch {
         let picks: Vec<i64> = (0..size).map(|_| rng.random_range(0..self.len)).collect();
+        let rows: Vec<i64> =
+            picks.iter().copied().chain(picks.iter().map(|&i| i + self.capacity)).collect();
         let index = Tensor::from_slice(&picks);
+        let scalars = self.scalars.index_select(0, &index);
         Batch {
-            obs: self.obs.index_select(0, &index),
+            states: self.states.index_select(0, &Tensor::from_slice(&rows)),
             actions: self.actions.index_select(0, &index),
-            rewards: self.rewards.index_select(0, &index),
-            next_obs: self.next_obs.index_select(0, &index),
-            terminated: self.terminated.index_select(0, &index),
+            rewards: scalars.select(1, 0),
+            terminated: scalars.select(1, 1),
         }
     }
 }

@@ -1,7 +1,12 @@
-//! The learners' updates alone (a DQN gradient step, a PPO rollout and update) and the whole
-//! training loop of `cosim train`.
+//! The learners' updates alone (a DQN gradient step, a PPO rollout and update), the same DQN
+//! steps in PyTorch eager when a Python with PyTorch is given, and the whole training loop of
+//! `cosim train`.
 
+use std::path::Path;
+use std::process::Command;
 use std::time::Instant;
+
+use anyhow::Context;
 
 use tch::{Device, Kind, Tensor};
 
@@ -14,7 +19,14 @@ use crate::run::folder::{RunConfig, TrainConfig};
 use crate::run::train::Trainer;
 use crate::scenario::LoadedScenario;
 
-/// One DQN gradient step (MLP and attention) and one PPO rollout with its update.
+/// The DQN figures, each with its network's name in PyTorch's reference script.
+const DQN_STEPS: [(&str, QNetKind, &str); 2] = [
+    ("dqn_step_mlp", QNetKind::Mlp, "mlp"),
+    ("dqn_step_attention", QNetKind::Attention, "attention"),
+];
+
+/// One DQN gradient step (MLP and attention), against PyTorch's when a Python with it is
+/// given, and one PPO rollout with its update.
 pub(super) fn learners(
     scenario: &LoadedScenario,
     options: &BenchOptions,
@@ -26,9 +38,7 @@ pub(super) fn learners(
         scenario.scenario.observation.features.len() as i64,
     ];
     let actions = scenario.scenario.actions.set.len() as i64;
-    for (label, kind) in
-        [("dqn_step_mlp", QNetKind::Mlp), ("dqn_step_attention", QNetKind::Attention)]
-    {
+    for (label, kind, _) in DQN_STEPS {
         let mut dqn = Dqn::new(kind, DqnConfig::default(), shape, actions, 0)?;
         let obs = || Tensor::rand(shape, (Kind::Float, Device::Cpu));
         for _ in 0..dqn.config.batch_size {
@@ -47,6 +57,9 @@ pub(super) fn learners(
                 Ok(started.elapsed().as_secs_f64() * 1e6 / steps as f64)
             })?,
         ));
+    }
+    if let Some(python) = &options.torch_python {
+        torch_steps(python, options, [shape[0], shape[1], actions], figures)?;
     }
     let config = OnPolicyConfig::ppo();
     let (envs, n_steps) = (config.envs, config.n_steps);
@@ -93,4 +106,53 @@ pub(super) fn train_rate(
     trainer.run()?;
     let steps: u64 = trainer.records().iter().map(|r| u64::from(r.summary.steps)).sum();
     Ok(steps as f64 / started.elapsed().as_secs_f64())
+}
+
+/// PyTorch eager's DQN gradient steps from Python (`scripts/reference/torch_dqn_step.py`, on
+/// one thread, the same shapes and batch) as figures `torch_…`, and each cosim figure's ratio
+/// to its own.
+fn torch_steps(
+    python: &Path,
+    options: &BenchOptions,
+    [rows, features, actions]: [i64; 3],
+    figures: &mut Vec<Figure>,
+) -> anyhow::Result<()> {
+    let out = Command::new(python)
+        .arg(options.repo.join("scripts/reference/torch_dqn_step.py"))
+        .args([rows, features, actions].map(|n| n.to_string()))
+        .output()
+        .with_context(|| format!("running {}", python.display()))?;
+    anyhow::ensure!(
+        out.status.success(),
+        "the PyTorch reference failed ({}): {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or_default()
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    for (label, _, net) in DQN_STEPS {
+        // "NET: median M us per gradient step (min A, max B)"
+        let line = text
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("{net}: median ")))
+            .with_context(|| format!("the PyTorch reference printed no {net} figure"))?;
+        let numbers: Vec<f64> = line
+            .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .filter_map(|w| w.parse().ok())
+            .collect();
+        let [median, min, max] = numbers[..] else {
+            anyhow::bail!("unexpected PyTorch reference line: {line}");
+        };
+        let torch = Figure::new(
+            &format!("torch_{label}"),
+            "µs/gradient step (batch 64)",
+            vec![min, median, max],
+        );
+        if let Some(cosim) = figures.iter_mut().find(|f| f.name == label) {
+            let speedup = median / cosim.median;
+            cosim.speedup = Some(speedup);
+            cosim.note = format!("{speedup:.1} × faster than PyTorch eager from Python");
+        }
+        figures.push(torch);
+    }
+    Ok(())
 }

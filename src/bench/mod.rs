@@ -49,6 +49,10 @@ pub struct Figure {
     pub max: f64,
     /// A short note: what it is compared with.
     pub note: String,
+    /// How many times faster than its reference measured in the same run (the reference's
+    /// median over this one's), where it has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speedup: Option<f64>,
 }
 
 impl Figure {
@@ -63,6 +67,7 @@ impl Figure {
             median,
             samples,
             note: String::new(),
+            speedup: None,
         }
     }
 }
@@ -95,6 +100,9 @@ pub struct BenchOptions {
     /// The cosim binary (for worker processes and training runs).
     pub program: PathBuf,
     pub repo: PathBuf,
+    /// A Python with PyTorch: the learners' figures are then compared with the same gradient
+    /// steps in PyTorch eager (`scripts/reference/torch_dqn_step.py`).
+    pub torch_python: Option<PathBuf>,
 }
 
 /// The groups of figures, in the order they are measured (`--only` takes these names).

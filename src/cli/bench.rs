@@ -27,6 +27,10 @@ pub struct Args {
     /// learners, train.
     #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(GROUPS))]
     pub only: Vec<String>,
+    /// A Python interpreter with PyTorch: the DQN gradient steps are also measured in PyTorch
+    /// eager (scripts/reference/torch_dqn_step.py) and compared.
+    #[arg(long, value_name = "PYTHON")]
+    pub torch_python: Option<PathBuf>,
 }
 
 pub fn run_cli(args: Args) -> anyhow::Result<()> {
@@ -41,6 +45,7 @@ pub fn run_cli(args: Args) -> anyhow::Result<()> {
             train_episodes: 2,
             program,
             repo,
+            torch_python: args.torch_python,
         }
     } else {
         BenchOptions {
@@ -50,6 +55,7 @@ pub fn run_cli(args: Args) -> anyhow::Result<()> {
             train_episodes: 60,
             program,
             repo,
+            torch_python: args.torch_python,
         }
     };
     let report = run(&scenario, &options, &|what| tracing::info!("measuring {what}"))?;

@@ -5,6 +5,7 @@ mod agent_nets;
 mod backends;
 mod cli;
 mod config;
+mod dqn_step;
 mod env;
 mod episodes_table;
 mod eval;
