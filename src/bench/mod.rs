@@ -220,11 +220,14 @@ pub fn run(
         }
     }
     compare_decisions(&mut figures);
-    if options.wants("resets") {
-        progress("episode starts");
-        let mut native = NativeBackend::new()?;
-        figures.extend(resets::reset_figures(&mut native, scenario, options)?);
-        native.close()?;
+    for kind in [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native]
+        .into_iter()
+        .filter(|_| options.wants("resets"))
+    {
+        progress(&format!("episode starts {kind:?}"));
+        let mut backend = kind.open()?;
+        figures.extend(resets::reset_figures(backend.as_mut(), kind, scenario, options)?);
+        backend.close()?;
     }
     for kind in [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native]
         .into_iter()

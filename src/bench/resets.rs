@@ -1,4 +1,4 @@
-//! Episode starts timed by part, on one backend: loading the simulation with the episode's
+//! Episode starts timed by part, on each backend: loading the simulation with the episode's
 //! seed, the warm-up, and the same traffic restored from a saved state instead (SUMO's
 //! `loadState`, as XML and as gzip-compressed XML), and saving one.
 
@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use super::{BenchOptions, Figure, repeat};
-use crate::backend::Backend;
+use crate::backend::{Backend, BackendKind};
 use crate::scenario::LoadedScenario;
 
 /// Episodes per repetition.
@@ -58,32 +58,34 @@ fn measure(
     Ok(parts)
 }
 
-/// The reset figures (ms per episode start) on `backend`, each start from a state against
-/// the start from a load and warm-up.
+/// The reset figures (ms per episode start) on `backend` of `kind`, `NAME_KIND` each, every
+/// start from a state against the start from a load and warm-up.
 pub(super) fn reset_figures(
     backend: &mut dyn Backend,
+    kind: BackendKind,
     scenario: &LoadedScenario,
     options: &BenchOptions,
 ) -> anyhow::Result<Vec<Figure>> {
     let dir = tempfile::tempdir()?;
     let runs = repeat(options, || measure(backend, scenario, dir.path()))?;
-    let ms = |part: fn(&Parts) -> Duration| -> Vec<f64> {
-        runs.iter().map(|p| part(p).as_secs_f64() * 1e3 / STARTS as f64).collect()
+    let figure = |name: &str, unit: &str, part: fn(&Parts) -> Duration| {
+        let ms = runs.iter().map(|p| part(p).as_secs_f64() * 1e3 / STARTS as f64).collect();
+        Figure::new(&format!("{name}_{}", kind.name()), unit, ms)
     };
-    let from_load = Figure::new("reset_from_load", "ms/start", ms(|p| p.load + p.warmup));
+    let from_load = figure("reset_from_load", "ms/start", |p| p.load + p.warmup);
     let mut figures = vec![
-        Figure::new("reset_load", "ms/start", ms(|p| p.load)),
-        Figure::new("reset_warmup", "ms/start", ms(|p| p.warmup)),
-        Figure::new("save_state", "ms/state (XML)", ms(|p| p.save)),
+        figure("reset_load", "ms/start", |p| p.load),
+        figure("reset_warmup", "ms/start", |p| p.warmup),
     ];
     for (name, part) in [
         ("reset_from_state_xml", (|p: &Parts| p.from_xml) as fn(&Parts) -> Duration),
         ("reset_from_state_xml_gz", |p: &Parts| p.from_gz),
     ] {
-        let mut figure = Figure::new(name, "ms/start", ms(part));
-        figure.note = format!("{:.2} × reset_from_load", figure.median / from_load.median);
-        figures.push(figure);
+        let mut from_state = figure(name, "ms/start", part);
+        from_state.note = format!("{:.2} × reset_from_load", from_state.median / from_load.median);
+        figures.push(from_state);
     }
     figures.insert(2, from_load);
+    figures.push(figure("save_state", "ms/state (XML)", |p| p.save));
     Ok(figures)
 }

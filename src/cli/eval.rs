@@ -38,7 +38,8 @@ pub struct Args {
     /// The output folder (episodes.parquet goes there).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    #[arg(long, value_enum, default_value_t = BackendKind::Libsumo)]
+    /// The simulation backend; TraCI, the fastest for whole runs here (README, Backends).
+    #[arg(long, value_enum, default_value_t = BackendKind::Traci)]
     pub backend: BackendKind,
     /// Override a scenario key, e.g. --set traffic.density=1.5 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]

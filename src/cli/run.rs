@@ -33,7 +33,8 @@ pub struct Args {
     /// The run folder [default: results/<scenario>-<algo>-s<seed>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    #[arg(long, value_enum, default_value_t = BackendKind::Libsumo)]
+    /// The simulation backend; TraCI, the fastest for whole runs here (README, Backends).
+    #[arg(long, value_enum, default_value_t = BackendKind::Traci)]
     pub backend: BackendKind,
     /// Override a scenario or agent key (repeatable), as for `cosim train`.
     #[arg(long = "set", value_name = "KEY=VALUE")]

@@ -25,7 +25,8 @@ pub struct Args {
     /// The run folder.
     #[arg(long, value_name = "DIR", required_unless_present = "resume")]
     pub out: Option<PathBuf>,
-    #[arg(long, value_enum, default_value_t = BackendKind::Libsumo)]
+    /// The simulation backend; TraCI, the fastest for whole runs here (README, Backends).
+    #[arg(long, value_enum, default_value_t = BackendKind::Traci)]
     pub backend: BackendKind,
     /// Episodes between numbered checkpoints.
     #[arg(long, default_value_t = 500)]
