@@ -6,6 +6,7 @@ pub mod actor_critic;
 pub mod baseline;
 pub mod checkpoint;
 pub mod dqn;
+pub mod external;
 pub mod flat;
 pub mod nets;
 pub mod policy;

@@ -1,5 +1,6 @@
 //! [`Policy`]: whatever chooses the ego's actions in test episodes, pictures and benchmarks —
-//! a baseline that needs no training (random among them) or a trained learner — and
+//! a baseline that needs no training (random among them), a trained learner, or a network
+//! trained elsewhere ([`super::external`]) — and
 //! [`Playing`], a policy playing one episode with that episode's random numbers.
 
 use std::path::Path;
@@ -8,6 +9,7 @@ use rand::SeedableRng;
 
 use super::baseline::Baseline;
 use super::checkpoint::{self, CheckpointError};
+use super::external::{ExternalError, ExternalModel};
 use super::{AgentConfig, Algo, Learner};
 use crate::env::Player;
 use crate::env::observation::Observation;
@@ -21,6 +23,8 @@ pub enum PolicyError {
     UnknownAlgo { sidecar: std::path::PathBuf, algo: String },
     #[error("building the network of {}: {source}", weights.display())]
     Network { weights: std::path::PathBuf, source: tch::TchError },
+    #[error(transparent)]
+    External(#[from] ExternalError),
 }
 
 /// What chooses the actions.
@@ -30,6 +34,11 @@ pub enum Policy {
     Trained {
         learner: Box<Learner>,
         algo: Algo,
+        sampled: bool,
+    },
+    /// A network trained elsewhere: greedy on its outputs, or `sampled` from their softmax.
+    External {
+        model: Box<ExternalModel>,
         sampled: bool,
     },
 }
@@ -58,6 +67,19 @@ impl Policy {
         Ok(Policy::Trained { learner: Box::new(learner), algo, sampled })
     }
 
+    /// The network of an ONNX or TorchScript file trained elsewhere, refused unless its shapes
+    /// fit the scenario; greedy on its outputs (Q-values or logits) unless `sampled`.
+    pub fn from_file(
+        path: &Path,
+        scenario: &LoadedScenario,
+        sampled: bool,
+    ) -> Result<Policy, PolicyError> {
+        let o = &scenario.scenario.observation;
+        let actions = scenario.scenario.actions.set.len();
+        let model = ExternalModel::load(path, o.vehicles, o.features.len(), actions)?;
+        Ok(Policy::External { model: Box::new(model), sampled })
+    }
+
     /// The same policy taking its most likely action (`--greedy`).
     pub fn greedy(self) -> Policy {
         match self {
@@ -72,6 +94,7 @@ impl Policy {
         match self {
             Policy::Baseline(b) => b.name(),
             Policy::Trained { algo, .. } => algo.name(),
+            Policy::External { model, .. } => model.format_name(),
         }
     }
 
@@ -92,6 +115,11 @@ impl Policy {
                 let obs = tch::Tensor::from_slice(&obs.values)
                     .view([obs.rows as i64, obs.features as i64]);
                 (if *sampled { learner.sample(&obs, rng) } else { learner.greedy(&obs) }) as usize
+            }
+            Policy::External { model, sampled } => {
+                // The model ran on this scenario's observations when it was loaded.
+                let scores = model.scores(&obs.values).unwrap_or_else(|e| panic!("{e}"));
+                if *sampled { sample_softmax(&scores, rng) } else { argmax(&scores) }
             }
         }
     }
@@ -119,6 +147,26 @@ impl Policy {
             decisions: 0,
         }
     }
+}
+
+/// The index of the largest value (the first of equals).
+fn argmax(values: &[f32]) -> usize {
+    values.iter().enumerate().fold(0, |best, (i, v)| if *v > values[best] { i } else { best })
+}
+
+/// An index drawn with the probabilities of the softmax of `logits`.
+fn sample_softmax(logits: &[f32], rng: &mut impl rand::Rng) -> usize {
+    use rand::RngExt;
+    let top = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let weights: Vec<f64> = logits.iter().map(|&l| f64::from(l - top).exp()).collect();
+    let mut draw = rng.random::<f64>() * weights.iter().sum::<f64>();
+    for (i, w) in weights.iter().enumerate() {
+        draw -= w;
+        if draw < 0.0 {
+            return i;
+        }
+    }
+    weights.len() - 1
 }
 
 /// A policy playing one episode, with the episode's random numbers.

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use crate::agent::baseline::Baseline;
+use crate::agent::policy::Policy;
 use crate::backend::BackendKind;
 use crate::config::Override;
 use crate::run::eval::{Protocol, evaluate, policy, summary};
@@ -17,7 +18,12 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub scenario: PathBuf,
     /// A policy that needs no training.
-    #[arg(long, value_enum, required_unless_present = "checkpoint", conflicts_with = "checkpoint")]
+    #[arg(
+        long,
+        value_enum,
+        required_unless_present_any = ["checkpoint", "policy_file"],
+        conflicts_with_all = ["checkpoint", "policy_file"]
+    )]
     pub policy: Option<Baseline>,
     /// A trained agent: a `.safetensors` checkpoint of `cosim train`. DQN variants act
     /// greedily; A2C and PPO sample their policy, as the study tested them.
@@ -26,6 +32,14 @@ pub struct Args {
     /// A2C and PPO take their most likely action instead of sampling it.
     #[arg(long, requires = "checkpoint")]
     pub greedy: bool,
+    /// A policy trained elsewhere: an ONNX (`.onnx`) or TorchScript (`.pt`) network from the
+    /// (batch, rows, features) observation, or its flattened form, to (batch, actions)
+    /// Q-values or logits (README, "Your own policy"). Greedy unless --sample.
+    #[arg(long, value_name = "FILE", conflicts_with = "checkpoint")]
+    pub policy_file: Option<PathBuf>,
+    /// Draw the policy file's actions from the softmax of its outputs (logits).
+    #[arg(long, requires = "policy_file")]
+    pub sample: bool,
     /// Episodes per trial (at least 1).
     #[arg(long, default_value_t = 100)]
     pub episodes: u64,
@@ -59,7 +73,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Protocol::new(args.trials, args.episodes, args.seed).context("--trials and --episodes")?;
     let scenario = Scenario::load(&args.scenario, &args.overrides)?;
     let name = scenario.scenario.name.clone();
-    let mut policy = policy(args.policy, args.checkpoint.as_deref(), args.greedy, &scenario)?;
+    let mut policy = match &args.policy_file {
+        Some(file) => Policy::from_file(file, &scenario, args.sample)?,
+        None => policy(args.policy, args.checkpoint.as_deref(), args.greedy, &scenario)?,
+    };
     let program =
         std::env::current_exe().context("locating the cosim binary for worker processes")?;
     let done = evaluate(scenario, &mut policy, &protocol, args.backend, &args.out, &program)?;

@@ -15,6 +15,7 @@ mod library;
 mod nets;
 mod observation;
 mod output_files;
+mod policy_file;
 mod render;
 mod report;
 mod scenarios;
