@@ -13,8 +13,8 @@
 //!   the test protocol, jobs (train then test) and sweeps of them.
 //! - [`render`]: episode pictures with attention lines.
 //! - [`agent`]: policies — baselines, the study's networks and learners, checkpoints, networks
-//!   trained elsewhere (ONNX, TorchScript), and
-//!   [`agent::policy::Policy`], what chooses actions in tests, pictures and benchmarks.
+//!   trained elsewhere (ONNX, TorchScript), and [`agent::policy::Policy`], what chooses
+//!   actions in tests, pictures and benchmarks.
 //! - [`metrics`]: episode records and `episodes.parquet`, rates, statistics, the study's
 //!   tables and plots.
 //! - [`env`]: `JunctionEnv`, the gymnasium-shaped environment (its one episode start,
