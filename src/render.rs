@@ -10,7 +10,7 @@ use plotters::prelude::*;
 
 use rand::SeedableRng;
 
-use crate::agent::policy::Policy;
+use crate::agent::policy::{Policy, player_failed};
 use crate::backend::VehicleState;
 use crate::env::observation::Kinematics;
 use crate::env::{EnvError, JunctionEnv};
@@ -243,7 +243,7 @@ pub fn record(
     loop {
         let vehicles = env.vehicles()?;
         let speed = env.ego().map_or(0.0, |e| e.speed);
-        let action = policy.act(&actions, &obs, &mut rng);
+        let action = policy.act(&actions, &obs, &mut rng).map_err(player_failed)?;
         let attention = policy
             .attention(&obs)
             .map(|heads| {

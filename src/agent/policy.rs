@@ -11,8 +11,8 @@ use super::baseline::Baseline;
 use super::checkpoint::{self, CheckpointError};
 use super::external::{ExternalError, ExternalModel};
 use super::{AgentConfig, Algo, Learner};
-use crate::env::Player;
 use crate::env::observation::Observation;
+use crate::env::{EnvError, Player};
 use crate::scenario::{Action, LoadedScenario};
 
 #[derive(Debug, thiserror::Error)]
@@ -108,8 +108,8 @@ impl Policy {
         actions: &[Action],
         obs: &Observation,
         rng: &mut impl rand::Rng,
-    ) -> usize {
-        match self {
+    ) -> Result<usize, PolicyError> {
+        Ok(match self {
             Policy::Baseline(b) => b.act(actions, rng),
             Policy::Trained { learner, sampled, .. } => {
                 let obs = tch::Tensor::from_slice(&obs.values)
@@ -117,11 +117,10 @@ impl Policy {
                 (if *sampled { learner.sample(&obs, rng) } else { learner.greedy(&obs) }) as usize
             }
             Policy::External { model, sampled } => {
-                // The model ran on this scenario's observations when it was loaded.
-                let scores = model.scores(&obs.values).unwrap_or_else(|e| panic!("{e}"));
+                let scores = model.scores(&obs.values)?;
                 if *sampled { sample_softmax(&scores, rng) } else { argmax(&scores) }
             }
-        }
+        })
     }
 
     /// The ego's attention per head over the observation's rows (`[heads][rows]`), for
@@ -147,6 +146,11 @@ impl Policy {
             decisions: 0,
         }
     }
+}
+
+/// A policy's failure to act, as the environment reports it.
+pub fn player_failed(e: PolicyError) -> EnvError {
+    EnvError::Player(e.to_string())
 }
 
 /// The index of the largest value (the first of equals).
@@ -179,8 +183,8 @@ pub struct Playing<'a> {
 }
 
 impl Player for Playing<'_> {
-    fn choose(&mut self, obs: &Observation) -> usize {
+    fn choose(&mut self, obs: &Observation) -> Result<usize, EnvError> {
         self.decisions += 1;
-        self.policy.act(self.actions, obs, &mut self.rng)
+        self.policy.act(self.actions, obs, &mut self.rng).map_err(player_failed)
     }
 }

@@ -54,6 +54,9 @@ pub enum EnvError {
          simulated time (its start stayed occupied after the vehicles near it were removed)"
     )]
     EgoNotInserted { edge: String, pos: f64 },
+    /// The player could not choose an action (a policy file that failed to run).
+    #[error("the policy could not choose an action: {0}")]
+    Player(String),
 }
 
 impl EnvError {
@@ -76,7 +79,7 @@ impl EnvError {
 /// Whatever plays whole episodes ([`JunctionEnv::play`]): a fixed policy, or a learner.
 pub trait Player {
     /// The action for this observation.
-    fn choose(&mut self, obs: &Observation) -> usize;
+    fn choose(&mut self, obs: &Observation) -> Result<usize, EnvError>;
     /// Sees each decision's outcome (learners learn here).
     fn learn(&mut self, _obs: &Observation, _action: usize, _step: &Step) {}
 }
@@ -425,7 +428,7 @@ impl JunctionEnv {
             Err(e) => return Err(e),
         };
         loop {
-            let action = player.choose(&obs);
+            let action = player.choose(&obs)?;
             let step = self.step(action)?;
             player.learn(&obs, action, &step);
             if step.terminated || step.truncated {

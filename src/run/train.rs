@@ -18,7 +18,7 @@ use crate::agent::dqn::Dqn;
 use crate::agent::{AgentConfig, Learner, Trained};
 use crate::env::observation::Observation;
 use crate::env::vector::{Reset, VecEnv};
-use crate::env::{JunctionEnv, Player, Step};
+use crate::env::{EnvError, JunctionEnv, Player, Step};
 use crate::metrics::{EpisodeRecord, Rates, RunLabels};
 use crate::progress::Progress;
 use crate::scenario::LoadedScenario;
@@ -62,8 +62,8 @@ struct Slot {
 struct Exploring<'a>(&'a mut Dqn, &'a AgentConfig);
 
 impl Player for Exploring<'_> {
-    fn choose(&mut self, obs: &Observation) -> usize {
-        self.0.act(&tensor(obs), true) as usize
+    fn choose(&mut self, obs: &Observation) -> Result<usize, EnvError> {
+        Ok(self.0.act(&tensor(obs), true) as usize)
     }
 
     fn learn(&mut self, obs: &Observation, action: usize, step: &Step) {

@@ -375,8 +375,11 @@ fn a_prefetching_env_whose_simulations_are_killed_loses_at_most_the_next_episode
     let mut env = JunctionEnv::prefetching(scenario, BackendKind::Traci, &program).unwrap();
     struct Idle;
     impl cosim::env::Player for Idle {
-        fn choose(&mut self, _: &cosim::env::observation::Observation) -> usize {
-            1
+        fn choose(
+            &mut self,
+            _: &cosim::env::observation::Observation,
+        ) -> Result<usize, cosim::env::EnvError> {
+            Ok(1)
         }
     }
     env.play_then(51, Some(52), &mut Idle).unwrap();

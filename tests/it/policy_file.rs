@@ -93,7 +93,8 @@ fn onnx_and_torchscript_policies_choose_the_hand_computed_actions() {
                 assert!((got - want).abs() < 1e-4, "{}: {scores:?} against {want}", file.display());
             }
         }
-        let chosen: Vec<usize> = obs.iter().map(|o| policy.act(actions, o, &mut rng)).collect();
+        let chosen: Vec<usize> =
+            obs.iter().map(|o| policy.act(actions, o, &mut rng).unwrap()).collect();
         let expected: Vec<usize> = obs.iter().map(|o| hand_action(&o.values)).collect();
         assert_eq!(chosen, expected, "{}", file.display());
         assert!(
@@ -115,7 +116,7 @@ fn a_sampled_policy_file_draws_its_actions_from_the_softmax_of_its_outputs() {
     let draws = 20_000;
     let mut counts = [0usize; ACTIONS];
     for _ in 0..draws {
-        counts[policy.act(actions, obs, &mut rng)] += 1;
+        counts[policy.act(actions, obs, &mut rng).unwrap()] += 1;
     }
     for a in 0..ACTIONS {
         let p = f64::from(logits[a]).exp() / total;

@@ -166,7 +166,7 @@ fn a2c_and_ppo_are_tested_by_sampling_their_policy_unless_greedy() {
     let actions = &scenario.scenario.actions.set;
     let chosen = |policy: &mut cosim::agent::policy::Policy| -> std::collections::BTreeSet<usize> {
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
-        (0..60).map(|_| policy.act(actions, &obs, &mut rng)).collect()
+        (0..60).map(|_| policy.act(actions, &obs, &mut rng).unwrap()).collect()
     };
     // A barely trained policy is near uniform over five actions: sampling shows several.
     let mut sampled = cosim::run::eval::policy(None, Some(&weights), false, &scenario).unwrap();
