@@ -43,7 +43,7 @@ pub enum ExternalError {
 
 /// How the model takes the observation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum InputForm {
+enum InputForm {
     /// `(batch, rows, features)`.
     Rows,
     /// `(batch, rows · features)`.
@@ -69,6 +69,19 @@ fn shape_text(dims: &[String]) -> String {
     format!("({})", dims.join(", "))
 }
 
+/// The refusal of an output shaped `dims` (its first axis shown as the batch).
+fn output_refused(
+    path: &Path,
+    dims: impl Iterator<Item = String>,
+    actions: usize,
+) -> ExternalError {
+    let mut found: Vec<String> = dims.collect();
+    if let Some(first) = found.first_mut() {
+        *first = "batch".into();
+    }
+    ExternalError::Output { path: path.to_owned(), found: shape_text(&found), actions }
+}
+
 impl ExternalModel {
     /// Loads `path` (by its extension) for observations of `rows × features` and `actions`
     /// actions.
@@ -85,10 +98,6 @@ impl ExternalModel {
             _ => return Err(ExternalError::UnknownFormat(path.to_owned())),
         };
         Ok(ExternalModel { path: path.to_owned(), runtime, form, rows, features, actions })
-    }
-
-    pub fn form(&self) -> InputForm {
-        self.form
     }
 
     /// The file's format, as the tables name the policy.
@@ -180,17 +189,8 @@ fn load_onnx(
         .and_then(|m| m.into_optimized())
         .map_err(|e| load(format!("{e:#}")))?;
     let output = typed.output_fact(0).map_err(|e| load(format!("{e:#}")))?;
-    let dims: Vec<String> = output.shape.iter().map(|d| d.to_string()).collect();
     if output.shape.as_concrete() != Some(&[1, actions][..]) {
-        let mut found = dims.clone();
-        if let Some(first) = found.first_mut() {
-            *first = "batch".into();
-        }
-        return Err(ExternalError::Output {
-            path: path.to_owned(),
-            found: shape_text(&found),
-            actions,
-        });
+        return Err(output_refused(path, output.shape.iter().map(|d| d.to_string()), actions));
     }
     let plan = typed.into_runnable().map_err(|e| load(format!("{e:#}")))?;
     Ok((Runtime::Onnx(plan), form))
@@ -219,15 +219,7 @@ fn load_torchscript(
         let Ok(output) = tch::no_grad(|| module.forward_ts(&[zeros])) else { continue };
         let size = output.size();
         if size != [1, actions as i64] {
-            let mut found: Vec<String> = size.iter().map(|d| d.to_string()).collect();
-            if let Some(first) = found.first_mut() {
-                *first = "batch".into();
-            }
-            return Err(ExternalError::Output {
-                path: path.to_owned(),
-                found: shape_text(&found),
-                actions,
-            });
+            return Err(output_refused(path, size.iter().map(|d| d.to_string()), actions));
         }
         return Ok((Runtime::TorchScript(module), form));
     }

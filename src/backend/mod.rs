@@ -189,6 +189,10 @@ pub enum BackendKind {
 }
 
 impl BackendKind {
+    /// Every kind, TraCI first (the parity tests' reference).
+    pub const ALL: [BackendKind; 3] =
+        [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native];
+
     /// Whether its simulation lives in this process (one per process).
     pub fn in_process(self) -> bool {
         matches!(self, BackendKind::Libsumo | BackendKind::Native)

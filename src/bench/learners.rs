@@ -122,13 +122,7 @@ fn torch_steps(
         .args([rows, features, actions].map(|n| n.to_string()))
         .output()
         .with_context(|| format!("running {}", python.display()))?;
-    anyhow::ensure!(
-        out.status.success(),
-        "the PyTorch reference failed ({}): {}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or_default()
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = super::reference_output("the PyTorch reference", out)?;
     for (label, _, net) in DQN_STEPS {
         // "NET: median M us per gradient step (min A, max B)"
         let line = text

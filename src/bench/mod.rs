@@ -142,6 +142,18 @@ pub(crate) fn repeat<T>(
     (0..options.repeats.max(1)).map(|_| f()).collect()
 }
 
+/// The standard output of a reference program that ran, or why it failed: its status and the
+/// last line it wrote on stderr.
+pub(crate) fn reference_output(what: &str, out: std::process::Output) -> anyhow::Result<String> {
+    anyhow::ensure!(
+        out.status.success(),
+        "{what} failed ({}): {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or_default()
+    );
+    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
 fn per_decision_us(d: Duration, n: u64) -> f64 {
     d.as_secs_f64() * 1e6 / n as f64
 }
@@ -220,19 +232,13 @@ pub fn run(
         }
     }
     compare_decisions(&mut figures);
-    for kind in [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native]
-        .into_iter()
-        .filter(|_| options.wants("resets"))
-    {
+    for kind in BackendKind::ALL.into_iter().filter(|_| options.wants("resets")) {
         progress(&format!("episode starts {kind:?}"));
         let mut backend = kind.open()?;
         figures.extend(resets::reset_figures(backend.as_mut(), kind, scenario, options)?);
         backend.close()?;
     }
-    for kind in [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native]
-        .into_iter()
-        .filter(|_| options.wants("env"))
-    {
+    for kind in BackendKind::ALL.into_iter().filter(|_| options.wants("env")) {
         for prefetch in [false, true] {
             progress(&format!("env loop {kind:?}{}", if prefetch { " with prefetch" } else { "" }));
             let name =

@@ -122,13 +122,7 @@ fn reference_loop_args(
 /// The numbers a reference loop printed last: seconds in decisions, then (where it measured
 /// them) SUMO's CPU seconds in them.
 fn reference_timing(loop_name: &str, out: std::process::Output) -> anyhow::Result<Timing> {
-    anyhow::ensure!(
-        out.status.success(),
-        "the {loop_name} reference loop failed ({}): {}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or_default()
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = super::reference_output(&format!("the {loop_name} reference loop"), out)?;
     let last = text.lines().last().unwrap_or_default();
     let mut numbers = last.split_whitespace().map(str::parse::<f64>);
     let wall = numbers

@@ -80,7 +80,7 @@ fn a_second_in_process_simulation_is_refused() {
 fn a_saved_state_restores_the_traffic_on_every_backend() {
     let dir = tempfile::tempdir().unwrap();
     let program = assert_cmd::cargo::cargo_bin("cosim");
-    for kind in [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native] {
+    for kind in BackendKind::ALL {
         let mut backend = kind.open_apart(&program).unwrap();
         // Refused before anything is loaded, without a panic.
         backend.load_state(&dir.path().join("none.xml")).unwrap_err();
@@ -121,7 +121,7 @@ fn a_saved_state_restores_the_traffic_on_every_backend() {
 #[test]
 fn every_backend_reports_the_same_steps() {
     let args = load("intersection").sumo_args(3);
-    let reports: Vec<_> = [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native]
+    let reports: Vec<_> = BackendKind::ALL
         .into_iter()
         .map(|kind| {
             let mut backend = kind.open().unwrap();
@@ -284,7 +284,7 @@ fn a_panic_in_the_driver_leaves_no_worker_or_sumo_behind() {
 
 #[test]
 fn a_refused_control_is_reported_and_the_simulation_goes_on() {
-    for kind in [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native] {
+    for kind in BackendKind::ALL {
         let mut backend = kind.open().unwrap();
         backend.load(&load("roundabout").sumo_args(1)).unwrap();
         backend.apply(&[Control::SetSpeed { id: "nobody".into(), speed: 3.0 }]).unwrap();

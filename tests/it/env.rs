@@ -319,7 +319,7 @@ fn a_sumo_that_dies_mid_episode_ends_it_as_sim_error_and_the_next_reset_recovers
 fn prefetching_gives_the_same_episodes_and_survives_a_seed_it_did_not_prepare() {
     let program = std::path::PathBuf::from(env!("CARGO_BIN_EXE_cosim"));
     let scenario = Scenario::load(&scenario_path("intersection"), &[]).unwrap();
-    for kind in [BackendKind::Traci, BackendKind::Libsumo, BackendKind::Native] {
+    for kind in BackendKind::ALL {
         // The reference without prefetch; for an in-process kind in a worker, as this
         // process's one simulation of that kind goes to the prefetching environment.
         let reference = kind.open_apart(&program).unwrap();

@@ -159,34 +159,30 @@ fn a_policy_file_that_does_not_fit_is_refused_naming_both_shapes() {
     }
 }
 
+/// `cosim eval` of 3 intersection episodes with the policy file `file`, into `out`.
+fn eval_policy_file(file: &str, out: &Path) -> std::process::Output {
+    Command::cargo_bin("cosim")
+        .unwrap()
+        .args(["-q", "eval", "--episodes", "3", "--scenario"])
+        .arg(root().join("scenarios/intersection.toml"))
+        .arg("--policy-file")
+        .arg(fixture(file))
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn cosim_eval_plays_a_policy_file_with_the_study_protocol() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("eval");
-    let run = Command::cargo_bin("cosim")
-        .unwrap()
-        .args(["-q", "eval", "--episodes", "3", "--scenario"])
-        .arg(root().join("scenarios/intersection.toml"))
-        .arg("--policy-file")
-        .arg(fixture("linear_rows.onnx"))
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let run = eval_policy_file("linear_rows.onnx", &out);
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "{stdout}{}", String::from_utf8_lossy(&run.stderr));
     assert!(stdout.contains("onnx"), "{stdout}");
     assert!(out.join("episodes.parquet").is_file());
-    let refused = Command::cargo_bin("cosim")
-        .unwrap()
-        .args(["-q", "eval", "--episodes", "3", "--scenario"])
-        .arg(root().join("scenarios/intersection.toml"))
-        .arg("--policy-file")
-        .arg(fixture("linear_rows_10.onnx"))
-        .arg("--out")
-        .arg(dir.path().join("refused"))
-        .output()
-        .unwrap();
+    let refused = eval_policy_file("linear_rows_10.onnx", &dir.path().join("refused"));
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert!(!refused.status.success() && stderr.contains("(batch, 10, 7)"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
