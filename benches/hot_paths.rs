@@ -93,7 +93,9 @@ fn observation(c: &mut Criterion) {
         .collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     c.bench_function("observation/15x7_from_30_vehicles", |b| {
-        b.iter(|| std::hint::black_box(observe(&config, &vehicles[0], &vehicles, &mut rng)))
+        b.iter(|| {
+            std::hint::black_box(observe(&config, [0.0, 0.0], &vehicles[0], &vehicles, &mut rng))
+        })
     });
 }
 

@@ -64,20 +64,22 @@ pub struct Scene<'a> {
 }
 
 impl<'a> Scene<'a> {
-    /// A square view of `half_extent_m` metres around the junction centre (the origin), so
-    /// that metres are the same both ways; `None` shows the whole network.
+    /// A square view of `half_extent_m` metres around the junction centre `centre`, so that
+    /// metres are the same both ways; `None` shows the whole network.
     pub fn new(
         net: &'a Net,
         route: &'a [String],
         ego: &'a str,
+        centre: [f64; 2],
         half_extent_m: Option<f64>,
     ) -> Scene<'a> {
+        let [cx, cy] = centre;
         let half = half_extent_m.unwrap_or_else(|| {
             let points =
                 net.edges.values().flat_map(|e| e.lanes.iter()).flat_map(|l| l.shape.iter());
-            points.fold(0.0f64, |m, (x, y)| m.max(x.abs()).max(y.abs())) * 1.05 + 5.0
+            points.fold(0.0f64, |m, (x, y)| m.max((x - cx).abs()).max((y - cy).abs())) * 1.05 + 5.0
         });
-        Scene { net, route, ego, x: (-half, half), y: (-half, half) }
+        Scene { net, route, ego, x: (cx - half, cx + half), y: (cy - half, cy + half) }
     }
 
     /// How many lanes a frame draws (every lane of the network, internal ones included).

@@ -8,6 +8,7 @@ pub mod eval;
 pub mod render;
 pub mod report;
 pub mod run;
+pub mod scenario;
 pub mod sweep;
 pub mod trace;
 pub mod train;
@@ -40,6 +41,8 @@ pub enum Command {
     Bench(bench::Args),
     /// Probe SUMO, libsumo and libtorch, validate scenario files, optionally simulate them.
     Check(check::Args),
+    /// Make a scenario for a junction of any SUMO network (`cosim scenario new --net FILE`).
+    Scenario(scenario::Args),
     /// Test episodes of a scripted policy or a trained checkpoint; writes episodes.parquet.
     Eval(eval::Args),
     /// Train a learner (dqn, attn-dqn, multiq-dqn, a2c, ppo) on a scenario.
@@ -77,6 +80,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(args) => bench::run_cli(args),
         Command::Check(args) => check::run(args),
         Command::Run(args) => run::run(args),
+        Command::Scenario(args) => scenario::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Render(args) => render::run(args),
         Command::Report(args) => report::run(args),

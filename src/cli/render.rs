@@ -67,7 +67,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let frames = record(&mut env, &mut policy, args.episode.seed)?;
     env.close()?;
     let view = args.view_m.unwrap_or(scenario.scenario.observation.position_range_m + 20.0);
-    let scene = Scene::new(&scenario.net, &scenario.scenario.ego.route, EGO, Some(view));
+    let scene = Scene::new(
+        &scenario.net,
+        &scenario.scenario.ego.route,
+        EGO,
+        scenario.scenario.sumo.junction_centre_m,
+        Some(view),
+    );
     let files = scene
         .render(&frames, &Output::for_path(&args.out), args.frame_delay_ms)
         .map_err(|e| anyhow::anyhow!("drawing {}: {e}", args.out.display()))?;

@@ -1,4 +1,5 @@
-//! `cosim run --net FILE`: the main job. Picks the scenario that uses the network, trains the
+//! `cosim run --net FILE`: the main job. Picks the scenario that uses the network (or makes
+//! one by the rules of `cosim scenario new` and saves it in the run folder), trains the
 //! default agent (attention-DQN) with a preset sized for about 15 minutes on a 2-core machine,
 //! tests the best checkpoint with the study's protocol (trials × 100 episodes on fixed test
 //! seeds), writes the report, and says where everything is.
@@ -13,13 +14,19 @@ use crate::config::Override;
 use crate::run::eval::Protocol;
 use crate::run::job::{Job, train_and_test};
 use crate::scenario::Scenario;
-use crate::scenario::discover::scenario_for_net;
+use crate::scenario::discover::{DiscoverError, scenario_for_net};
+use crate::scenario::generate::generate;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// A SUMO network that a scenario in scenarios/ uses (e.g. sumo_nets/roundabout.net.xml).
+    /// A SUMO network (e.g. sumo_nets/roundabout.net.xml): the scenario in scenarios/ that uses
+    /// it, else one made for it as `cosim scenario new` would.
     #[arg(long, value_name = "FILE")]
     pub net: PathBuf,
+    /// Choices for a scenario made for the network (any of them makes one even where a
+    /// scenario in scenarios/ uses it).
+    #[command(flatten)]
+    pub choices: super::scenario::Choices,
     /// Training episodes (the preset takes about 15 minutes on 2 cores and shows learning).
     #[arg(long, default_value_t = 10_000)]
     pub episodes: u64,
@@ -45,11 +52,52 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let scenario = scenario_for_net(&args.scenarios, &args.net)?;
-    let name = Scenario::load(&scenario, &[])?.scenario.name;
-    let out = args.out.clone().unwrap_or_else(|| {
-        PathBuf::from(format!("results/{name}-{}-s{}", args.algo.name(), args.seed))
-    });
+    let chosen = args.choices.junction.is_some()
+        || args.choices.route.is_some()
+        || args.choices.turn.is_some()
+        || !args.choices.routes.is_empty();
+    let shipped = if chosen {
+        None
+    } else {
+        match scenario_for_net(&args.scenarios, &args.net) {
+            Ok(path) => Some(path),
+            Err(DiscoverError::NoScenarioForNet { .. }) => None,
+            Err(e) => return Err(e.into()),
+        }
+    };
+    let run_folder = |name: &str| {
+        args.out.clone().unwrap_or_else(|| {
+            PathBuf::from(format!("results/{name}-{}-s{}", args.algo.name(), args.seed))
+        })
+    };
+    let (scenario, name, out) = match shipped {
+        Some(path) => {
+            let name = Scenario::load(&path, &[])?.scenario.name;
+            let out = run_folder(&name);
+            (path, name, out)
+        }
+        None => {
+            let generated = generate(&args.choices.request(&args.net))?;
+            let name = generated.scenario.name.clone();
+            let out = run_folder(&name);
+            let path = out.join("generated").join(format!("{name}.toml"));
+            if path.is_file() {
+                println!(
+                    "cosim run: the scenario made for {} earlier, {}",
+                    args.net.display(),
+                    path.display()
+                );
+            } else {
+                println!(
+                    "cosim run: no scenario in {} uses {}; made one:",
+                    args.scenarios.display(),
+                    args.net.display()
+                );
+                super::scenario::new_scenario(generated, &path)?;
+            }
+            (path, name, out)
+        }
+    };
     println!(
         "cosim run: {} ({}), {} training episodes of {}, then {} test trials",
         name,

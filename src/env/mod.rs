@@ -30,6 +30,8 @@ use reward::{Decision, RewardTerms, reward};
 /// The ego's speed mode: acceleration and deceleration limits kept, safe speed and right of
 /// way dropped (bits 1, 2 and 5): nothing in SUMO stops it from driving into a conflict.
 pub const EGO_SPEED_MODE: i32 = 0b10_0110;
+/// The same, braking for red and yellow lights (bit 4; `ego.obey_signals`).
+pub const EGO_SPEED_MODE_OBEYING_SIGNALS: i32 = EGO_SPEED_MODE | 0b1_0000;
 /// The ego's lane-change mode: strategic changes to follow its route unless they conflict
 /// with a commanded change; commanded changes executed without regard to others.
 pub const EGO_LANE_CHANGE_MODE: i32 = 0b01;
@@ -259,7 +261,8 @@ impl JunctionEnv {
                 "the ego vanished right after its departure".into(),
             ))
         })?;
-        let obs = observe(&s.observation, &ego, &report.watched, &mut self.rng);
+        let obs =
+            observe(&s.observation, s.sumo.junction_centre_m, &ego, &report.watched, &mut self.rng);
         self.episode = Some(Episode {
             driver,
             departure_s,
@@ -352,7 +355,13 @@ impl JunctionEnv {
                 })
         });
         let obs = match &ego_now {
-            Some(ego) => observe(&s.observation, ego, &report.watched, &mut self.rng),
+            Some(ego) => observe(
+                &s.observation,
+                s.sumo.junction_centre_m,
+                ego,
+                &report.watched,
+                &mut self.rng,
+            ),
             None => episode.obs.clone(),
         };
         episode.obs = obs.clone();
@@ -586,7 +595,14 @@ pub fn start_episode(
     }
     if !sumo_drives {
         backend.apply(&[
-            Control::SetSpeedMode { id: EGO.into(), mode: EGO_SPEED_MODE },
+            Control::SetSpeedMode {
+                id: EGO.into(),
+                mode: if s.ego.obey_signals {
+                    EGO_SPEED_MODE_OBEYING_SIGNALS
+                } else {
+                    EGO_SPEED_MODE
+                },
+            },
             Control::SetLaneChangeMode { id: EGO.into(), mode: EGO_LANE_CHANGE_MODE },
             Control::SetSpeed {
                 id: EGO.into(),

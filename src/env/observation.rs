@@ -55,10 +55,12 @@ impl Kinematics {
 
 /// Builds the observation from the ego and the vehicles around it (`others` may include the
 /// ego and vehicles beyond the radius: they are left out here, as are vehicles more than
-/// [`BEHIND_CUT_M`] behind the ego unless `see_behind`). `rng` shuffles rows 1.. (empty rows
-/// included) when the scenario asks for it.
+/// [`BEHIND_CUT_M`] behind the ego unless `see_behind`). Absolute positions are measured from
+/// `centre`, the junction's. `rng` shuffles rows 1.. (empty rows included) when the scenario
+/// asks for it.
 pub fn observe(
     config: &ObservationSpec,
+    centre: [f64; 2],
     ego: &VehicleState,
     others: &[VehicleState],
     rng: &mut impl rand::Rng,
@@ -87,8 +89,10 @@ pub fn observe(
     if config.order == Order::Shuffled {
         slots.shuffle(rng);
     }
-    write_row(&mut obs, 0, config, &ego.id, me, None);
-    let origin = (config.frame == ReferenceFrame::Relative).then_some(me);
+    let centre =
+        Kinematics { x: centre[0], y: centre[1], vx: 0.0, vy: 0.0, cos_h: 0.0, sin_h: 0.0 };
+    write_row(&mut obs, 0, config, &ego.id, me, centre);
+    let origin = if config.frame == ReferenceFrame::Relative { me } else { centre };
     for ((_, v, k), row) in near.into_iter().zip(slots) {
         write_row(&mut obs, row, config, &v.id, k, origin);
     }
@@ -101,10 +105,8 @@ fn write_row(
     config: &ObservationSpec,
     id: &str,
     k: Kinematics,
-    origin: Option<Kinematics>,
+    o: Kinematics,
 ) {
-    let o =
-        origin.unwrap_or(Kinematics { x: 0.0, y: 0.0, vx: 0.0, vy: 0.0, cos_h: 0.0, sin_h: 0.0 });
     let (p, v) = (config.position_range_m, config.velocity_range_mps);
     let scale = |value: f64, range: f64| {
         let s = value / range;

@@ -12,10 +12,9 @@ pub enum DiscoverError {
     #[error("--net {}: no such file", net.display())]
     NoNet { net: PathBuf },
     #[error(
-        "no scenario in {} uses the network {}. The scenarios there: {known}. To use this network, copy \
-         a scenario file, point its sumo.net (and sumo.routes) at it, set the ego's route, start and \
-         goal on its edges, and check it with `cosim check <file>`",
-        dir.display(), net.display()
+        "no scenario in {} uses the network {}. The scenarios there: {known}. Make one with \
+         `cosim scenario new --net {}`",
+        dir.display(), net.display(), net.display()
     )]
     NoScenarioForNet { dir: PathBuf, net: PathBuf, known: String },
 }

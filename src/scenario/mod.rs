@@ -4,6 +4,7 @@
 //! against the network before anything runs.
 
 pub mod discover;
+pub mod generate;
 mod sumo_args;
 
 use std::collections::{BTreeMap, BTreeSet, HashSet};
@@ -34,8 +35,13 @@ pub struct Scenario {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SumoFiles {
-    /// The network (`.net.xml`), junction centre at the origin.
+    /// The network (`.net.xml`).
     pub net: PathBuf,
+    /// The junction's centre in the network's frame, metres: the ego's start distance and the
+    /// observation's absolute positions are measured from it. The shipped networks have it at
+    /// the origin; imported ones sit far from theirs.
+    #[serde(default)]
+    pub junction_centre_m: [f64; 2],
     /// Demand files (`.rou.xml`).
     pub routes: Vec<PathBuf>,
     /// Additional files: vehicle types (the `traffic` distribution and the ego's type).
@@ -84,13 +90,17 @@ pub struct Ego {
     pub vtype: String,
     /// The ego's route, as edge ids of the net.
     pub route: Vec<String>,
-    /// Start: straight-line distance of the ego's front bumper from the junction centre (the
-    /// origin), on the first lane of its route.
+    /// Start: straight-line distance of the ego's front bumper from the junction centre
+    /// (`sumo.junction_centre_m`), on the first lane of its route.
     pub start_distance_m: f64,
     pub start_speed_mps: f64,
     /// Success: the ego is at least `goal_distance_m` along `goal_edge`.
     pub goal_edge: String,
     pub goal_distance_m: f64,
+    /// Whether the ego stops at red and yellow lights (SUMO brakes it for them; right of way
+    /// is still the policy's to keep). Only signalised junctions have lights.
+    #[serde(default = "yes")]
+    pub obey_signals: bool,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -178,7 +188,7 @@ pub enum Feature {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ReferenceFrame {
-    /// Positions in the net's frame (junction centre at the origin).
+    /// Positions from the junction centre (`sumo.junction_centre_m`), in the net's axes.
     Absolute,
     /// Other vehicles' positions and velocities relative to the ego.
     Relative,
@@ -421,15 +431,18 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
     non_negative("ego.start_speed_mps", ego.start_speed_mps)?;
     positive("ego.start_distance_m", ego.start_distance_m)?;
     let first = net.edge(&ego.route[0]).expect("checked: in the net");
+    let [cx, cy] = f.junction_centre_m;
+    finite("sumo.junction_centre_m", cx)?;
+    finite("sumo.junction_centre_m", cy)?;
     let start_lane_pos_m = first
         .lanes
         .first()
-        .and_then(|lane| lane.position_at_distance_from((0.0, 0.0), ego.start_distance_m))
+        .and_then(|lane| lane.position_at_distance_from((cx, cy), ego.start_distance_m))
         .ok_or_else(|| {
             loaded.invalid(
                 "ego.start_distance_m",
                 format!(
-                    "no point of edge {:?} (the route's first) is {} m from the junction centre",
+                    "no point of edge {:?} (the route's first) is {} m from the junction centre ({cx}, {cy})",
                     first.id, ego.start_distance_m
                 ),
             )

@@ -1,5 +1,6 @@
-//! A SUMO network (`.net.xml`) as cosim needs it: edges, their lanes (length and shape) and
-//! the connections between edges. Read once per scenario with quick-xml.
+//! A SUMO network (`.net.xml`) as cosim needs it: edges, their lanes (length and shape), the
+//! connections between edges, the junctions, roundabouts and signal programmes. Read once per
+//! scenario with quick-xml.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -57,6 +58,12 @@ pub struct Net {
     pub connections: BTreeSet<(String, String)>,
     /// Every connection lane to lane, internal lanes included, by the lane it leaves.
     pub lane_links: BTreeMap<String, Vec<LaneLink>>,
+    /// Every junction but the internal ones, by id.
+    pub junctions: BTreeMap<String, Junction>,
+    /// The `<roundabout>` elements: each ring's junctions and edges.
+    pub roundabouts: Vec<Roundabout>,
+    /// The signal programmes (`<tlLogic>`), by traffic light id: the first programme of each.
+    pub signals: BTreeMap<String, Vec<Phase>>,
 }
 
 /// A connection from one lane: where it leads and the internal lane it runs through first.
@@ -66,6 +73,32 @@ pub struct LaneLink {
     pub via: Option<String>,
     /// SUMO's direction of the connection: `s` straight, `l` left, `r` right, ...
     pub dir: Option<String>,
+    /// The traffic light controlling it and its index in the light's state string.
+    pub signal: Option<(String, usize)>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Junction {
+    pub id: String,
+    /// SUMO's type: `priority`, `right_before_left`, `traffic_light`, `dead_end`, ...
+    pub kind: String,
+    pub x: f64,
+    pub y: f64,
+    /// The lanes entering it (normal lanes; internal ones are left out).
+    pub incoming_lanes: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Roundabout {
+    pub nodes: Vec<String>,
+    pub edges: Vec<String>,
+}
+
+/// One phase of a signal programme: seconds and the state of every link (`G`, `g`, `y`, `r`, ...).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Phase {
+    pub duration_s: f64,
+    pub state: String,
 }
 
 /// The ego's path along a route, as the lanes go (internal junction lanes included).
@@ -83,6 +116,10 @@ impl Net {
         let mut edges = BTreeMap::new();
         let mut connections = BTreeSet::new();
         let mut lane_links: BTreeMap<String, Vec<LaneLink>> = BTreeMap::new();
+        let mut junctions = BTreeMap::new();
+        let mut roundabouts = Vec::new();
+        let mut signals: BTreeMap<String, Vec<Phase>> = BTreeMap::new();
+        let mut current_signal: Option<String> = None;
         let mut current: Option<Edge> = None;
         let mut bad: Option<String> = None;
         let mut saw_net = false;
@@ -122,9 +159,56 @@ impl Net {
                                     to_lane: format!("{to}_{to_lane}"),
                                     via: el.attr("via").map(str::to_owned),
                                     dir: el.attr("dir").map(str::to_owned),
+                                    signal: el.attr("tl").zip(el.attr("linkIndex")).and_then(
+                                        |(tl, index)| Some((tl.to_owned(), index.parse().ok()?)),
+                                    ),
                                 },
                             );
                         }
+                    }
+                }
+                "junction" => {
+                    let kind = el.attr("type").unwrap_or_default();
+                    let coordinate = |key| el.attr(key).and_then(|v| v.parse::<f64>().ok());
+                    if kind != "internal"
+                        && let (Some(id), Some(x), Some(y)) =
+                            (el.attr("id"), coordinate("x"), coordinate("y"))
+                    {
+                        let incoming_lanes = el
+                            .attr("incLanes")
+                            .unwrap_or_default()
+                            .split_whitespace()
+                            .filter(|l| !l.starts_with(':'))
+                            .map(str::to_owned)
+                            .collect();
+                        let (id, kind) = (id.to_owned(), kind.to_owned());
+                        junctions.insert(id.clone(), Junction { id, kind, x, y, incoming_lanes });
+                    }
+                }
+                "roundabout" => {
+                    let list = |key| {
+                        el.attr(key)
+                            .unwrap_or_default()
+                            .split_whitespace()
+                            .map(str::to_owned)
+                            .collect()
+                    };
+                    roundabouts.push(Roundabout { nodes: list("nodes"), edges: list("edges") });
+                }
+                "tlLogic" => {
+                    let id = el.attr("id").unwrap_or_default().to_owned();
+                    // A light's first programme is the one SUMO runs unless told otherwise.
+                    current_signal = (!signals.contains_key(&id)).then(|| {
+                        signals.insert(id.clone(), Vec::new());
+                        id
+                    });
+                }
+                "phase" => {
+                    if let Some(phases) = current_signal.as_ref().and_then(|id| signals.get_mut(id))
+                        && let (Some(duration_s), Some(state)) =
+                            (el.attr("duration").and_then(|d| d.parse().ok()), el.attr("state"))
+                    {
+                        phases.push(Phase { duration_s, state: state.to_owned() });
                     }
                 }
                 _ => {}
@@ -134,6 +218,7 @@ impl Net {
                     edges.insert(edge.id.clone(), edge);
                 }
             }
+            Node::End("tlLogic") => current_signal = None,
             Node::End(_) => {}
         })?;
         let invalid = |message: String| NetError::Invalid { path: path.to_owned(), message };
@@ -143,7 +228,15 @@ impl Net {
         if !saw_net {
             return Err(invalid("no <net> element: not a SUMO network file".into()));
         }
-        Ok(Net { path: path.to_owned(), edges, connections, lane_links })
+        Ok(Net {
+            path: path.to_owned(),
+            edges,
+            connections,
+            lane_links,
+            junctions,
+            roundabouts,
+            signals,
+        })
     }
 
     /// A normal (non-internal) edge by id.
@@ -180,6 +273,29 @@ impl Net {
             .flatten()
             .find(|l| l.dir.as_deref() == Some("s"))
             .map(|l| edge_of(&l.to_lane))
+    }
+
+    /// The longest time, seconds, that the light on the way from edge `from` into `to` stays
+    /// other than green in its programme's cycle (`None` where no light controls it).
+    pub fn longest_red_s(&self, from: &str, to: &str) -> Option<f64> {
+        let (tl, index) = self
+            .edge(from)?
+            .lanes
+            .iter()
+            .filter_map(|l| self.lane_links.get(&l.id))
+            .flatten()
+            .filter(|link| edge_of(&link.to_lane) == to)
+            .find_map(|link| link.signal.clone())?;
+        let phases = self.signals.get(&tl)?;
+        let green = |p: &Phase| matches!(p.state.as_bytes().get(index), Some(b'G' | b'g'));
+        // Runs of non-green phases around the cycle (twice round, so a run may wrap).
+        let (mut longest, mut run) = (0.0_f64, 0.0);
+        for phase in phases.iter().chain(phases.iter()) {
+            run = if green(phase) { 0.0 } else { run + phase.duration_s };
+            longest = longest.max(run);
+        }
+        let cycle: f64 = phases.iter().map(|p| p.duration_s).sum();
+        Some(longest.min(cycle))
     }
 
     /// A lane by id (internal lanes included).
@@ -272,6 +388,22 @@ pub fn parse_shape(text: &str) -> Option<Vec<Point>> {
 }
 
 impl Lane {
+    /// The point at lane position `pos` (metres from the lane's start, SUMO's length scaled
+    /// onto the drawn shape).
+    pub fn point_at(&self, pos: f64) -> Point {
+        let geometric: f64 = self.shape.windows(2).map(|w| seg_len(w[0], w[1])).sum();
+        let mut left = if self.length > 0.0 { pos * geometric / self.length } else { 0.0 };
+        for w in self.shape.windows(2) {
+            let len = seg_len(w[0], w[1]);
+            if left <= len && len > 0.0 {
+                let t = left / len;
+                return (w[0].0 + t * (w[1].0 - w[0].0), w[0].1 + t * (w[1].1 - w[0].1));
+            }
+            left -= len;
+        }
+        self.shape.last().copied().unwrap_or_default()
+    }
+
     /// The lane position (metres from the lane's start) of the last point on the lane whose
     /// straight-line distance from `centre` is `distance`, searching from the lane's end
     /// backwards. `None` when no point of the lane is that far.

@@ -109,8 +109,8 @@ fn run_trains_tests_and_reports_for_a_network() {
         .args(["run", "--net", "sumo_nets/intersection.nod.xml"])
         .assert()
         .failure()
-        .stderr(predicate::str::contains("no scenario in scenarios uses the network"))
-        .stderr(predicate::str::contains("scenarios/roundabout.toml"));
+        .stderr(predicate::str::contains("sumo_nets/intersection.nod.xml"))
+        .stderr(predicate::str::contains("not a SUMO network file"));
 }
 
 #[test]

@@ -9,6 +9,7 @@ mod dqn_step;
 mod env;
 mod episodes_table;
 mod eval;
+mod junctions;
 mod layers;
 mod learners;
 mod library;

@@ -87,7 +87,8 @@ fn an_episode_of_each_scenario_becomes_its_frames_with_the_networks_attention() 
         }
 
         let out = dir.path().join("frames");
-        let scene = Scene::new(&scenario.net, &scenario.scenario.ego.route, "ego", Some(120.0));
+        let scene =
+            Scene::new(&scenario.net, &scenario.scenario.ego.route, "ego", [0.0, 0.0], Some(120.0));
         let files = scene.render(&frames, &Output::Frames(out.clone()), 500).unwrap();
         assert_eq!(files.len(), 2 * frames.len(), "{name}: a PNG and an SVG per frame");
         let png = std::fs::read(out.join("frame-000.png")).unwrap();
@@ -109,7 +110,8 @@ fn the_drawing_covers_every_lane_of_each_network() {
         let text =
             std::fs::read_to_string(root().join(format!("sumo_nets/{name}.net.xml"))).unwrap();
         let lanes = text.matches("<lane ").count();
-        let scene = Scene::new(&scenario.net, &scenario.scenario.ego.route, "ego", None);
+        let scene =
+            Scene::new(&scenario.net, &scenario.scenario.ego.route, "ego", [0.0, 0.0], None);
         assert_eq!(scene.lane_count(), lanes, "{name}");
         assert!(lanes > 10, "{name}: {lanes} lanes");
     }

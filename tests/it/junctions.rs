@@ -1,0 +1,288 @@
+//! Scenarios made for networks cosim has never seen (`cosim scenario new`): four junctions the
+//! suite builds with netconvert from plain XML in `tests/fixtures/junctions/`, each away from
+//! the origin as imported networks are. A scenario is made for each and validates, SUMO's own
+//! driver mostly reaches the goal, and IDLE on an empty road always does. Bad input is refused
+//! with the value named.
+
+use std::path::{Path, PathBuf};
+use std::process::Command as Process;
+
+use cosim::agent::baseline::Baseline;
+use cosim::agent::policy::Policy;
+use cosim::backend::BackendKind;
+use cosim::config::Override;
+use cosim::env::outcome::Outcome;
+use cosim::run::eval::{Protocol, evaluate};
+use cosim::scenario::Scenario;
+use cosim::scenario::generate::{Request, generate};
+use cosim::sumo::binary;
+
+use crate::support::{assert_mentions, root};
+
+/// Builds `tests/fixtures/junctions/<name>.{nod,edg}.xml` into `dir/<name>.net.xml`.
+fn build_net(dir: &Path, name: &str) -> PathBuf {
+    let sources = root().join("tests/fixtures/junctions");
+    let out = dir.join(format!("{name}.net.xml"));
+    let status = Process::new(binary::find("netconvert").expect("the set-up installs netconvert"))
+        .arg("--node-files")
+        .arg(sources.join(format!("{name}.nod.xml")))
+        .arg("--edge-files")
+        .arg(sources.join(format!("{name}.edg.xml")))
+        .args(["--offset.disable-normalization", "true", "--no-turnarounds", "true"])
+        .arg("--output-file")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    out
+}
+
+/// `cosim scenario new` on the net; returns the scenario file and what the command printed.
+fn scenario_new(net: &Path, dir: &Path, extra: &[&str]) -> (PathBuf, String) {
+    let out = dir.join("scenario.toml");
+    let done = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .args(["scenario", "new", "--net"])
+        .arg(net)
+        .arg("--out")
+        .arg(&out)
+        .args(extra)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&done.stdout).into_owned();
+    assert!(done.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&done.stderr));
+    (out, stdout)
+}
+
+/// The outcomes of `episodes` test episodes of `baseline` on the scenario, with overrides.
+fn outcomes(scenario: &Path, baseline: Baseline, episodes: u64, set: &[&str]) -> Vec<Outcome> {
+    let overrides: Vec<Override> = set.iter().map(|s| s.parse().unwrap()).collect();
+    let scenario = Scenario::load(scenario, &overrides).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let protocol = Protocol::new(1, episodes, 1).unwrap();
+    let program = assert_cmd::cargo::cargo_bin("cosim");
+    let mut policy = Policy::Baseline(baseline);
+    let done = evaluate(scenario, &mut policy, &protocol, BackendKind::Traci, dir.path(), &program)
+        .unwrap();
+    done.records.iter().map(|r| r.summary.outcome.unwrap_or(Outcome::SimError)).collect()
+}
+
+/// A scenario is made for `name`, validates, SUMO's driver succeeds in most of 50 episodes
+/// with no sim_error, and IDLE on an empty road reaches the goal; returns what was printed.
+fn junction_is_solvable(name: &str, printed: &[&str]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let net = build_net(dir.path(), name);
+    let (scenario, stdout) = scenario_new(&net, dir.path(), &[]);
+    assert_mentions(&stdout, printed);
+    let check = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .arg("check")
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    let checked = String::from_utf8_lossy(&check.stdout);
+    assert!(check.status.success(), "{checked}\n{}", String::from_utf8_lossy(&check.stderr));
+    assert_mentions(&checked, &["ok", "free-road time to the goal"]);
+
+    let sumo = outcomes(&scenario, Baseline::Sumo, 50, &[]);
+    let count = |o: Outcome| sumo.iter().filter(|x| **x == o).count();
+    assert_eq!(count(Outcome::SimError), 0, "{name}: {sumo:?}");
+    assert!(count(Outcome::Success) > 25, "{name}: SUMO's driver {sumo:?}\n{stdout}");
+
+    let empty = ["traffic.density=0", "traffic.challenger=false"];
+    let idle = outcomes(&scenario, Baseline::Idle, 3, &empty);
+    assert!(idle.iter().all(|o| *o == Outcome::Success), "{name}: idle on an empty road {idle:?}");
+    stdout
+}
+
+#[test]
+fn a_t_junction_gets_a_solvable_scenario() {
+    let printed = junction_is_solvable(
+        "t_junction",
+        &["junction   centre at (2500.0, 1300.0)", "most incoming lanes", "a left turn"],
+    );
+    // The longest arms are the main road's; only the eastern one turns left, into the stem.
+    assert_mentions(&printed, &["e_in → s_out"]);
+}
+
+#[test]
+fn a_right_before_left_junction_gets_a_solvable_scenario() {
+    junction_is_solvable(
+        "right_before_left",
+        &["junction   centre at (-800.0, 4200.0)", "a left turn"],
+    );
+}
+
+#[test]
+fn a_signalised_junction_gets_a_solvable_scenario() {
+    let printed = junction_is_solvable(
+        "signalised",
+        &["junction   centre at (310.0, -620.0)", "the ego obeys red", "s of red"],
+    );
+    assert_mentions(&printed, &["obey"]);
+}
+
+#[test]
+fn a_single_lane_roundabout_gets_a_solvable_scenario() {
+    junction_is_solvable(
+        "single_lane_roundabout",
+        &["the network's roundabout", "the second exit", "(4000.0, -2500.0)"],
+    );
+}
+
+#[test]
+fn positions_are_measured_from_the_junction_centre() {
+    let dir = tempfile::tempdir().unwrap();
+    let net = build_net(dir.path(), "t_junction");
+    let generated = generate(&Request { net: net.clone(), ..Request::default() }).unwrap();
+    assert_eq!(generated.scenario.sumo.junction_centre_m, [2500.0, 1300.0]);
+    let (loaded, _) = generated.write(&dir.path().join("t.toml")).unwrap();
+    // 40 m before the stop line: the start is 40 m plus the junction's half-size out.
+    let start = loaded.scenario.ego.start_distance_m;
+    assert!((40.0..55.0).contains(&start), "start {start} m from the centre");
+    let lane = &loaded.net.edge(&loaded.scenario.ego.route[0]).unwrap().lanes[0];
+    assert!((loaded.start_lane_pos_m - (lane.length - 40.0)).abs() < 0.5);
+    // A relative path to the net, so the folder can move.
+    let text = std::fs::read_to_string(dir.path().join("t.toml")).unwrap();
+    assert!(text.contains("net = \"t_junction.net.xml\""), "{text}");
+    assert!(generated_twice_is_refused(&net, &dir.path().join("t.toml")));
+}
+
+fn generated_twice_is_refused(net: &Path, out: &Path) -> bool {
+    let again = generate(&Request { net: net.to_owned(), ..Request::default() }).unwrap();
+    again.write(out).is_err_and(|e| e.to_string().contains("already exists"))
+}
+
+/// `cosim scenario new` failing, and its error output.
+fn refused(args: &[&str]) -> String {
+    let done = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .args(["scenario", "new"])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(!done.status.success(), "{args:?} was accepted");
+    let stderr = String::from_utf8_lossy(&done.stderr).into_owned();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    stderr
+}
+
+#[test]
+fn bad_input_is_refused_naming_the_value() {
+    let dir = tempfile::tempdir().unwrap();
+    let net = build_net(dir.path(), "t_junction");
+    let net_arg = net.to_str().unwrap();
+    let out = dir.path().join("x.toml");
+    let out_arg = out.to_str().unwrap();
+
+    let e = refused(&["--net", net_arg, "--out", out_arg, "--junction", "nowhere"]);
+    assert_mentions(&e, &["\"nowhere\"", "not a junction", "centre"]);
+    let e = refused(&["--net", net_arg, "--out", out_arg, "--junction", "south"]);
+    assert_mentions(&e, &["\"south\"", "1 arm", "three or more", "centre"]);
+    let e = refused(&["--net", net_arg, "--out", out_arg, "--route", "w_in,nowhere"]);
+    assert_mentions(&e, &["\"nowhere\"", "not in the network", "w_in"]);
+    let e = refused(&["--net", net_arg, "--out", out_arg, "--route", "w_in,w_out"]);
+    assert_mentions(&e, &["\"w_in\" does not lead to \"w_out\"", "e_out", "s_out"]);
+
+    // A network without any junction of three or more arms: one road.
+    let road = dir.path().join("road");
+    std::fs::write(
+        road.with_extension("nod.xml"),
+        r#"<nodes><node id="a" x="0" y="0"/><node id="b" x="100" y="0"/><node id="c" x="200" y="0"/></nodes>"#,
+    )
+    .unwrap();
+    std::fs::write(
+        road.with_extension("edg.xml"),
+        r#"<edges><edge id="ab" from="a" to="b"/><edge id="bc" from="b" to="c"/></edges>"#,
+    )
+    .unwrap();
+    let road_net = dir.path().join("road.net.xml");
+    let built = Process::new(binary::find("netconvert").unwrap())
+        .arg("-n")
+        .arg(road.with_extension("nod.xml"))
+        .arg("-e")
+        .arg(road.with_extension("edg.xml"))
+        .arg("-o")
+        .arg(&road_net)
+        .output()
+        .unwrap();
+    assert!(built.status.success());
+    let e = refused(&["--net", road_net.to_str().unwrap(), "--out", out_arg]);
+    assert_mentions(&e, &["road.net.xml", "no junction has three or more arms"]);
+
+    // Demand whose vehicles never come near the junction: on a road of their own, 1 km away.
+    let apart = dir.path().join("apart");
+    std::fs::write(
+        apart.with_extension("nod.xml"),
+        r#"<nodes><node id="c" x="0" y="0" type="priority"/><node id="w" x="-100" y="0"/>
+           <node id="e" x="100" y="0"/><node id="s" x="0" y="-100"/>
+           <node id="p" x="1000" y="1000"/><node id="q" x="1200" y="1000"/></nodes>"#,
+    )
+    .unwrap();
+    std::fs::write(
+        apart.with_extension("edg.xml"),
+        r#"<edges><edge id="w_in" from="w" to="c"/><edge id="c_e" from="c" to="e"/>
+           <edge id="s_in" from="s" to="c"/><edge id="far" from="p" to="q"/></edges>"#,
+    )
+    .unwrap();
+    let apart_net = dir.path().join("apart.net.xml");
+    let built = Process::new(binary::find("netconvert").unwrap())
+        .arg("-n")
+        .arg(apart.with_extension("nod.xml"))
+        .arg("-e")
+        .arg(apart.with_extension("edg.xml"))
+        .arg("-o")
+        .arg(&apart_net)
+        .output()
+        .unwrap();
+    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+    let far = dir.path().join("far.rou.xml");
+    std::fs::write(
+        &far,
+        r#"<routes><vType id="t"/><route id="r" edges="far"/><vehicle id="v" type="t" route="r" depart="5"/></routes>"#,
+    )
+    .unwrap();
+    let e = refused(&[
+        "--net",
+        apart_net.to_str().unwrap(),
+        "--out",
+        out_arg,
+        "--turn",
+        "straight",
+        "--routes",
+        far.to_str().unwrap(),
+    ]);
+    assert_mentions(&e, &["far.rou.xml", "comes near junction c", "w_in", "s_in", "c_e"]);
+    assert!(!out.exists(), "nothing written for refused input");
+}
+
+#[test]
+fn a_given_route_and_the_networks_own_demand_are_used() {
+    let dir = tempfile::tempdir().unwrap();
+    let net = build_net(dir.path(), "t_junction");
+    let demand = dir.path().join("own.rou.xml");
+    std::fs::write(
+        &demand,
+        r#"<routes><vType id="car"/><vType id="t" accel="2"/><flow id="f" type="t" from="w_in" to="e_out" begin="100" end="3600" probability="0.2"/></routes>"#,
+    )
+    .unwrap();
+    let (scenario, stdout) = scenario_new(
+        &net,
+        dir.path(),
+        &["--route", "s_in,w_out", "--routes", demand.to_str().unwrap()],
+    );
+    assert_mentions(
+        &stdout,
+        &[
+            "given by --route",
+            "where --route's first edge ends",
+            "own.rou.xml",
+            "first departure at 100 s",
+        ],
+    );
+    let loaded = Scenario::load(&scenario, &[]).unwrap();
+    assert_eq!(loaded.scenario.ego.route, ["s_in", "w_out"]);
+    assert!(loaded.scenario.traffic.warmup_s > 100.0, "{}", loaded.scenario.traffic.warmup_s);
+    assert!(loaded.scenario.sumo.routes[0].ends_with("own.rou.xml"));
+    // The file defines a vType "car" of its own: cosim's drivers stay out, its "car" challenges.
+    assert_mentions(&stdout, &["define vType ids cosim's traffic uses"]);
+    assert_eq!(loaded.scenario.sumo.additional.len(), 1, "only the ego's type is added");
+    assert_eq!(loaded.scenario.traffic.challenger_vtype, "car");
+}
