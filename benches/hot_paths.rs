@@ -94,7 +94,14 @@ fn observation(c: &mut Criterion) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     c.bench_function("observation/15x7_from_30_vehicles", |b| {
         b.iter(|| {
-            std::hint::black_box(observe(&config, [0.0, 0.0], &vehicles[0], &vehicles, &mut rng))
+            std::hint::black_box(observe(
+                &config,
+                [0.0, 0.0],
+                None,
+                &vehicles[0],
+                &vehicles,
+                &mut rng,
+            ))
         })
     });
 }

@@ -249,8 +249,9 @@ impl Backend for TraciBackend {
             return Ok(report);
         };
         // A watched vehicle that arrived during the advance has no surroundings any more (and
-        // SUMO refuses the subscription).
+        // SUMO would refuse the subscription at every later advance: it is watched no more).
         if report.arrived.contains(id) {
+            self.watched = None;
             return Ok(report);
         }
         for slot in &slots {

@@ -261,8 +261,15 @@ impl JunctionEnv {
                 "the ego vanished right after its departure".into(),
             ))
         })?;
-        let obs =
-            observe(&s.observation, s.sumo.junction_centre_m, &ego, &report.watched, &mut self.rng);
+        let signal = signal_ahead(&self.scenario, &ego, report.time);
+        let obs = observe(
+            &s.observation,
+            s.sumo.junction_centre_m,
+            signal,
+            &ego,
+            &report.watched,
+            &mut self.rng,
+        );
         self.episode = Some(Episode {
             driver,
             departure_s,
@@ -358,6 +365,7 @@ impl JunctionEnv {
             Some(ego) => observe(
                 &s.observation,
                 s.sumo.junction_centre_m,
+                signal_ahead(&self.scenario, ego, report.time),
                 ego,
                 &report.watched,
                 &mut self.rng,
@@ -556,7 +564,7 @@ pub fn start_episode(
     let s = &scenario.scenario;
     backend.load(&episode_args(scenario, sumo_seed(seed)))?;
     let step = s.sumo.step_length_s;
-    let mut now = backend.step(s.traffic.warmup_s)?.time;
+    let mut now = backend.step(s.traffic.warmup_s + warmup_jitter_s(scenario, seed))?.time;
     let start_edge = s.ego.route[0].as_str();
     let mut controls: Vec<Control> = backend
         .vehicles()?
@@ -614,6 +622,31 @@ pub fn start_episode(
     // One SUMO step so that the first observation comes from the watch.
     let report = backend.step(now + step)?;
     Ok(Start { departure_s, report })
+}
+
+/// Episode `seed`'s extra warm-up ([`crate::scenario::Traffic::warmup_jitter_s`]), whole steps.
+fn warmup_jitter_s(scenario: &LoadedScenario, seed: u64) -> f64 {
+    use rand::RngExt;
+    let s = &scenario.scenario;
+    let steps = (s.traffic.warmup_jitter_s / s.sumo.step_length_s).floor() as u64;
+    if steps == 0 {
+        return 0.0;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x3a7e_5100_0000_0000);
+    rng.random_range(0..steps) as f64 * s.sumo.step_length_s
+}
+
+/// The light ahead of the ego, where the observation has the signal features.
+fn signal_ahead(
+    scenario: &LoadedScenario,
+    ego: &VehicleState,
+    time_s: f64,
+) -> Option<observation::NextSignal> {
+    let s = &scenario.scenario;
+    if !s.observation.features.iter().any(|f| f.is_signal()) {
+        return None;
+    }
+    observation::next_signal(&scenario.net, &s.ego.route, ego, time_s, s.sumo.step_length_s)
 }
 
 /// The id of the challenger vehicle ([`crate::scenario::Traffic::challenger`]).

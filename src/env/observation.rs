@@ -7,6 +7,37 @@ use rand::seq::SliceRandom;
 
 use crate::backend::VehicleState;
 use crate::scenario::{BEHIND_CUT_M, Feature, ObservationSpec, Order, ReferenceFrame};
+use crate::sumo::net::{Net, edge_of};
+
+/// The light ahead of the ego (the `signal` features).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NextSignal {
+    /// Red or yellow: anything but green (`G`, `g`) or off (`O`, `o`).
+    pub stop: bool,
+    /// From the ego's front bumper to the stop line, metres.
+    pub distance_m: f64,
+}
+
+/// The light at the end of the ego's edge on the way into the next edge of `route`, from the
+/// network's fixed-time programme at `time_s` (after a step of `step_s`); `None` on a
+/// junction, on the last edge, or where no light controls the way.
+pub fn next_signal(
+    net: &Net,
+    route: &[String],
+    ego: &VehicleState,
+    time_s: f64,
+    step_s: f64,
+) -> Option<NextSignal> {
+    let here = route.iter().position(|e| e == edge_of(&ego.lane))?;
+    let next = route.get(here + 1)?;
+    let (tl, index) = net.signal_on_way(&ego.lane, next)?;
+    let state = net.signals.get(tl)?.state_at(time_s, step_s, index)?;
+    let length = net.lane(&ego.lane)?.length;
+    Some(NextSignal {
+        stop: !matches!(state, b'G' | b'g' | b'O' | b'o'),
+        distance_m: (length - ego.lane_position).max(0.0),
+    })
+}
 
 /// One observation: `rows × features` numbers, row-major, and the id behind each row.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,11 +87,12 @@ impl Kinematics {
 /// Builds the observation from the ego and the vehicles around it (`others` may include the
 /// ego and vehicles beyond the radius: they are left out here, as are vehicles more than
 /// [`BEHIND_CUT_M`] behind the ego unless `see_behind`). Absolute positions are measured from
-/// `centre`, the junction's. `rng` shuffles rows 1.. (empty rows included) when the scenario
-/// asks for it.
+/// `centre`, the junction's; `signal` is the light ahead of the ego, for the signal features.
+/// `rng` shuffles rows 1.. (empty rows included) when the scenario asks for it.
 pub fn observe(
     config: &ObservationSpec,
     centre: [f64; 2],
+    signal: Option<NextSignal>,
     ego: &VehicleState,
     others: &[VehicleState],
     rng: &mut impl rand::Rng,
@@ -96,6 +128,17 @@ pub fn observe(
     for ((_, v, k), row) in near.into_iter().zip(slots) {
         write_row(&mut obs, row, config, &v.id, k, origin);
     }
+    for (j, feature) in config.features.iter().enumerate() {
+        obs.values[j] = match (feature, signal) {
+            (Feature::Signal, Some(light)) => f32::from(u8::from(light.stop)),
+            (Feature::Signal, None) => 0.0,
+            (Feature::SignalDistance, Some(light)) => {
+                (light.distance_m / config.position_range_m).min(1.0) as f32
+            }
+            (Feature::SignalDistance, None) => 1.0,
+            _ => continue,
+        };
+    }
     obs
 }
 
@@ -121,6 +164,8 @@ fn write_row(
             Feature::Vy => scale(k.vy - o.vy, v),
             Feature::CosH => k.cos_h,
             Feature::SinH => k.sin_h,
+            // The ego's row has them (`observe`); nobody else's light is observed.
+            Feature::Signal | Feature::SignalDistance => 0.0,
         };
         obs.values[row * obs.features + j] = value as f32;
     }

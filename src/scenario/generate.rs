@@ -249,6 +249,7 @@ pub fn generate(request: &Request) -> Result<Generated, GenerateError> {
             density: 1.0,
             anomalous_share: 0.0,
             warmup_s,
+            warmup_jitter_s: net.cycle_s(&route[0], &route[1]).unwrap_or(0.0),
             challenger: !net.crossing_entries(&route[0]).is_empty(),
             challenger_speed_mps: 8.0_f64.min(top),
             challenger_vtype,
@@ -340,7 +341,8 @@ pub fn generate(request: &Request) -> Result<Generated, GenerateError> {
     if red_s > 0.0 {
         choices.push(format!(
             "signals    the ego obeys red (ego.obey_signals); its light can stay red {red_s} s, \
-             added to the time limit"
+             added to the time limit; warm-ups vary over its {} s cycle (traffic.warmup_jitter_s)",
+            scenario.traffic.warmup_jitter_s
         ));
     }
     if clash {

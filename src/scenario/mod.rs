@@ -62,6 +62,10 @@ pub struct Traffic {
     pub anomalous_share: f64,
     /// Simulated seconds of traffic before the ego is inserted.
     pub warmup_s: f64,
+    /// Each episode's warm-up is longer by a draw from [0, this) seconds (whole SUMO steps,
+    /// from the episode's seed), so that fixed-time lights meet the ego in every phase.
+    #[serde(default)]
+    pub warmup_jitter_s: f64,
     /// A challenger inserted as the ego starts (the study's "anomalous vehicle"): on another
     /// edge entering the ego's first junction (another arm; on a roundabout, the ring coming
     /// towards the ego's entry), going straight on, placed so that at `challenger_speed_mps`
@@ -183,6 +187,18 @@ pub enum Feature {
     Vy,
     CosH,
     SinH,
+    /// The ego's row only: 1 when the light at the end of its edge, on its way, shows red or
+    /// yellow (anything but green), else 0 (other rows 0).
+    Signal,
+    /// The ego's row only: the distance to that light's stop line over `position_range_m`,
+    /// clipped to 1; 1 without a light ahead (other rows 0).
+    SignalDistance,
+}
+
+impl Feature {
+    pub fn is_signal(self) -> bool {
+        matches!(self, Feature::Signal | Feature::SignalDistance)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -363,6 +379,7 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
     let sumo_additional = demand::with_anomalous_share(&f.additional, t.anomalous_share)
         .map_err(|e| loaded.invalid("traffic.anomalous_share", e.to_string()))?;
     non_negative("traffic.warmup_s", t.warmup_s)?;
+    non_negative("traffic.warmup_jitter_s", t.warmup_jitter_s)?;
     positive("traffic.challenger_speed_mps", t.challenger_speed_mps)?;
 
     // [episode]
@@ -565,6 +582,26 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
     }
     if let Some(dup) = o.features.iter().find(|x| !seen.insert(format!("{x:?}"))) {
         bad("observation.features", format!("{dup:?} is listed twice"))?;
+    }
+    if o.features.iter().any(|f| f.is_signal()) {
+        for pair in ego.route.windows(2) {
+            let lane = net.edge(&pair[0]).and_then(|e| e.lanes.first()).map(|l| l.id.as_str());
+            let light = lane.and_then(|lane| net.signal_on_way(lane, &pair[1]));
+            if let Some(kind) = light
+                .and_then(|(tl, _)| net.signals.get(tl))
+                .map(|p| p.kind.as_str())
+                .filter(|kind| *kind != "static")
+            {
+                bad(
+                    "observation.features",
+                    format!(
+                        "signal and signal_distance come from the network's fixed-time programmes, \
+                         but light {:?} on the ego's way is {kind:?}; leave them out",
+                        light.map_or("", |(tl, _)| tl)
+                    ),
+                )?;
+            }
+        }
     }
     positive("observation.perception_radius_m", o.perception_radius_m)?;
     positive("observation.position_range_m", o.position_range_m)?;

@@ -63,7 +63,7 @@ pub struct Net {
     /// The `<roundabout>` elements: each ring's junctions and edges.
     pub roundabouts: Vec<Roundabout>,
     /// The signal programmes (`<tlLogic>`), by traffic light id: the first programme of each.
-    pub signals: BTreeMap<String, Vec<Phase>>,
+    pub signals: BTreeMap<String, Programme>,
 }
 
 /// A connection from one lane: where it leads and the internal lane it runs through first.
@@ -94,11 +94,42 @@ pub struct Roundabout {
     pub edges: Vec<String>,
 }
 
+/// A traffic light's programme as the network defines it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Programme {
+    /// SUMO's type: `static` (fixed times), `actuated`, `delay_based`, ...
+    pub kind: String,
+    /// Seconds into the cycle at which it starts (SUMO's `offset`).
+    pub offset_s: f64,
+    pub phases: Vec<Phase>,
+}
+
 /// One phase of a signal programme: seconds and the state of every link (`G`, `g`, `y`, `r`, ...).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Phase {
     pub duration_s: f64,
     pub state: String,
+}
+
+impl Programme {
+    /// The state of link `index` after the simulation step that ends at `time_s` (steps of
+    /// `step_s`), for a fixed-time programme: a phase covers the steps ending after its start,
+    /// up to and including its end, as SUMO switches them. `None` for other kinds, or an
+    /// index the programme does not have.
+    pub fn state_at(&self, time_s: f64, step_s: f64, index: usize) -> Option<u8> {
+        let cycle: f64 = self.phases.iter().map(|p| p.duration_s).sum();
+        if self.kind != "static" || cycle <= 0.0 {
+            return None;
+        }
+        let mut at = (time_s - self.offset_s - step_s / 2.0).rem_euclid(cycle);
+        for phase in &self.phases {
+            if at < phase.duration_s {
+                return phase.state.as_bytes().get(index).copied();
+            }
+            at -= phase.duration_s;
+        }
+        self.phases.last()?.state.as_bytes().get(index).copied()
+    }
 }
 
 /// The ego's path along a route, as the lanes go (internal junction lanes included).
@@ -118,7 +149,7 @@ impl Net {
         let mut lane_links: BTreeMap<String, Vec<LaneLink>> = BTreeMap::new();
         let mut junctions = BTreeMap::new();
         let mut roundabouts = Vec::new();
-        let mut signals: BTreeMap<String, Vec<Phase>> = BTreeMap::new();
+        let mut signals: BTreeMap<String, Programme> = BTreeMap::new();
         let mut current_signal: Option<String> = None;
         let mut current: Option<Edge> = None;
         let mut bad: Option<String> = None;
@@ -199,16 +230,22 @@ impl Net {
                     let id = el.attr("id").unwrap_or_default().to_owned();
                     // A light's first programme is the one SUMO runs unless told otherwise.
                     current_signal = (!signals.contains_key(&id)).then(|| {
-                        signals.insert(id.clone(), Vec::new());
+                        let programme = Programme {
+                            kind: el.attr("type").unwrap_or("static").to_owned(),
+                            offset_s: el.attr("offset").and_then(|o| o.parse().ok()).unwrap_or(0.0),
+                            phases: Vec::new(),
+                        };
+                        signals.insert(id.clone(), programme);
                         id
                     });
                 }
                 "phase" => {
-                    if let Some(phases) = current_signal.as_ref().and_then(|id| signals.get_mut(id))
+                    if let Some(programme) =
+                        current_signal.as_ref().and_then(|id| signals.get_mut(id))
                         && let (Some(duration_s), Some(state)) =
                             (el.attr("duration").and_then(|d| d.parse().ok()), el.attr("state"))
                     {
-                        phases.push(Phase { duration_s, state: state.to_owned() });
+                        programme.phases.push(Phase { duration_s, state: state.to_owned() });
                     }
                 }
                 _ => {}
@@ -275,18 +312,31 @@ impl Net {
             .map(|l| edge_of(&l.to_lane))
     }
 
+    /// The traffic light and link index on the way from lane `lane` into edge `to` (from
+    /// another lane of its edge where that lane has no such way, as a lane change would).
+    pub fn signal_on_way(&self, lane: &str, to: &str) -> Option<(&str, usize)> {
+        let edge = self.edges.get(edge_of(lane))?;
+        let own = self.lane_links.get(lane).into_iter().flatten();
+        let others = edge.lanes.iter().filter_map(|l| self.lane_links.get(&l.id)).flatten();
+        own.chain(others)
+            .find(|link| edge_of(&link.to_lane) == to)
+            .and_then(|link| link.signal.as_ref())
+            .map(|(tl, index)| (tl.as_str(), *index))
+    }
+
+    /// The cycle of the light on the way from edge `from` into `to`, seconds.
+    pub fn cycle_s(&self, from: &str, to: &str) -> Option<f64> {
+        let first = self.edge(from)?.lanes.first()?;
+        let (tl, _) = self.signal_on_way(&first.id, to)?;
+        Some(self.signals.get(tl)?.phases.iter().map(|p| p.duration_s).sum())
+    }
+
     /// The longest time, seconds, that the light on the way from edge `from` into `to` stays
     /// other than green in its programme's cycle (`None` where no light controls it).
     pub fn longest_red_s(&self, from: &str, to: &str) -> Option<f64> {
-        let (tl, index) = self
-            .edge(from)?
-            .lanes
-            .iter()
-            .filter_map(|l| self.lane_links.get(&l.id))
-            .flatten()
-            .filter(|link| edge_of(&link.to_lane) == to)
-            .find_map(|link| link.signal.clone())?;
-        let phases = self.signals.get(&tl)?;
+        let first = self.edge(from)?.lanes.first()?;
+        let (tl, index) = self.signal_on_way(&first.id, to)?;
+        let phases = &self.signals.get(tl)?.phases;
         let green = |p: &Phase| matches!(p.state.as_bytes().get(index), Some(b'G' | b'g'));
         // Runs of non-green phases around the cycle (twice round, so a run may wrap).
         let (mut longest, mut run) = (0.0_f64, 0.0);

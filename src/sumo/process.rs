@@ -134,12 +134,16 @@ impl Drop for SumoProcess {
 }
 
 /// Forwards each line of SUMO's output to `tracing` (errors at warn, the rest at debug),
-/// keeping the last few for error messages.
+/// keeping the last few for error messages. A TraCI command SUMO refused is logged at debug:
+/// the client has the same error in the reply and deals with it (the subscription to a
+/// watched vehicle sent with the advance in which it arrives is refused so, as expected).
 fn forward(stream: impl Read + Send + 'static, pid: u32, tail: Arc<Mutex<VecDeque<String>>>) {
     std::thread::spawn(move || {
         for line in BufReader::new(stream).lines() {
             let Ok(line) = line else { break };
-            if line.starts_with("Error") {
+            if line.starts_with("Error")
+                && !line.starts_with("Error: Answered with error to command")
+            {
                 tracing::warn!(target: "sumo", pid, "{line}");
             } else {
                 tracing::debug!(target: "sumo", pid, "{line}");

@@ -286,3 +286,129 @@ fn a_given_route_and_the_networks_own_demand_are_used() {
     assert_eq!(loaded.scenario.sumo.additional.len(), 1, "only the ego's type is added");
     assert_eq!(loaded.scenario.traffic.challenger_vtype, "car");
 }
+
+#[test]
+fn run_on_a_network_no_scenario_uses_makes_one_and_runs_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let net = build_net(dir.path(), "single_lane_roundabout");
+    let out = dir.path().join("run");
+    let done = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .current_dir(root())
+        .args(["-q", "run", "--net"])
+        .arg(&net)
+        .args(["--episodes", "4", "--trials", "1", "--algo", "dqn", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&done.stdout);
+    assert!(done.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&done.stderr));
+    assert_mentions(
+        &stdout,
+        &["no scenario in scenarios uses", "made one", "the second exit", "| collision |"],
+    );
+    let saved = out.join("generated/single_lane_roundabout-roundabout.toml");
+    assert!(saved.is_file(), "{stdout}");
+    assert!(out.join("generated/single_lane_roundabout-roundabout.rou.xml").is_file());
+    assert!(out.join("test/episodes.parquet").is_file());
+    let loaded = Scenario::load(&saved, &[]).unwrap();
+    assert_eq!(loaded.scenario.sumo.junction_centre_m, [4000.0, -2500.0]);
+}
+
+#[tokio::test]
+async fn the_light_states_cosim_computes_are_sumos() {
+    use cosim::sumo::SumoArgs;
+    use cosim::sumo::args::Inputs;
+    use cosim::sumo::net::Net;
+    use cosim::traci::domain::{simulation, trafficlight};
+    use cosim::traci::{Client, ConnectOptions};
+
+    let dir = tempfile::tempdir().unwrap();
+    let plain = build_net(dir.path(), "signalised");
+    // The same programme starting 17 s into its cycle.
+    let shifted = dir.path().join("shifted.net.xml");
+    let text = std::fs::read_to_string(&plain).unwrap();
+    assert!(text.contains("offset=\"0\""));
+    std::fs::write(&shifted, text.replace("offset=\"0\"", "offset=\"17\"")).unwrap();
+    let routes = dir.path().join("none.rou.xml");
+    std::fs::write(&routes, "<routes/>").unwrap();
+    for net in [plain, shifted] {
+        let programme = Net::load(&net).unwrap().signals["centre"].clone();
+        let args = SumoArgs {
+            inputs: Inputs::Files { net, routes: vec![routes.clone()], additional: Vec::new() },
+            step_length_s: 0.1,
+            seed: 1,
+            scale: 1.0,
+            extra: Vec::new(),
+        };
+        let sumo = binary::find("sumo").unwrap();
+        let mut client = Client::launch(&sumo, &args, &ConnectOptions::default()).await.unwrap();
+        // Two cycles and more, every step, every link.
+        for step in 1..=2000 {
+            client.step(f64::from(step) * 0.1).await.unwrap();
+            let t = client.get(simulation::time()).await.unwrap();
+            let state = client.get(trafficlight::red_yellow_green_state("centre")).await.unwrap();
+            for (index, link) in state.bytes().enumerate() {
+                assert_eq!(
+                    programme.state_at(t, 0.1, index),
+                    Some(link),
+                    "at {t} s, link {index} of {state}, offset {}",
+                    programme.offset_s
+                );
+            }
+        }
+        client.close().await.unwrap();
+    }
+}
+
+#[test]
+fn the_ego_row_carries_its_light_and_the_ego_stops_at_red() {
+    use cosim::env::JunctionEnv;
+    use cosim::scenario::Action;
+
+    let dir = tempfile::tempdir().unwrap();
+    let net = build_net(dir.path(), "signalised");
+    let (file, _) = scenario_new(&net, dir.path(), &[]);
+    let features = "observation.features=[\"presence\", \"x\", \"y\", \"vx\", \"vy\", \"cos_h\", \"sin_h\", \"signal\", \"signal_distance\"]";
+    let overrides: Vec<Override> = ["traffic.density=0", "traffic.challenger=false", features]
+        .iter()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let scenario = Scenario::load(&file, &overrides).unwrap();
+    let (range, first) =
+        (scenario.scenario.observation.position_range_m, scenario.start_lane_pos_m);
+    let faster = scenario.scenario.actions.set.iter().position(|a| *a == Action::Faster).unwrap();
+    let approach = scenario.scenario.ego.route[0].clone();
+    let mut env = JunctionEnv::new(scenario, BackendKind::Traci.open().unwrap());
+    let (mut stopped_at_red, mut saw) = (false, (false, false));
+    for seed in 0..12 {
+        let (obs, _) = env.reset(seed).unwrap();
+        assert_eq!(obs.features, 9);
+        let row = obs.row(0);
+        // 40 m before the stop line at the start.
+        assert!((row[8] as f64 * range - 40.0).abs() < 1.5, "distance {}", row[8] as f64 * range);
+        assert!(obs.row(1)[7..].iter().all(|v| *v == 0.0), "only the ego's row has a light");
+        loop {
+            let step = env.step(faster).unwrap();
+            let row = step.obs.row(0).to_vec();
+            let on_approach = env.ego().is_some_and(|e| {
+                e.lane.starts_with(&format!("{approach}_")) && e.lane_position > first - 1.0
+            });
+            if on_approach {
+                saw.0 |= row[7] == 1.0;
+                saw.1 |= row[7] == 0.0;
+                // Red ahead and close: SUMO holds the ego (ego.obey_signals) at the line.
+                if row[7] == 1.0 && row[8] as f64 * range < 3.0 && env.ego().unwrap().speed < 0.1 {
+                    stopped_at_red = true;
+                }
+            } else {
+                assert_eq!(row[8], 1.0, "no light ahead once past the stop line");
+            }
+            if step.terminated || step.truncated {
+                assert_ne!(step.info.outcome, Some(Outcome::Collision));
+                break;
+            }
+        }
+    }
+    assert!(saw.0 && saw.1, "both red and green met on the approach over 12 episodes: {saw:?}");
+    assert!(stopped_at_red, "the ego waited at a red light");
+}

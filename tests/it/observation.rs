@@ -58,7 +58,7 @@ fn rows_are_normalised_clipped_ordered_and_padded() {
         vehicle("gone", 0.0, 200.0, 0.0, 0.0),    // 260 m away: out of the 180 m radius
         ego.clone(),                              // the ego itself is not repeated
     ];
-    let obs = observe(&config, [0.0, 0.0], &ego, &others, &mut rng());
+    let obs = observe(&config, [0.0, 0.0], None, &ego, &others, &mut rng());
     assert_eq!((obs.rows, obs.features), (15, 7));
     assert_eq!(obs.ids[..3], [Some("ego".into()), Some("near".into()), Some("far".into())]);
     assert!(obs.ids[3..].iter().all(Option::is_none));
@@ -82,7 +82,7 @@ fn relative_frame_and_shuffled_order() {
     let others: Vec<_> = (1..=6)
         .map(|i| vehicle(&format!("v{i}"), 0.0, -60.0 + 10.0 * i as f64, 8.0, 0.0))
         .collect();
-    let obs = observe(&config, [0.0, 0.0], &ego, &others, &mut rng());
+    let obs = observe(&config, [0.0, 0.0], None, &ego, &others, &mut rng());
     // The ego row stays absolute; the others are relative to it.
     assert!((obs.row(0)[2] as f64 + 0.625).abs() < 1e-6);
     assert!((obs.row(1)[2] as f64 - 0.1).abs() < 1e-6, "{:?}", obs.row(1));
@@ -93,6 +93,7 @@ fn relative_frame_and_shuffled_order() {
         let shuffled = observe(
             &config,
             [0.0, 0.0],
+            None,
             &ego,
             &others,
             &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed),
@@ -133,7 +134,7 @@ fn vehicles_far_behind_the_ego_are_left_out_unless_it_sees_behind() {
         vehicle("far_behind", 0.0, -75.0, 9.0, 0.0),
     ];
     let seen = |config: &cosim::scenario::ObservationSpec| {
-        let mut ids: Vec<String> = observe(config, [0.0, 0.0], &ego, &others, &mut rng())
+        let mut ids: Vec<String> = observe(config, [0.0, 0.0], None, &ego, &others, &mut rng())
             .ids
             .into_iter()
             .flatten()
@@ -153,7 +154,7 @@ fn only_the_nearest_fill_the_rows() {
     let ego = vehicle("ego", 0.0, 0.0, 0.0, 0.0);
     let others: Vec<_> =
         (1..=30).map(|i| vehicle(&format!("v{i:02}"), i as f64 * 3.0, 0.0, 0.0, 90.0)).collect();
-    let obs = observe(&config, [0.0, 0.0], &ego, &others, &mut rng());
+    let obs = observe(&config, [0.0, 0.0], None, &ego, &others, &mut rng());
     let ids: Vec<_> = obs.ids.iter().flatten().cloned().collect();
     assert_eq!(ids.len(), 15);
     assert_eq!(ids[1..], (1..=14).map(|i| format!("v{i:02}")).collect::<Vec<_>>()[..]);

@@ -19,6 +19,7 @@ pub mod gui;
 pub mod lane;
 pub mod route;
 pub mod simulation;
+pub mod trafficlight;
 pub mod vehicle;
 pub mod vehicletype;
 
@@ -34,6 +35,7 @@ impl Domain {
     pub const EDGE: Domain = Domain(CMD_GET_EDGE_VARIABLE);
     pub const GUI: Domain = Domain(CMD_GET_GUI_VARIABLE);
     pub const SIMULATION: Domain = Domain(CMD_GET_SIM_VARIABLE);
+    pub const TRAFFICLIGHT: Domain = Domain(CMD_GET_TL_VARIABLE);
 
     pub const fn get(self) -> u8 {
         self.0
