@@ -29,6 +29,15 @@ pub const TIME_MARGIN_S: f64 = 2.5;
 /// for SUMO's ordinary drivers at a right-before-left junction (at 0.1 they grow there). The
 /// shipped intersection has 0.15, with drivers bolder than these.
 pub const ARM_FLOW_PER_S: f64 = 0.06;
+/// ... and at most this many in all, shared by the arms (a junction of six arms gets 0.04 each:
+/// at 0.06 SUMO's own driver waits out its time limit in two episodes of three there).
+pub const JUNCTION_FLOW_PER_S: f64 = 0.24;
+
+/// The generated demand on each of `arms` arms, insertions per second.
+pub fn arm_flow_per_s(arms: usize) -> f64 {
+    let shared = (JUNCTION_FLOW_PER_S / arms.max(1) as f64 * 1000.0).floor() / 1000.0;
+    ARM_FLOW_PER_S.min(shared)
+}
 /// The study's perception radius and its least position range, metres.
 const PERCEPTION_RADIUS_M: f64 = 180.0;
 const LEAST_POSITION_RANGE_M: f64 = 100.0;
@@ -327,8 +336,9 @@ pub fn generate(request: &Request) -> Result<Generated, GenerateError> {
     let demand = request.routes.is_empty().then(|| flows(&net, &site, &entries));
     if demand.is_some() {
         choices.push(format!(
-            "demand     random flows of {ARM_FLOW_PER_S} veh/s on each of the {} arms, each \
-             vehicle to a random exit; warm-up {warmup_s} s",
+            "demand     random flows of {} veh/s on each of the {} arms, each vehicle to a \
+             random exit; warm-up {warmup_s} s",
+            arm_flow_per_s(entries.len()),
             entries.len()
         ));
     } else {
@@ -778,8 +788,9 @@ fn flows(net: &Net, site: &Site, entries: &[&Edge]) -> String {
         let _ = writeln!(
             text,
             "    <flow id=\"{}\" type=\"traffic\" route=\"arm{i}\" begin=\"0\" end=\"86400\" \
-             probability=\"{ARM_FLOW_PER_S}\" departLane=\"best\" departSpeed=\"max\"/>",
-            xml_escape(&entry.id)
+             probability=\"{}\" departLane=\"best\" departSpeed=\"max\"/>",
+            xml_escape(&entry.id),
+            arm_flow_per_s(entries.len())
         );
     }
     text.push_str("</routes>\n");

@@ -412,3 +412,30 @@ fn the_ego_row_carries_its_light_and_the_ego_stops_at_red() {
     assert!(saw.0 && saw.1, "both red and green met on the approach over 12 episodes: {saw:?}");
     assert!(stopped_at_red, "the ego waited at a red light");
 }
+
+#[test]
+fn a_random_network_of_many_junctions_gets_a_scenario_for_its_busiest() {
+    let dir = tempfile::tempdir().unwrap();
+    let net = dir.path().join("random.net.xml");
+    let built = Process::new(binary::find("netgenerate").expect("the set-up installs netgenerate"))
+        .args(["--rand", "--rand.iterations", "60", "--seed", "7", "--default.lanenumber", "1"])
+        .args([
+            "--rand.min-distance",
+            "60",
+            "--rand.max-distance",
+            "150",
+            "--no-turnarounds",
+            "true",
+        ])
+        .arg("--output-file")
+        .arg(&net)
+        .output()
+        .unwrap();
+    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+    let (scenario, stdout) = scenario_new(&net, dir.path(), &[]);
+    // Six roads meet at the busiest: the demand shares 0.24 veh/s among them.
+    assert_mentions(&stdout, &["most incoming lanes (6)", "0.04 veh/s on each of the 6 arms"]);
+    let idle =
+        outcomes(&scenario, Baseline::Idle, 3, &["traffic.density=0", "traffic.challenger=false"]);
+    assert!(idle.iter().all(|o| *o == Outcome::Success), "{idle:?}");
+}
