@@ -22,19 +22,35 @@ use crate::support::{assert_mentions, root};
 /// Builds `tests/fixtures/junctions/<name>.{nod,edg}.xml` into `dir/<name>.net.xml`.
 fn build_net(dir: &Path, name: &str) -> PathBuf {
     let sources = root().join("tests/fixtures/junctions");
-    let out = dir.join(format!("{name}.net.xml"));
-    let status = Process::new(binary::find("netconvert").expect("the set-up installs netconvert"))
+    netconvert(
+        &sources.join(format!("{name}.nod.xml")),
+        &sources.join(format!("{name}.edg.xml")),
+        &dir.join(format!("{name}.net.xml")),
+    )
+}
+
+/// Nodes and edges written to `dir` as they are given, built into `dir/<name>.net.xml`.
+fn build_net_of(dir: &Path, name: &str, nodes: &str, edges: &str) -> PathBuf {
+    let (nod, edg) = (dir.join(format!("{name}.nod.xml")), dir.join(format!("{name}.edg.xml")));
+    std::fs::write(&nod, nodes).unwrap();
+    std::fs::write(&edg, edges).unwrap();
+    netconvert(&nod, &edg, &dir.join(format!("{name}.net.xml")))
+}
+
+/// SUMO's netconvert on plain XML, keeping the sources' coordinates.
+fn netconvert(nodes: &Path, edges: &Path, out: &Path) -> PathBuf {
+    let built = Process::new(binary::find("netconvert").expect("the set-up installs netconvert"))
         .arg("--node-files")
-        .arg(sources.join(format!("{name}.nod.xml")))
+        .arg(nodes)
         .arg("--edge-files")
-        .arg(sources.join(format!("{name}.edg.xml")))
+        .arg(edges)
         .args(["--offset.disable-normalization", "true", "--no-turnarounds", "true"])
         .arg("--output-file")
-        .arg(&out)
+        .arg(out)
         .output()
         .unwrap();
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
-    out
+    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+    out.to_owned()
 }
 
 /// `cosim scenario new` on the net; returns the scenario file and what the command printed.
@@ -113,11 +129,10 @@ fn a_right_before_left_junction_gets_a_solvable_scenario() {
 
 #[test]
 fn a_signalised_junction_gets_a_solvable_scenario() {
-    let printed = junction_is_solvable(
+    junction_is_solvable(
         "signalised",
-        &["junction   centre at (310.0, -620.0)", "the ego obeys red", "s of red"],
+        &["junction   centre at (310.0, -620.0)", "the ego obeys red", "s of red", "90 s cycle"],
     );
-    assert_mentions(&printed, &["obey"]);
 }
 
 #[test]
@@ -182,57 +197,25 @@ fn bad_input_is_refused_naming_the_value() {
     assert_mentions(&e, &["\"w_in\" does not lead to \"w_out\"", "e_out", "s_out"]);
 
     // A network without any junction of three or more arms: one road.
-    let road = dir.path().join("road");
-    std::fs::write(
-        road.with_extension("nod.xml"),
+    let road_net = build_net_of(
+        dir.path(),
+        "road",
         r#"<nodes><node id="a" x="0" y="0"/><node id="b" x="100" y="0"/><node id="c" x="200" y="0"/></nodes>"#,
-    )
-    .unwrap();
-    std::fs::write(
-        road.with_extension("edg.xml"),
         r#"<edges><edge id="ab" from="a" to="b"/><edge id="bc" from="b" to="c"/></edges>"#,
-    )
-    .unwrap();
-    let road_net = dir.path().join("road.net.xml");
-    let built = Process::new(binary::find("netconvert").unwrap())
-        .arg("-n")
-        .arg(road.with_extension("nod.xml"))
-        .arg("-e")
-        .arg(road.with_extension("edg.xml"))
-        .arg("-o")
-        .arg(&road_net)
-        .output()
-        .unwrap();
-    assert!(built.status.success());
+    );
     let e = refused(&["--net", road_net.to_str().unwrap(), "--out", out_arg]);
     assert_mentions(&e, &["road.net.xml", "no junction has three or more arms"]);
 
     // Demand whose vehicles never come near the junction: on a road of their own, 1 km away.
-    let apart = dir.path().join("apart");
-    std::fs::write(
-        apart.with_extension("nod.xml"),
+    let apart_net = build_net_of(
+        dir.path(),
+        "apart",
         r#"<nodes><node id="c" x="0" y="0" type="priority"/><node id="w" x="-100" y="0"/>
            <node id="e" x="100" y="0"/><node id="s" x="0" y="-100"/>
            <node id="p" x="1000" y="1000"/><node id="q" x="1200" y="1000"/></nodes>"#,
-    )
-    .unwrap();
-    std::fs::write(
-        apart.with_extension("edg.xml"),
         r#"<edges><edge id="w_in" from="w" to="c"/><edge id="c_e" from="c" to="e"/>
            <edge id="s_in" from="s" to="c"/><edge id="far" from="p" to="q"/></edges>"#,
-    )
-    .unwrap();
-    let apart_net = dir.path().join("apart.net.xml");
-    let built = Process::new(binary::find("netconvert").unwrap())
-        .arg("-n")
-        .arg(apart.with_extension("nod.xml"))
-        .arg("-e")
-        .arg(apart.with_extension("edg.xml"))
-        .arg("-o")
-        .arg(&apart_net)
-        .output()
-        .unwrap();
-    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+    );
     let far = dir.path().join("far.rou.xml");
     std::fs::write(
         &far,
