@@ -405,18 +405,14 @@ impl Generated {
         let period = self.scenario.episode.decision_period_s;
         self.scenario.episode.time_limit_s =
             ((free_s + TIME_MARGIN_S + red_s) / period).ceil() * period;
-        std::fs::remove_file(out).map_err(|source| WriteError {
-            path: out.to_owned(),
-            step: "cannot replace the provisional scenario".into(),
-            source,
-        })?;
-        let loaded = self.write_scenario(out, dir)?;
         self.choices.push(format!(
             "time limit {} s: {free_s:.1} s on a free road at the middle target {middle} m/s, \
              + {TIME_MARGIN_S} s{}",
             self.scenario.episode.time_limit_s,
             if red_s > 0.0 { format!(" + {red_s} s of red") } else { String::new() }
         ));
+        // The provisional file (a regular file this call wrote) is replaced whole.
+        let loaded = self.write_scenario(out, dir)?;
         Ok((loaded, self.choices))
     }
 
