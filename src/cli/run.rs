@@ -52,11 +52,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let chosen = args.choices.junction.is_some()
-        || args.choices.route.is_some()
-        || args.choices.turn.is_some()
-        || !args.choices.routes.is_empty();
-    let shipped = if chosen {
+    let shipped = if args.choices.any() {
         None
     } else {
         match scenario_for_net(&args.scenarios, &args.net) {

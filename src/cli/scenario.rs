@@ -38,6 +38,14 @@ pub struct Choices {
 }
 
 impl Choices {
+    /// Whether any choice was given.
+    pub fn any(&self) -> bool {
+        self.junction.is_some()
+            || self.route.is_some()
+            || self.turn.is_some()
+            || !self.routes.is_empty()
+    }
+
     pub fn request(&self, net: &Path) -> Request {
         Request {
             net: net.to_owned(),

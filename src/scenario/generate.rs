@@ -8,10 +8,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 
-use super::{
-    Action, Actions, Ego, Episode, Feature, LoadedScenario, ObservationSpec, Order, ReferenceFrame,
-    Reward, Scenario, SpeedMeasure, SumoFiles, Traffic,
-};
+use super::{Actions, Ego, Episode, LoadedScenario, Scenario, SumoFiles, Traffic};
 use crate::atomic_file::{WriteError, write_atomically};
 use crate::config::ConfigError;
 use crate::sumo::net::{Edge, Net, NetError, Point};
@@ -38,14 +35,18 @@ pub fn arm_flow_per_s(arms: usize) -> f64 {
     let shared = (JUNCTION_FLOW_PER_S / arms.max(1) as f64 * 1000.0).floor() / 1000.0;
     ARM_FLOW_PER_S.min(shared)
 }
-/// The study's perception radius and its least position range, metres.
-const PERCEPTION_RADIUS_M: f64 = 180.0;
-const LEAST_POSITION_RANGE_M: f64 = 100.0;
-const LEAST_VELOCITY_RANGE_MPS: f64 = 20.0;
-const LEAST_WARMUP_S: f64 = 30.0;
+/// The shipped scenarios, the models of made ones: their rewards, episode rules, observation,
+/// challenger and least warm-up, and their action sets (the roundabout's, with lane changes,
+/// where the ego's route has two lanes).
+const INTERSECTION: &str = include_str!("../../scenarios/intersection.toml");
+const ROUNDABOUT: &str = include_str!("../../scenarios/roundabout.toml");
 
 /// The controlled vehicle of the shipped scenarios, written beside a generated one.
 const EGO_TYPES: &str = include_str!("../../sumo_nets/ego.add.xml");
+
+fn model(text: &str) -> Scenario {
+    toml::from_str(text).expect("the shipped scenario files parse (tests load them)")
+}
 
 #[derive(Debug, thiserror::Error)]
 pub enum GenerateError {
@@ -159,8 +160,9 @@ pub fn generate(request: &Request) -> Result<Generated, GenerateError> {
     let entries = entries(&net, &site);
     let route = match &request.route {
         Some(route) => {
+            let exits = exits(&net, &site);
             let enters = entries.iter().any(|e| e.id == route[0]);
-            let leaves = route.iter().skip(1).any(|e| exits(&net, &site).contains(&e.as_str()));
+            let leaves = route.iter().skip(1).any(|e| exits.contains(&e.as_str()));
             if !enters || !leaves {
                 return Err(refuse(format!(
                     "--route {} does not go through junction {}: it must start on an edge \
@@ -241,7 +243,10 @@ pub fn generate(request: &Request) -> Result<Generated, GenerateError> {
     } else {
         "car".to_owned()
     };
-    let warmup_s = (demand_start_s + busy_s).max(LEAST_WARMUP_S).ceil();
+    let (junction_model, roundabout_model) = (model(INTERSECTION), model(ROUNDABOUT));
+    let model = if site.roundabout { &roundabout_model } else { &junction_model };
+    let warmup_s = (demand_start_s + busy_s).max(model.traffic.warmup_s).ceil();
+    let observation = &model.observation;
 
     let name = scenario_name(&net.path, &site.id);
     let scenario = Scenario {
@@ -259,8 +264,8 @@ pub fn generate(request: &Request) -> Result<Generated, GenerateError> {
             anomalous_share: 0.0,
             warmup_s,
             warmup_jitter_s: net.cycle_s(&route[0], &route[1]).unwrap_or(0.0),
-            challenger: !net.crossing_entries(&route[0]).is_empty(),
-            challenger_speed_mps: 8.0_f64.min(top),
+            challenger: model.traffic.challenger && !net.crossing_entries(&route[0]).is_empty(),
+            challenger_speed_mps: model.traffic.challenger_speed_mps.min(top),
             challenger_vtype,
         },
         ego: Ego {
@@ -273,64 +278,24 @@ pub fn generate(request: &Request) -> Result<Generated, GenerateError> {
             obey_signals: true,
         },
         episode: Episode {
-            // Set once the path is measured (`finish`).
+            // Set once the path is measured (`Generated::write`).
             time_limit_s: 1.0,
-            decision_period_s: 1.0,
-            end_on_success: !site.roundabout,
+            ..model.episode.clone()
         },
         actions: Actions {
             set: if multi_lane {
-                vec![
-                    Action::LaneLeft,
-                    Action::Idle,
-                    Action::LaneRight,
-                    Action::Faster,
-                    Action::Slower,
-                ]
+                roundabout_model.actions.set.clone()
             } else {
-                vec![Action::Slower, Action::Idle, Action::Faster]
+                junction_model.actions.set.clone()
             },
             target_speeds_mps: targets,
         },
-        reward: if site.roundabout {
-            Reward {
-                collision: -1.0,
-                high_speed: 0.5,
-                high_speed_by: SpeedMeasure::TargetIndex,
-                high_speed_range_mps: None,
-                lane_change: -0.05,
-                arrived: 1.0,
-                normalize_from: Some([-1.05, 1.0]),
-            }
-        } else {
-            Reward {
-                collision: -5.0,
-                high_speed: 1.0,
-                high_speed_by: SpeedMeasure::TopTarget,
-                high_speed_range_mps: None,
-                lane_change: 0.0,
-                arrived: 1.0,
-                normalize_from: None,
-            }
-        },
-        observation: ObservationSpec {
-            vehicles: 15,
-            features: vec![
-                Feature::Presence,
-                Feature::X,
-                Feature::Y,
-                Feature::Vx,
-                Feature::Vy,
-                Feature::CosH,
-                Feature::SinH,
-            ],
-            perception_radius_m: PERCEPTION_RADIUS_M,
-            position_range_m: position_range_m.max(LEAST_POSITION_RANGE_M),
-            velocity_range_mps: ((route_limit / 5.0).ceil() * 5.0).max(LEAST_VELOCITY_RANGE_MPS),
-            clip: true,
-            frame: ReferenceFrame::Absolute,
-            order: Order::Shuffled,
-            see_behind: false,
+        reward: model.reward.clone(),
+        observation: super::ObservationSpec {
+            position_range_m: position_range_m.max(observation.position_range_m),
+            velocity_range_mps: ((route_limit / 5.0).ceil() * 5.0)
+                .max(observation.velocity_range_mps),
+            ..observation.clone()
         },
     };
     let demand = request.routes.is_empty().then(|| flows(&net, &site, &entries));
@@ -762,25 +727,24 @@ fn flows(net: &Net, site: &Site, entries: &[&Edge]) -> String {
          driver from the vType distribution \"traffic\". Probabilities are insertions per \
          second; scale them all with the scenario's traffic.density. -->\n<routes>\n",
     );
-    for (i, entry) in entries.iter().enumerate() {
-        let ways = ways_through(net, site, entry);
-        if ways.is_empty() {
-            continue;
-        }
+    let arms: Vec<(usize, &Edge, Vec<Through>)> = entries
+        .iter()
+        .enumerate()
+        .map(|(i, entry)| (i, *entry, ways_through(net, site, entry)))
+        .filter(|(_, _, ways)| !ways.is_empty())
+        .collect();
+    for (i, _, ways) in &arms {
         let _ = writeln!(text, "    <routeDistribution id=\"arm{i}\">");
         for (k, way) in ways.iter().enumerate() {
             let _ = writeln!(
                 text,
                 "        <route id=\"arm{i}_{k}\" edges=\"{}\" probability=\"1\"/>",
-                way.edges.join(" ")
+                xml_escape(&way.edges.join(" "))
             );
         }
         let _ = writeln!(text, "    </routeDistribution>");
     }
-    for (i, entry) in entries.iter().enumerate() {
-        if ways_through(net, site, entry).is_empty() {
-            continue;
-        }
+    for (i, entry, _) in &arms {
         let _ = writeln!(
             text,
             "    <flow id=\"{}\" type=\"traffic\" route=\"arm{i}\" begin=\"0\" end=\"86400\" \
