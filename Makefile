@@ -1,4 +1,5 @@
-# The two commands of the README: `make run` (the main job) and `make test` (the suite).
+# The two commands of the README: `make run` (the main job) and `make test` (the suites, Rust
+# and Python).
 # Each first runs the idempotent set-up (scripts/setup.sh: .venv/ with SUMO, libsumo and
 # libtorch from PyPI), so both work on a fresh machine with Rust and Python 3.11.
 
@@ -13,7 +14,12 @@ ifeq ($(TEST_RUNNER),fallback)
 override TEST_RUNNER := $(FALLBACK_RUNNER)
 endif
 
-.PHONY: setup build run test lint check nets clean
+# Cargo's build output (CI points CARGO_TARGET_DIR elsewhere); the Python tests run its cosim.
+TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
+# `make test PYTHON_TESTS=no` runs the Rust suite alone (CI's second, fallback run does).
+PYTHON_TESTS ?= yes
+
+.PHONY: setup build run test python lint check nets clean
 
 setup:
 	@bash scripts/setup.sh
@@ -27,13 +33,24 @@ run: build
 	target/release/cosim check
 	target/release/cosim run --net sumo_nets/roundabout.net.xml
 
+# The Rust suite, then the Python package built into .venv/ (unoptimised, sharing the suite's
+# build) and its pytest tests against the cosim binary the suite built.
 test: setup
 	$(CARGO) $(TEST_RUNNER)
+ifeq ($(PYTHON_TESTS),yes)
+	PROFILE=dev bash scripts/python.sh
+	COSIM_BIN=$(TARGET_DIR)/debug/cosim .venv/bin/python -m pytest python/tests
+endif
+
+# The Python package (python/), optimised, installed into .venv/ with what its tests need.
+python: setup
+	bash scripts/python.sh
 
 # Formatting and lints, as CI checks them.
 lint: setup
-	$(CARGO) fmt --check
+	$(CARGO) fmt --all --check
 	$(CARGO) clippy --all-targets -- -D warnings
+	$(CARGO) clippy -p cosim-python -- -D warnings
 
 check: setup
 	$(CARGO) run --release -- check

@@ -183,6 +183,10 @@ pub struct Playing<'a> {
 }
 
 impl Player for Playing<'_> {
+    fn begin(&mut self, seed: u64) {
+        self.rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    }
+
     fn choose(&mut self, obs: &Observation) -> Result<usize, EnvError> {
         self.decisions += 1;
         self.policy.act(self.actions, obs, &mut self.rng).map_err(player_failed)

@@ -1,44 +1,17 @@
-//! `manifest.toml` of a run folder: what made it — cosim, SUMO, TraCI API and libtorch
-//! versions, the git revision of the checkout, and the command line.
+//! The run folder's `manifest.toml` ([`cosim_core::protocol::manifest`]), naming the libtorch
+//! this build links.
 
 use std::path::Path;
 
-use serde::Serialize;
+use crate::atomic_file::WriteError;
 
-use crate::atomic_file::{WriteError, write_atomically};
-
-#[derive(Debug, Serialize)]
-struct Manifest {
-    cosim_version: String,
-    sumo_version: String,
-    traci_api: i32,
-    libtorch_version: String,
-    git_revision: String,
-    command_line: Vec<String>,
-    written_at_unix_s: u64,
-}
+/// The version of the libtorch this binary links (from the torch wheel's `version.py`).
+pub const LIBTORCH_VERSION: &str = match option_env!("COSIM_LIBTORCH_VERSION") {
+    Some(version) => version,
+    None => "unknown",
+};
 
 /// Writes `dir/manifest.toml`.
 pub fn write(dir: &Path) -> Result<(), WriteError> {
-    let git = std::process::Command::new("git")
-        .args(["rev-parse", "HEAD"])
-        .current_dir(std::env::current_dir().unwrap_or_else(|_| ".".into()))
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
-        .unwrap_or_else(|| "unknown".into());
-    let manifest = Manifest {
-        cosim_version: env!("CARGO_PKG_VERSION").into(),
-        sumo_version: crate::sumo::binary::sumo_version(),
-        traci_api: crate::traci::client::SUPPORTED_API,
-        libtorch_version: option_env!("COSIM_LIBTORCH_VERSION").unwrap_or("unknown").into(),
-        git_revision: git,
-        command_line: std::env::args().collect(),
-        written_at_unix_s: std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs()),
-    };
-    let text = toml::to_string(&manifest).expect("a manifest serialises");
-    write_atomically(&dir.join("manifest.toml"), |w| w.write_all(text.as_bytes()))
+    cosim_core::protocol::manifest::write(dir, LIBTORCH_VERSION)
 }

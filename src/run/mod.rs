@@ -1,8 +1,8 @@
 //! The study's protocol as a library: the seeds of training and test episodes
-//! ([`seeds`]), run folders ([`folder`], [`manifest`]), the training loops ([`train`]) and
-//! the record they keep (`book`: episodes, budget, the checkpoint rule), the test protocol
-//! ([`eval`]), a whole job of training then testing ([`job`]), and sweeps of
-//! jobs ([`sweep`]). The command line calls these and prints.
+//! ([`seeds`], from the simulation side), run folders ([`folder`], [`manifest`]), the training
+//! loops ([`train`]) and the record they keep (`book`: episodes, budget, the checkpoint rule),
+//! the test protocol with cosim's policies ([`eval`]), a whole job of training then testing
+//! ([`job`]), and sweeps of jobs ([`sweep`]). The command line calls these and prints.
 //!
 //! `tests/it/library.rs` runs the study's test protocol from Rust, as a user of the crate
 //! would write it (what `cosim eval` does): `Scenario::load`, `Protocol::new`, a `Policy`,
@@ -14,6 +14,6 @@ pub mod eval;
 pub mod folder;
 pub mod job;
 pub mod manifest;
-pub mod seeds;
+pub use cosim_core::protocol::seeds;
 pub mod sweep;
 pub mod train;

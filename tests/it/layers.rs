@@ -1,5 +1,7 @@
-//! The crate's layers: `src/lib.rs` lists its modules from the top layer down, and a module
-//! uses only the modules listed after it (no cycle, no upward import).
+//! The crates' layers: each crate's `lib.rs` (the cosim package's `src/`, cosim-core's
+//! `crates/core/src/`) lists its modules from the top layer down, and a module uses only the
+//! modules listed after it (no cycle, no upward import). cosim-core cannot use cosim's modules
+//! (cargo holds that), and the Python package's extension uses cosim-core alone.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -33,21 +35,22 @@ fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     }
 }
 
-#[test]
-fn every_module_uses_only_the_layers_below_it() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let order = layers(&std::fs::read_to_string(src.join("lib.rs")).unwrap());
+/// The imports in the crate at `dir` (its `src/`) that go against its lib.rs's Layout.
+fn upward_imports(dir: &Path) -> Vec<String> {
+    let src = dir.join("src");
+    let lib = std::fs::read_to_string(src.join("lib.rs")).unwrap();
+    let order = layers(&lib);
     let rank: BTreeMap<&str, usize> =
         order.iter().enumerate().map(|(i, m)| (m.as_str(), i)).collect();
-    let declared: Vec<String> = std::fs::read_to_string(src.join("lib.rs"))
-        .unwrap()
+    let declared: Vec<String> = lib
         .lines()
         .filter_map(|l| l.strip_prefix("pub mod ").map(|m| m.trim_end_matches(';').to_owned()))
         .collect();
     for module in &declared {
         assert!(
             rank.contains_key(module.as_str()),
-            "src/lib.rs declares {module} but its Layout does not list it"
+            "{}/lib.rs declares {module} but its Layout does not list it",
+            src.display()
         );
     }
     let mut files = Vec::new();
@@ -63,11 +66,38 @@ fn every_module_uses_only_the_layers_below_it() {
                 && used != top
                 && there <= here
             {
-                upward.push(format!("{}: {top} uses {used}", relative.display()));
+                upward.push(format!("{}: {top} uses {used}", file.display()));
             }
         }
     }
     upward.sort();
     upward.dedup();
-    assert!(upward.is_empty(), "imports against the layers of src/lib.rs:\n{}", upward.join("\n"));
+    upward
+}
+
+#[test]
+fn every_module_uses_only_the_layers_below_it() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for dir in [root.to_path_buf(), root.join("crates/core")] {
+        let upward = upward_imports(&dir);
+        assert!(
+            upward.is_empty(),
+            "imports against the layers of {}/src/lib.rs:\n{}",
+            dir.display(),
+            upward.join("\n")
+        );
+    }
+}
+
+#[test]
+fn the_python_extension_builds_on_cosim_core_alone() {
+    let manifest =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("python/Cargo.toml"))
+            .unwrap();
+    let manifest: toml::Table = toml::from_str(&manifest).unwrap();
+    let deps = manifest["dependencies"].as_table().unwrap();
+    assert!(deps.contains_key("cosim-core"), "python/Cargo.toml depends on cosim-core");
+    for libtorch in ["cosim", "tch", "torch-sys"] {
+        assert!(!deps.contains_key(libtorch), "python/Cargo.toml must not depend on {libtorch}");
+    }
 }

@@ -322,15 +322,16 @@ proptest! {
 fn constants_are_generated_from_the_installed_traci_constants_header() {
     let header = binary_sumo_home().join("include/libsumo/TraCIConstants.h");
     let out = Process::new(root().join(".venv/bin/python"))
-        .arg(root().join("src/traci/gen_constants.py"))
+        .arg(root().join("crates/core/src/traci/gen_constants.py"))
         .arg(&header)
         .output()
         .unwrap();
     assert!(out.status.success(), "gen_constants.py: {}", String::from_utf8_lossy(&out.stderr));
-    let committed = std::fs::read_to_string(root().join("src/traci/constants.rs")).unwrap();
+    let committed =
+        std::fs::read_to_string(root().join("crates/core/src/traci/constants.rs")).unwrap();
     assert!(
         String::from_utf8(out.stdout).unwrap() == committed,
-        "src/traci/constants.rs differs from what gen_constants.py makes of {}; regenerate it",
+        "crates/core/src/traci/constants.rs differs from what gen_constants.py makes of {}; regenerate it",
         header.display()
     );
     assert_eq!(TRACI_VERSION, 22);

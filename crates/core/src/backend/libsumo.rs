@@ -28,6 +28,11 @@ use crate::traci::constants::*;
 /// Whether this process holds a libsumo simulation (libsumo allows one).
 static IN_USE: AtomicBool = AtomicBool::new(false);
 
+/// Whether this process holds its one libsumo simulation now.
+pub fn held_here() -> bool {
+    IN_USE.load(Ordering::SeqCst)
+}
+
 pub struct LibsumoBackend {
     started: bool,
     watched: Option<(String, f64)>,

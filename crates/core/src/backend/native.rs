@@ -21,6 +21,11 @@ use crate::sumo::SumoArgs;
 /// Whether this process holds the native simulation (SUMO's library allows one).
 static IN_USE: AtomicBool = AtomicBool::new(false);
 
+/// Whether this process holds its one native simulation now.
+pub fn held_here() -> bool {
+    IN_USE.load(Ordering::SeqCst)
+}
+
 /// The shim's functions, resolved once per process.
 struct Shim {
     error: unsafe extern "C" fn() -> *const c_char,

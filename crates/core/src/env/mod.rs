@@ -80,6 +80,8 @@ impl EnvError {
 
 /// Whatever plays whole episodes ([`JunctionEnv::play`]): a fixed policy, or a learner.
 pub trait Player {
+    /// Starts an episode of `seed` (players that draw random numbers seed them from it).
+    fn begin(&mut self, _seed: u64) {}
     /// The action for this observation.
     fn choose(&mut self, obs: &Observation) -> Result<usize, EnvError>;
     /// Sees each decision's outcome (learners learn here).

@@ -136,6 +136,19 @@ pub enum Action {
     Slower,
 }
 
+impl Action {
+    /// Its name in scenario files (and highway-env's `ACTIONS_ALL`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Action::LaneLeft => "LANE_LEFT",
+            Action::Idle => "IDLE",
+            Action::LaneRight => "LANE_RIGHT",
+            Action::Faster => "FASTER",
+            Action::Slower => "SLOWER",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Actions {

@@ -142,6 +142,22 @@ pub fn observe(
     obs
 }
 
+/// Each feature's range in an observation of `config` (low, high): presence, cos and sin as
+/// they are; positions and velocities within [−1, 1] when clipped, unbounded otherwise; the
+/// signal features within [0, 1].
+pub fn bounds(config: &ObservationSpec) -> Vec<(f32, f32)> {
+    let scaled = if config.clip { (-1.0, 1.0) } else { (f32::NEG_INFINITY, f32::INFINITY) };
+    config
+        .features
+        .iter()
+        .map(|feature| match feature {
+            Feature::Presence | Feature::Signal | Feature::SignalDistance => (0.0, 1.0),
+            Feature::X | Feature::Y | Feature::Vx | Feature::Vy => scaled,
+            Feature::CosH | Feature::SinH => (-1.0, 1.0),
+        })
+        .collect()
+}
+
 fn write_row(
     obs: &mut Observation,
     row: usize,

@@ -198,6 +198,15 @@ impl BackendKind {
         matches!(self, BackendKind::Libsumo | BackendKind::Native)
     }
 
+    /// Whether this process already holds its one simulation of this in-process kind.
+    pub fn held_here(self) -> bool {
+        match self {
+            BackendKind::Libsumo => libsumo::held_here(),
+            BackendKind::Native => native::held_here(),
+            BackendKind::Traci => false,
+        }
+    }
+
     /// Its name on the command line.
     pub fn name(self) -> &'static str {
         match self {

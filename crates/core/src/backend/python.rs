@@ -1,4 +1,5 @@
-//! The embedded CPython interpreter (pyo3) that hosts SUMO's `libsumo` module in-process.
+//! The CPython interpreter that hosts SUMO's `libsumo` module in-process: embedded (pyo3) in
+//! the cosim binary, the host itself in the Python package's extension.
 //!
 //! The interpreter must not take its home from whatever `python3` is first on PATH: it is
 //! pinned to the prefix of the base interpreter the project's venv was made from (recorded at
@@ -6,7 +7,9 @@
 //! (recorded at build time, or `$VIRTUAL_ENV`'s when that is set) is then added with
 //! `site.addsitedir`. Python's own signal handlers are not installed: Ctrl-C stays cosim's.
 
+#[cfg(feature = "standalone")]
 use std::ffi::{CStr, CString};
+#[cfg(feature = "standalone")]
 use std::mem::MaybeUninit;
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -62,6 +65,9 @@ fn describe(py: Python<'_>, e: PyErr) -> String {
     format!("{name}: {}", e.value(py))
 }
 
+/// Starts the embedded interpreter (the cosim binary), or uses the one that hosts this
+/// process (the Python package's extension, where libsumo comes from the host's own path).
+#[cfg(feature = "standalone")]
 fn initialize() -> Result<(), PythonError> {
     // libsumo's import rewrites SUMO_HOME; latch the real one first.
     crate::sumo::binary::sumo_home();
@@ -99,6 +105,20 @@ fn initialize() -> Result<(), PythonError> {
     .map_err(|e| Python::attach(|py| fail(describe(py, e))))
 }
 
+#[cfg(not(feature = "standalone"))]
+fn initialize() -> Result<(), PythonError> {
+    crate::sumo::binary::sumo_home();
+    // SAFETY: a plain query of the interpreter's state.
+    if unsafe { ffi::Py_IsInitialized() } == 0 {
+        return Err(PythonError::Init {
+            home: python_home(),
+            message: "this build hosts no interpreter of its own (feature standalone)".into(),
+        });
+    }
+    Ok(())
+}
+
+#[cfg(feature = "standalone")]
 fn status_message(status: &ffi::PyStatus) -> String {
     if status.err_msg.is_null() {
         "unknown error".to_owned()

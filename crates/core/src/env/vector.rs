@@ -23,6 +23,52 @@ pub enum Reset {
 /// A member's step: the step, and the summary of the episode where it ended.
 pub type VecStep = (Step, Option<EpisodeSummary>);
 
+/// What one member is to do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Work {
+    /// Start the episode of `seed`, then prefetch the one of `next` on its standby.
+    Reset { seed: u64, next: u64 },
+    /// Take this action.
+    Step(usize),
+}
+
+/// What one member did.
+pub enum Done {
+    Reset(Reset),
+    Step(VecStep),
+}
+
+impl Done {
+    fn into_reset(self) -> Reset {
+        match self {
+            Done::Reset(reset) => reset,
+            Done::Step(_) => unreachable!("a reset's work answers with a reset"),
+        }
+    }
+
+    fn into_step(self) -> VecStep {
+        match self {
+            Done::Step(step) => step,
+            Done::Reset(_) => unreachable!("a step's work answers with a step"),
+        }
+    }
+}
+
+/// Starts the episode of `seed` (one that ends before its first decision is reported as
+/// such), then prefetches the one of `next`.
+fn reset_then_prefetch(env: &mut JunctionEnv, seed: u64, next: u64) -> Result<Reset, EnvError> {
+    let reset = match env.reset(seed) {
+        Ok((obs, info)) => Ok(Reset::Started(obs, info)),
+        Err(e) if e.ends_before_start() => {
+            tracing::warn!("the episode of seed {seed} ended before its start: {e}");
+            env.finished_summary().map(Reset::Unstarted)
+        }
+        Err(e) => Err(e),
+    };
+    env.prefetch(next);
+    reset
+}
+
 /// Work for one member.
 type Job<R> = Box<dyn FnOnce(&mut JunctionEnv) -> Result<R, EnvError> + Send>;
 
@@ -87,46 +133,45 @@ impl VecEnv {
         &mut self,
         starts: &[Option<(u64, u64)>],
     ) -> Vec<Option<Result<Reset, EnvError>>> {
-        let jobs = starts
-            .iter()
-            .map(|start| {
-                start.map(|(seed, next)| {
-                    Box::new(move |env: &mut JunctionEnv| {
-                        let reset = match env.reset(seed) {
-                            Ok((obs, info)) => Ok(Reset::Started(obs, info)),
-                            Err(e) if e.ends_before_start() => {
-                                tracing::warn!(
-                                    "the episode of seed {seed} ended before its start: {e}"
-                                );
-                                env.finished_summary().map(Reset::Unstarted)
-                            }
-                            Err(e) => Err(e),
-                        };
-                        env.prefetch(next);
-                        reset
-                    }) as Job<Reset>
-                })
-            })
-            .collect();
-        self.on_each(jobs)
+        let work = starts.iter().map(|s| s.map(|(seed, next)| Work::Reset { seed, next }));
+        self.advance(&work.collect::<Vec<_>>())
+            .into_iter()
+            .map(|done| done.map(|d| d.map(Done::into_reset)))
+            .collect()
     }
 
     /// Member `i` takes action `actions[i]`, all at once.
     pub fn step(&mut self, actions: &[usize]) -> Vec<Result<VecStep, EnvError>> {
-        let jobs = actions
+        let work: Vec<Option<Work>> = actions.iter().map(|&a| Some(Work::Step(a))).collect();
+        self.advance(&work)
+            .into_iter()
+            .map(|done| done.expect("work for every member").map(Done::into_step))
+            .collect()
+    }
+
+    /// Member `i` does `work[i]` where it is given (starts an episode or steps), all at once:
+    /// a vector whose members' episodes end at different times starts some while it steps the
+    /// others (gymnasium's autoreset).
+    pub fn advance(&mut self, work: &[Option<Work>]) -> Vec<Option<Result<Done, EnvError>>> {
+        let jobs = work
             .iter()
-            .map(|&action| {
-                Some(Box::new(move |env: &mut JunctionEnv| {
-                    let step = env.step(action)?;
-                    let ended = step.terminated || step.truncated;
-                    Ok((step, if ended { Some(env.finished_summary()?) } else { None }))
-                }) as Job<VecStep>)
+            .map(|w| {
+                w.map(|w| {
+                    Box::new(move |env: &mut JunctionEnv| match w {
+                        Work::Reset { seed, next } => {
+                            reset_then_prefetch(env, seed, next).map(Done::Reset)
+                        }
+                        Work::Step(action) => {
+                            let step = env.step(action)?;
+                            let ended = step.terminated || step.truncated;
+                            let summary = if ended { Some(env.finished_summary()?) } else { None };
+                            Ok(Done::Step((step, summary)))
+                        }
+                    }) as Job<Done>
+                })
             })
             .collect();
         self.on_each(jobs)
-            .into_iter()
-            .map(|answer| answer.expect("a job for every member"))
-            .collect()
     }
 
     /// Ends every member's simulations; the first failure is returned.

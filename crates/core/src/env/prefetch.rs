@@ -150,19 +150,24 @@ impl Drop for Standby {
 
 impl JunctionEnv {
     /// An environment on a backend of `kind` that prefetches where the machine has two CPUs or
-    /// more: its simulation on this thread's CPU, the standby's on another. With libsumo the
-    /// standby runs in a worker process started from `program` (the cosim binary), as libsumo
-    /// holds one simulation per process.
+    /// more: its simulation on this thread's CPU, the standby's on another. With libsumo and
+    /// native the standby runs in a worker process started from `program` (the cosim binary),
+    /// as they hold one simulation per process; so does the active one of a second such
+    /// environment in one process.
     pub fn prefetching(
         scenario: LoadedScenario,
         kind: BackendKind,
         program: &Path,
     ) -> Result<JunctionEnv, BackendError> {
-        let Some(cpus) = prefetch_pair() else {
-            return Ok(JunctionEnv::new(scenario, kind.open()?));
-        };
         // An in-process simulation stays in this process (its decisions cost no pipe).
-        let active = if kind.in_process() { kind.open()? } else { kind.open_apart(program)? };
+        let active = if kind.in_process() && !kind.held_here() {
+            kind.open()?
+        } else {
+            kind.open_apart(program)?
+        };
+        let Some(cpus) = prefetch_pair() else {
+            return Ok(JunctionEnv::new(scenario, active));
+        };
         let standby = kind.open_apart(program)?;
         Ok(JunctionEnv::new(scenario, active).with_standby(standby, cpus))
     }

@@ -38,11 +38,11 @@ pub fn arm_flow_per_s(arms: usize) -> f64 {
 /// The shipped scenarios, the models of made ones: their rewards, episode rules, observation,
 /// challenger and least warm-up, and their action sets (the roundabout's, with lane changes,
 /// where the ego's route has two lanes).
-const INTERSECTION: &str = include_str!("../../scenarios/intersection.toml");
-const ROUNDABOUT: &str = include_str!("../../scenarios/roundabout.toml");
+const INTERSECTION: &str = include_str!("../../../../scenarios/intersection.toml");
+const ROUNDABOUT: &str = include_str!("../../../../scenarios/roundabout.toml");
 
 /// The controlled vehicle of the shipped scenarios, written beside a generated one.
-const EGO_TYPES: &str = include_str!("../../sumo_nets/ego.add.xml");
+const EGO_TYPES: &str = include_str!("../../../../sumo_nets/ego.add.xml");
 
 fn model(text: &str) -> Scenario {
     toml::from_str(text).expect("the shipped scenario files parse (tests load them)")

@@ -3,7 +3,7 @@
 its comment as the doc comment. Values 0..=255 become u8 (command, variable and type ids),
 other integers i32, the one double f64.
 
-    python3 src/traci/gen_constants.py [path/to/TraCIConstants.h] > src/traci/constants.rs
+    python3 crates/core/src/traci/gen_constants.py [path/to/TraCIConstants.h] > crates/core/src/traci/constants.rs
 
 Without an argument it reads the header of the SUMO in $SUMO_HOME, else the project's .venv.
 """

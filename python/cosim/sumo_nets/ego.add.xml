@@ -1,0 +1,1 @@
+../../../sumo_nets/ego.add.xml

@@ -1,0 +1,1 @@
+../../../sumo_nets/intersection.vtypes.add.xml

@@ -1,0 +1,1 @@
+../../../sumo_nets/roundabout.vtypes.add.xml
