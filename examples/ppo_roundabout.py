@@ -10,7 +10,7 @@ the tables and plots from it.
 import argparse
 from pathlib import Path
 
-import gymnasium
+import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 
@@ -18,15 +18,26 @@ import cosim  # registers cosim/Roundabout-v0
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawTextHelpFormatter
+    )
     parser.add_argument("--timesteps", type=int, default=20_000, help="training decisions")
     parser.add_argument("--envs", type=int, default=2, help="environments trained on at once")
     parser.add_argument("--trials", type=int, default=1, help="test trials")
     parser.add_argument("--episodes", type=int, default=100, help="test episodes per trial")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--torch-threads",
+        type=int,
+        default=1,
+        help="PyTorch's threads: a small MLP gains nothing from more, and on a small machine\n"
+        "their busy-waiting takes the CPUs the simulations need (2 CPUs, 2 environments:\n"
+        "≈ 180 steps/s with PyTorch's default of 2 threads, ≈ 370 with 1)",
+    )
     parser.add_argument("--out", type=Path, default=Path("results/sb3-ppo-roundabout"))
     args = parser.parse_args()
 
+    torch.set_num_threads(args.torch_threads)
     # Training: SB3's own vector of cosim environments (one SUMO each).
     env = make_vec_env("cosim/Roundabout-v0", n_envs=args.envs, seed=args.seed)
     model = PPO("MlpPolicy", env, seed=args.seed, device="cpu", verbose=1)

@@ -44,23 +44,40 @@ def vector_loop(vector, rounds: int, rng) -> float:
     return rounds * n / (time.perf_counter() - started)
 
 
-def rust_env_loop(binary: Path, scenario: Path, backend: str, decisions: int) -> float:
+def rust_env_loops(binary: Path, scenario: Path, backend: str, decisions: int) -> dict:
+    """`cosim bench`'s env loops on `backend`, without and with prefetch: the second of two
+    repetitions, once its worker processes have started (as the Python figures' have)."""
     with tempfile.TemporaryDirectory() as scratch:
         out = Path(scratch) / "bench.json"
         subprocess.run(
             [
-                str(binary), "bench", "--only", "env", "--scenario", str(scenario),
-                "--decisions", str(decisions), "--repeats", "1", "--json", str(out),
+                str(binary),
+                "bench",
+                "--only",
+                "env",
+                "--scenario",
+                str(scenario),
+                "--decisions",
+                str(decisions),
+                "--repeats",
+                "2",
+                "--json",
+                str(out),
             ],
             check=True,
             capture_output=True,
         )
-        figures = json.loads(out.read_text())["figures"]
-    return next(f["median"] for f in figures if f["name"] == f"env_loop_{backend}_prefetch")
+        figures = {f["name"]: f["samples"][-1] for f in json.loads(out.read_text())["figures"]}
+    return {
+        "rust_env_loop": figures[f"env_loop_{backend}"],
+        "rust_env_loop_prefetch": figures[f"env_loop_{backend}_prefetch"],
+    }
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawTextHelpFormatter
+    )
     parser.add_argument("--cosim", type=Path, required=True, help="the cosim binary (release)")
     parser.add_argument("--scenario", default="intersection", choices=sorted(cosim.SCENARIOS))
     parser.add_argument("--backend", default="native", choices=cosim.env.BACKENDS)
@@ -72,10 +89,15 @@ def main() -> None:
 
     rng = np.random.default_rng(0)
     scenario = cosim.SCENARIOS[args.scenario]
-    env = gymnasium.make(f"cosim/{args.scenario.capitalize()}-v0", backend=args.backend)
-    env.reset(seed=0)
+    make = f"cosim/{args.scenario.capitalize()}-v0"
+    envs = {
+        "python_env_loop": gymnasium.make(make, backend=args.backend, prefetch=False),
+        "python_env_loop_prefetch": gymnasium.make(make, backend=args.backend),
+    }
+    for env in envs.values():
+        env.reset(seed=0)
     vector = gymnasium.make_vec(
-        f"cosim/{args.scenario.capitalize()}-v0",
+        make,
         num_envs=args.vector,
         vectorization_mode="vector_entry_point",
         backend=args.backend,
@@ -92,36 +114,50 @@ def main() -> None:
     figures = {
         "rust_env_loop": [],
         "python_env_loop": [],
+        "rust_env_loop_prefetch": [],
+        "python_env_loop_prefetch": [],
         f"python_vector_n{args.vector}": [],
     }
     if highway is not None:
         figures["highway_env"] = []
     for _ in range(args.repeats):
-        figures["rust_env_loop"].append(
-            rust_env_loop(args.cosim, scenario, args.backend, args.decisions)
-        )
-        figures["python_env_loop"].append(env_loop(env, args.decisions, rng))
+        for name, value in rust_env_loops(
+            args.cosim, scenario, args.backend, args.decisions
+        ).items():
+            figures[name].append(value)
+        for name, env in envs.items():
+            figures[name].append(env_loop(env, args.decisions, rng))
         figures[f"python_vector_n{args.vector}"].append(
             vector_loop(vector, args.decisions // args.vector, rng)
         )
         if highway is not None:
             figures["highway_env"].append(env_loop(highway, max(args.decisions // 10, 30), rng))
-    env.close()
+    for env in envs.values():
+        env.close()
     vector.close()
 
     median = {name: statistics.median(values) for name, values in figures.items()}
-    print(f"{args.scenario}, {args.backend} backend, {args.repeats} repetitions of {args.decisions} decisions")
-    print(f"{'figure':<22} {'decisions/s median (min–max)':>32}")
+    print(
+        f"{args.scenario}, {args.backend} backend, "
+        f"{args.repeats} repetitions of {args.decisions} decisions"
+    )
+    print(f"{'figure':<26} {'decisions/s median (min–max)':>32}")
     for name, values in figures.items():
-        print(f"{name:<22} {median[name]:>14.0f} ({min(values):.0f}–{max(values):.0f})")
+        print(f"{name:<26} {median[name]:>14.0f} ({min(values):.0f}–{max(values):.0f})")
+    vector_rate = median[f"python_vector_n{args.vector}"]
     ratios = {
         "python_over_rust": median["python_env_loop"] / median["rust_env_loop"],
-        "vector_over_one": median[f"python_vector_n{args.vector}"] / median["python_env_loop"],
+        "python_over_rust_prefetch": median["python_env_loop_prefetch"]
+        / median["rust_env_loop_prefetch"],
+        "vector_over_one": vector_rate / median["python_env_loop"],
+        "vector_over_one_prefetch": vector_rate / median["python_env_loop_prefetch"],
     }
     if highway is not None:
-        ratios["python_over_highway_env"] = median["python_env_loop"] / median["highway_env"]
+        ratios["python_over_highway_env"] = (
+            median["python_env_loop_prefetch"] / median["highway_env"]
+        )
     for name, value in ratios.items():
-        print(f"{name:<22} {value:>14.2f}")
+        print(f"{name:<26} {value:>14.2f}")
     if args.json:
         args.json.write_text(json.dumps({"figures": figures, "ratios": ratios}, indent=2))
 

@@ -8,7 +8,12 @@ _Info = dict[str, Any]
 
 class Env:
     def __init__(
-        self, scenario: _Path, backend: str, overrides: list[str], program: _Path
+        self,
+        scenario: _Path,
+        backend: str,
+        overrides: list[str],
+        program: _Path,
+        prefetch: bool = True,
     ) -> None: ...
     def reset(self, seed: int, next: Optional[int] = None) -> tuple[bytearray, _Info]: ...
     def step(self, action: int) -> tuple[bytearray, float, bool, bool, _Info]: ...

@@ -15,7 +15,7 @@ import shutil
 import sys
 import sysconfig
 from pathlib import Path
-from typing import Any, Mapping, Optional, Sequence, Union
+from typing import Any, Mapping, NamedTuple, Optional, Sequence, Union
 
 import gymnasium
 import numpy as np
@@ -128,6 +128,28 @@ def observation_space(bounds: Sequence, vehicles: int) -> spaces.Box:
     return spaces.Box(low=low, high=high, dtype=np.float32)
 
 
+class Task(NamedTuple):
+    """A scenario as an environment is made of it: its file, backend and override lines, and
+    the spaces of one environment."""
+
+    scenario_file: Path
+    backend: str
+    overrides: list
+    name: str
+    observation_space: spaces.Box
+    action_space: spaces.Discrete
+    action_names: list
+
+    @classmethod
+    def of(cls, scenario, backend: Optional[str], overrides: Optional[Mapping[str, Any]]):
+        """The task of these arguments, each refused by name where it is wrong."""
+        path, kind = scenario_path(scenario), check_backend(backend)
+        lines = overrides_list(overrides)
+        name, vehicles, bounds, actions = _native.describe(str(path), lines)
+        space = observation_space(bounds, vehicles)
+        return cls(path, kind, lines, name, space, spaces.Discrete(len(actions)), actions)
+
+
 def action_index(action: Any, names: Sequence[str]) -> int:
     """An action as the index the environment takes, refused unless it is one of ``names``."""
     value = action
@@ -162,6 +184,9 @@ class JunctionEnv(gymnasium.Env):
     ends (collision, success, frozen, blocked, sim_error), its surrogate-safety extremes
     (``min_ttc_s``, ``min_pet_s``, ``max_drac_mps2``), and at every step the SUMO seed, the
     decision's index and the ego's speed and position.
+
+    With ``prefetch`` (the default) each next episode's start is prepared on a standby
+    simulation on another CPU while the current episode runs.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1}
@@ -172,6 +197,7 @@ class JunctionEnv(gymnasium.Env):
         backend: Optional[str] = None,
         overrides: Optional[Mapping[str, Any]] = None,
         render_mode: Optional[str] = None,
+        prefetch: bool = True,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -179,16 +205,15 @@ class JunctionEnv(gymnasium.Env):
                 "(sumo-gui for a person to watch: `cosim view`)"
             )
         self.render_mode = render_mode
-        self.scenario_file = scenario_path(scenario)
-        self.backend = check_backend(backend)
-        lines = overrides_list(overrides)
-        self.name, vehicles, bounds, self.action_names = _native.describe(
-            str(self.scenario_file), lines
-        )
-        self.observation_space = observation_space(bounds, vehicles)
-        self.action_space = spaces.Discrete(len(self.action_names))
+        task = Task.of(scenario, backend, overrides)
+        self.scenario_file, self.backend, self.name = task.scenario_file, task.backend, task.name
+        self.observation_space, self.action_space = task.observation_space, task.action_space
+        self.action_names = task.action_names
         self._env = None
-        self._env = _native.Env(str(self.scenario_file), self.backend, lines, worker_program())
+        program = worker_program()
+        self._env = _native.Env(
+            str(task.scenario_file), task.backend, task.overrides, program, bool(prefetch)
+        )
         self._running = False
         self._next_seed: Optional[int] = None
 

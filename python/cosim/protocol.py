@@ -11,7 +11,7 @@ from typing import Any, Callable, Mapping, Optional, Union
 import numpy as np
 
 from cosim import _native
-from cosim.env import check_backend, overrides_list, scenario_path, worker_program
+from cosim.env import Task, worker_program
 
 #: The reference policy in which SUMO's own driver model drives the ego.
 SUMO_DRIVER = "sumo"
@@ -75,18 +75,17 @@ def evaluate(
     their actions, an object with stable-baselines3's ``predict`` (called with
     ``deterministic``), or ``"sumo"`` for SUMO's own driver. ``name`` labels it in the table.
     """
-    path = scenario_path(scenario)
-    kind = check_backend(backend)
-    lines = overrides_list(overrides)
-    _, vehicles, bounds, _ = _native.describe(str(path), lines)
+    task = Task.of(scenario, backend, overrides)
     sumo_drives = isinstance(policy, str) and policy == SUMO_DRIVER
     if sumo_drives:
         decide = lambda data: 0  # noqa: E731 (SUMO drives; the action is ignored)
         label = SUMO_DRIVER
     else:
-        decide = _decider(policy, (vehicles, len(bounds)), deterministic)
-        label = type(policy).__name__ if hasattr(policy, "predict") else getattr(
-            policy, "__name__", type(policy).__name__
+        decide = _decider(policy, task.observation_space.shape, deterministic)
+        label = (
+            type(policy).__name__
+            if hasattr(policy, "predict")
+            else getattr(policy, "__name__", type(policy).__name__)
         )
     for what, value in (("trials", trials), ("episodes", episodes), ("seed", seed)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
@@ -95,9 +94,9 @@ def evaluate(
     summary = _native.evaluate(
         decide,
         name or label,
-        str(path),
-        lines,
-        kind,
+        str(task.scenario_file),
+        task.overrides,
+        task.backend,
         int(trials),
         int(episodes),
         int(seed),

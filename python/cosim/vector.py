@@ -17,22 +17,12 @@ import os
 from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from cosim import _native
-from cosim.env import (
-    SEED_LIMIT,
-    action_index,
-    check_backend,
-    observation_space,
-    overrides_list,
-    python_info,
-    scenario_path,
-    worker_program,
-)
+from cosim.env import SEED_LIMIT, Task, action_index, python_info, worker_program
 
 #: How many seeds in a row a member tries when episodes end before their start (no_start).
 START_TRIES = 10
@@ -51,25 +41,26 @@ class JunctionVectorEnv(VectorEnv):
         overrides: Optional[Mapping[str, Any]] = None,
         render_mode: Optional[str] = None,
     ):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        if (
+            isinstance(num_envs, bool)
+            or not isinstance(num_envs, (int, np.integer))
+            or num_envs < 1
+        ):
             raise ValueError(f"num_envs {num_envs!r}: a vector needs one member or more")
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r}: cosim's vectors do not render")
         self.num_envs = int(num_envs)
         self.render_mode = None
-        self.scenario_file = scenario_path(scenario)
-        self.backend = check_backend(backend)
-        lines = overrides_list(overrides)
-        self.name, vehicles, bounds, self.action_names = _native.describe(
-            str(self.scenario_file), lines
-        )
-        self.single_observation_space = observation_space(bounds, vehicles)
-        self.single_action_space = spaces.Discrete(len(self.action_names))
+        task = Task.of(scenario, backend, overrides)
+        self.scenario_file, self.backend, self.name = task.scenario_file, task.backend, task.name
+        self.single_observation_space = task.observation_space
+        self.single_action_space = task.action_space
+        self.action_names = task.action_names
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._vector = None
         self._vector = _native.Vector(
-            str(self.scenario_file), self.backend, lines, self.num_envs, worker_program()
+            str(task.scenario_file), task.backend, task.overrides, self.num_envs, worker_program()
         )
         self._rngs = [None] * self.num_envs
         self._next = [None] * self.num_envs
@@ -127,7 +118,9 @@ class JunctionVectorEnv(VectorEnv):
             if len(seeds) != self.num_envs:
                 raise ValueError(f"{len(seeds)} seeds for {self.num_envs} environments")
         for s in seeds:
-            if s is not None and (isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0):
+            if s is not None and (
+                isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0
+            ):
                 raise ValueError(f"seed {s!r}: a seed is a non-negative integer or None")
         work = [self._reset_work(i, None if s is None else int(s)) for i, s in enumerate(seeds)]
         answers = self._advance(work)
@@ -186,4 +179,3 @@ class JunctionVectorEnv(VectorEnv):
             self.close()
         except Exception:
             pass
-

@@ -16,6 +16,7 @@ use cosim_core::env::action::EGO;
 use cosim_core::env::observation::Observation;
 use cosim_core::env::vector::{Done, Reset, VecEnv, Work};
 use cosim_core::env::{EnvError, EpisodeSummary, JunctionEnv, Player, ResetInfo, Step};
+use cosim_core::exec::cpu::{Affinity, placed};
 use cosim_core::protocol::{Protocol, Setting, Tested};
 use cosim_core::render::{FRAME, Frame, Scene};
 use cosim_core::scenario::{LoadedScenario, Scenario};
@@ -23,6 +24,14 @@ use cosim_core::scenario::{LoadedScenario, Scenario};
 /// How many seeds a reset tries when episodes end before their start (no_start), or the
 /// simulation is lost while starting one.
 const START_TRIES: u64 = 10;
+
+/// Runs `f` on the CPUs cosim placed the calling thread on, where it did (see `Env::cpus`).
+fn placed_on<R>(cpus: Option<Affinity>, f: impl FnOnce() -> R) -> R {
+    match cpus {
+        Some(cpus) => cpus.during(f),
+        None => f(),
+    }
+}
 
 fn runtime_error(e: impl std::fmt::Display) -> PyErr {
     PyRuntimeError::new_err(e.to_string())
@@ -183,6 +192,9 @@ fn describe(scenario: PathBuf, overrides: Vec<String>) -> PyResult<Description> 
 #[pyclass(module = "cosim._native")]
 struct Env {
     env: Mutex<Option<JunctionEnv>>,
+    /// The CPUs cosim placed the calling thread on beside its simulation: the thread runs
+    /// there during each call, and on its own CPUs between calls.
+    cpus: Option<Affinity>,
     decision: u32,
     sumo_seed: u64,
     /// What the next picture's caption says.
@@ -208,22 +220,32 @@ impl Env {
 #[pymethods]
 impl Env {
     /// An environment of the scenario file `scenario` (with `overrides`, `key=value` as
-    /// `--set` takes them) on `backend`; worker processes run `program`.
+    /// `--set` takes them) on `backend`, preparing each next episode's start on a standby
+    /// simulation where `prefetch` is set; worker processes run `program`.
     #[new]
+    #[pyo3(signature = (scenario, backend, overrides, program, prefetch=true))]
     fn new(
         py: Python<'_>,
         scenario: PathBuf,
         backend: &str,
         overrides: Vec<String>,
         program: PathBuf,
+        prefetch: bool,
     ) -> PyResult<Env> {
         let kind = backend_kind(backend)?;
         let loaded = load(&scenario, &overrides)?;
-        let env = py
-            .detach(|| JunctionEnv::prefetching(loaded, kind, &program))
-            .map_err(runtime_error)?;
+        // cosim places the calling thread beside its simulation; between calls the thread is
+        // the user's again (see `Env::cpus`).
+        let (env, cpus) = py.detach(|| {
+            placed(|| match prefetch {
+                true => JunctionEnv::prefetching(loaded, kind, &program),
+                false => JunctionEnv::alone(loaded, kind, &program),
+            })
+        });
+        let env = env.map_err(runtime_error)?;
         Ok(Env {
             env: Mutex::new(Some(env)),
+            cpus,
             decision: 0,
             sumo_seed: 0,
             caption: Caption::default(),
@@ -238,8 +260,10 @@ impl Env {
         seed: u64,
         next: Option<u64>,
     ) -> PyResult<(Bound<'py, PyByteArray>, Bound<'py, PyDict>)> {
+        let cpus = self.cpus;
         let env = self.running()?;
-        let (obs, info, unstarted) = py.detach(|| start(env, seed, next)).map_err(env_error)?;
+        let started = py.detach(|| placed_on(cpus, || start(env, seed, next)));
+        let (obs, info, unstarted) = started.map_err(env_error)?;
         let ego = env.ego().cloned();
         self.decision = 0;
         self.sumo_seed = info.sumo_seed;
@@ -252,8 +276,9 @@ impl Env {
 
     /// Takes action `action`: (observation bytes, reward, terminated, truncated, info).
     fn step<'py>(&mut self, py: Python<'py>, action: usize) -> PyResult<PyStep<'py>> {
+        let cpus = self.cpus;
         let env = self.running()?;
-        let step = py.detach(|| env.step(action)).map_err(env_error)?;
+        let step = py.detach(|| placed_on(cpus, || env.step(action))).map_err(env_error)?;
         let ended = step.terminated || step.truncated;
         let summary = if ended { env.summary().cloned() } else { None };
         let ego = if ended { None } else { env.ego().cloned() };
@@ -278,8 +303,9 @@ impl Env {
             reward: self.caption.reward,
             outcome: self.caption.outcome.clone(),
         };
+        let cpus = self.cpus;
         let env = self.running()?;
-        let vehicles = py.detach(|| env.vehicles()).map_err(env_error)?;
+        let vehicles = py.detach(|| placed_on(cpus, || env.vehicles())).map_err(env_error)?;
         let scenario = env.scenario();
         let ego_speed_mps = env.ego().map_or(0.0, |e| e.speed);
         let view = scenario.scenario.observation.position_range_m + 20.0;
@@ -314,6 +340,8 @@ impl Env {
 #[pyclass(module = "cosim._native")]
 struct Vector {
     envs: Mutex<Option<VecEnv>>,
+    /// As [`Env`]'s: the first member runs on the calling thread.
+    cpus: Option<Affinity>,
     #[pyo3(get)]
     num_envs: usize,
     decisions: Vec<u32>,
@@ -355,10 +383,11 @@ impl Vector {
         }
         let kind = backend_kind(backend)?;
         let loaded = load(&scenario, &overrides)?;
-        let envs =
-            py.detach(|| VecEnv::new(&loaded, kind, num_envs, &program)).map_err(runtime_error)?;
+        let (envs, cpus) = py.detach(|| placed(|| VecEnv::new(&loaded, kind, num_envs, &program)));
+        let envs = envs.map_err(runtime_error)?;
         Ok(Vector {
             envs: Mutex::new(Some(envs)),
+            cpus,
             num_envs,
             decisions: vec![0; num_envs],
             sumo_seeds: vec![0; num_envs],
@@ -396,7 +425,7 @@ impl Vector {
             .collect::<PyResult<Vec<_>>>()?;
         let envs = self.envs.get_mut().unwrap_or_else(PoisonError::into_inner);
         let envs = envs.as_mut().ok_or_else(|| PyRuntimeError::new_err("the vector is closed"))?;
-        let done = py.detach(|| envs.advance(&work));
+        let done = py.detach(|| placed_on(self.cpus, || envs.advance(&work)));
         let mut answers = Vec::with_capacity(done.len());
         for (i, done) in done.into_iter().enumerate() {
             answers.push(match done.transpose().map_err(env_error)? {

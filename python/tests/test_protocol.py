@@ -26,8 +26,20 @@ def test_a_python_policy_gives_cosim_evals_table(scenario, tmp_path, cosim_binar
     )
     run(
         [
-            cosim_binary, "eval", "--scenario", cosim.SCENARIOS[scenario], "--policy", "idle",
-            "--trials", "2", "--episodes", "3", "--out", tmp_path / "cli", "--backend", "traci",
+            cosim_binary,
+            "eval",
+            "--scenario",
+            cosim.SCENARIOS[scenario],
+            "--policy",
+            "idle",
+            "--trials",
+            "2",
+            "--episodes",
+            "3",
+            "--out",
+            tmp_path / "cli",
+            "--backend",
+            "traci",
         ]
     )
     python, cli = table(ours.table), table(tmp_path / "cli" / "episodes.parquet")
@@ -51,7 +63,11 @@ def test_the_python_env_steps_as_the_protocol_played(tmp_path):
             steps, reward = steps + 1, reward + r
             if terminated or truncated:
                 break
-        assert (steps, info["outcome"], info["sumo_seed"]) == (row.steps, row.outcome, row.sumo_seed)
+        assert (steps, info["outcome"], info["sumo_seed"]) == (
+            row.steps,
+            row.outcome,
+            row.sumo_seed,
+        )
         assert reward == pytest.approx(row.reward, abs=1e-9)
     env.close()
 

@@ -33,7 +33,9 @@ def test_the_vector_plays_the_episodes_of_a_sync_vector_env_on_the_same_seeds():
     # Long enough for every member to end episodes and start new ones (autoreset).
     actions = [rng.integers(0, 3, size=2) for _ in range(60)]
     ours = gymnasium.make_vec(
-        "cosim/Intersection-v0", num_envs=2, vectorization_mode="vector_entry_point",
+        "cosim/Intersection-v0",
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
         backend="traci",
     )
     theirs = SyncVectorEnv(

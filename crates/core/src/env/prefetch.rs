@@ -159,16 +159,27 @@ impl JunctionEnv {
         kind: BackendKind,
         program: &Path,
     ) -> Result<JunctionEnv, BackendError> {
-        // An in-process simulation stays in this process (its decisions cost no pipe).
-        let active = if kind.in_process() && !kind.held_here() {
-            kind.open()?
-        } else {
-            kind.open_apart(program)?
-        };
+        let active = open_here_or_apart(kind, program)?;
         let Some(cpus) = prefetch_pair() else {
             return Ok(JunctionEnv::new(scenario, active));
         };
         let standby = kind.open_apart(program)?;
         Ok(JunctionEnv::new(scenario, active).with_standby(standby, cpus))
     }
+
+    /// An environment on a backend of `kind` without a standby: in this process where it holds
+    /// no simulation of an in-process kind yet, else in a worker started from `program`.
+    pub fn alone(
+        scenario: LoadedScenario,
+        kind: BackendKind,
+        program: &Path,
+    ) -> Result<JunctionEnv, BackendError> {
+        Ok(JunctionEnv::new(scenario, open_here_or_apart(kind, program)?))
+    }
+}
+
+/// A backend of `kind`: an in-process simulation stays in this process (its decisions cost no
+/// pipe) unless the process already holds its one; otherwise one of its own.
+fn open_here_or_apart(kind: BackendKind, program: &Path) -> Result<Box<dyn Backend>, BackendError> {
+    if kind.in_process() && !kind.held_here() { kind.open() } else { kind.open_apart(program) }
 }

@@ -31,6 +31,51 @@ pub fn pin_current_thread(cpu: usize) -> std::io::Result<()> {
     Ok(())
 }
 
+/// The CPUs a thread may run on. A caller whose thread is not cosim's (the Python package's)
+/// keeps its own between cosim's calls, so that the threads it starts (a user's PyTorch pool)
+/// are not all held on the CPU cosim placed a simulation's driver on.
+#[derive(Clone, Copy)]
+pub struct Affinity(libc::cpu_set_t);
+
+impl Affinity {
+    /// The calling thread's, where the kernel says.
+    pub fn of_this_thread() -> Option<Affinity> {
+        // SAFETY: the set is zeroed and sized as the kernel expects; pid 0 is the calling thread.
+        let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        (unsafe { libc::sched_getaffinity(0, size, &mut set) } == 0).then_some(Affinity(set))
+    }
+
+    /// Gives the calling thread these CPUs (a failure leaves it as it is).
+    pub fn apply_to_this_thread(&self) {
+        // SAFETY: a set the kernel filled in, sized as it expects.
+        unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &self.0) };
+    }
+
+    /// Runs `f` on the CPUs of `self`, then gives the calling thread back the ones it had.
+    pub fn during<R>(&self, f: impl FnOnce() -> R) -> R {
+        let before = Affinity::of_this_thread();
+        self.apply_to_this_thread();
+        let result = f();
+        if let Some(before) = before {
+            before.apply_to_this_thread();
+        }
+        result
+    }
+}
+
+/// Runs `f` (which may place the calling thread), then gives the thread back the CPUs it had;
+/// also returns the CPUs `f` left it on, for [`Affinity::during`] of later calls.
+pub fn placed<R>(f: impl FnOnce() -> R) -> (R, Option<Affinity>) {
+    let before = Affinity::of_this_thread();
+    let result = f();
+    let placed = Affinity::of_this_thread();
+    if let Some(before) = before {
+        before.apply_to_this_thread();
+    }
+    (result, placed)
+}
+
 /// Pins the calling thread to the CPU it runs on now, so that the simulation it starts and
 /// drives shares it; the CPU, where pinning worked. Not for a thread that drives several
 /// simulations at once.
