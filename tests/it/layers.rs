@@ -89,15 +89,21 @@ fn every_module_uses_only_the_layers_below_it() {
     }
 }
 
+/// The dependencies a crate's manifest names.
+fn dependencies(manifest: &str) -> toml::Table {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(manifest);
+    let manifest: toml::Table = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    manifest["dependencies"].as_table().unwrap().clone()
+}
+
 #[test]
-fn the_python_extension_builds_on_cosim_core_alone() {
-    let manifest =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("python/Cargo.toml"))
-            .unwrap();
-    let manifest: toml::Table = toml::from_str(&manifest).unwrap();
-    let deps = manifest["dependencies"].as_table().unwrap();
-    assert!(deps.contains_key("cosim-core"), "python/Cargo.toml depends on cosim-core");
-    for libtorch in ["cosim", "tch", "torch-sys"] {
-        assert!(!deps.contains_key(libtorch), "python/Cargo.toml must not depend on {libtorch}");
+fn the_python_extension_builds_on_cosim_core_alone_and_neither_links_libtorch() {
+    let python = dependencies("python/Cargo.toml");
+    assert!(python.contains_key("cosim-core"), "python/Cargo.toml depends on cosim-core");
+    let core = dependencies("crates/core/Cargo.toml");
+    for (manifest, deps) in [("python/Cargo.toml", &python), ("crates/core/Cargo.toml", &core)] {
+        for libtorch in ["cosim", "tch", "torch-sys", "tract-onnx"] {
+            assert!(!deps.contains_key(libtorch), "{manifest} must not depend on {libtorch}");
+        }
     }
 }
