@@ -73,7 +73,8 @@ def evaluate(
 
     ``policy`` is a callable taking a batch of observations (shape (B, V, F)) and returning
     their actions, an object with stable-baselines3's ``predict`` (called with
-    ``deterministic``), or ``"sumo"`` for SUMO's own driver. ``name`` labels it in the table.
+    ``deterministic``), or ``"sumo"`` for SUMO's own driver. ``name`` labels it in the table
+    (by default the function's or the model class's name; ``"python"`` for a lambda).
     """
     task = Task.of(scenario, backend, overrides)
     sumo_drives = isinstance(policy, str) and policy == SUMO_DRIVER
@@ -87,6 +88,8 @@ def evaluate(
             if hasattr(policy, "predict")
             else getattr(policy, "__name__", type(policy).__name__)
         )
+        if label.startswith("<"):  # a lambda
+            label = "python"
     for what, value in (("trials", trials), ("episodes", episodes), ("seed", seed)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
             raise ValueError(f"{what} {value!r}: a non-negative integer")
