@@ -1,26 +1,59 @@
 //! A2C and PPO (DESIGN.md §6) as one on-policy learner over N environments: a policy and a
 //! value MLP, rollouts of `n_steps`, advantages by GAE (λ = 1 gives A2C's n-step returns),
 //! then `epochs` passes over `minibatches` with the algorithm's policy loss, a value loss and
-//! an entropy bonus, gradients clipped by norm. PPO also decays its learning rate and clip
-//! range linearly over training.
+//! an entropy bonus, gradients clipped by their global norm. PPO also decays its learning rate
+//! and clip range linearly over training. Everything as stable-baselines 2 ran it: A2C on
+//! TensorFlow's RMSProp, PPO2's clipped value loss, advantages normalised with the population
+//! std.
 
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use tch::nn::{self, OptimizerConfig};
+use tch::nn;
 use tch::{Device, Kind, Tensor};
 
+pub use super::flat::OptimizerKind;
+use super::flat::{FlatParams, GradientClip, Optimizer};
 use super::nets::ActorCritic;
 use super::rollout::Rollout;
 use super::schedule::linear;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// The critic's loss.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum OptimizerKind {
-    /// RMSProp (α, ε as configured), as stable-baselines' A2C.
-    RmsProp,
-    Adam,
+pub enum ValueLoss {
+    /// mean((V − R)²): stable-baselines 2's A2C.
+    #[default]
+    Mse,
+    /// ½ · mean(max((V − R)², (V_clip − R)²)), V_clip the value clipped to ± the (decayed) clip
+    /// range around the rollout's: stable-baselines 2's PPO2.
+    Clipped,
+}
+
+/// The critic's loss on a minibatch: `values` now, `old_values` at the rollout, `returns`.
+pub fn value_loss(
+    kind: ValueLoss,
+    values: &Tensor,
+    old_values: &Tensor,
+    returns: &Tensor,
+    clip: Option<f64>,
+) -> Tensor {
+    match (kind, clip) {
+        (ValueLoss::Clipped, Some(clip)) => {
+            let clipped = old_values + (values - old_values).clamp(-clip, clip);
+            let unclipped = (values - returns).square();
+            let clipped = (clipped - returns).square();
+            unclipped.maximum(&clipped).mean(Kind::Float) * 0.5
+        }
+        _ => values.mse_loss(returns, tch::Reduction::Mean),
+    }
+}
+
+/// Advantages normalised as stable-baselines 2 did per minibatch: (A − mean) / (std + 1e-8),
+/// std the population's (numpy's default, ddof 0).
+pub fn normalized_advantages(advantages: &Tensor) -> Tensor {
+    (advantages - advantages.mean(Kind::Float)) / (advantages.std(false) + 1e-8)
 }
 
 /// Hyperparameters of A2C or PPO; [`OnPolicyConfig::a2c`] and [`OnPolicyConfig::ppo`] are the
@@ -50,6 +83,10 @@ pub struct OnPolicyConfig {
     pub budget_first_env: bool,
     pub entropy_coef: f64,
     pub value_coef: f64,
+    /// The critic's loss (`mse` for A2C, PPO2's `clipped`).
+    #[serde(default)]
+    pub value_loss: ValueLoss,
+    /// The global-norm bound of every update's gradient.
     pub max_grad_norm: f64,
     pub normalize_advantages: bool,
     pub optimizer: OptimizerKind,
@@ -74,9 +111,10 @@ impl OnPolicyConfig {
             budget_first_env: true,
             entropy_coef: 0.01,
             value_coef: 0.25,
+            value_loss: ValueLoss::Mse,
             max_grad_norm: 0.5,
             normalize_advantages: false,
-            optimizer: OptimizerKind::RmsProp,
+            optimizer: OptimizerKind::RmsPropTf,
             rmsprop_alpha: 0.99,
             optimizer_eps: 1e-5,
             hidden: vec![64, 64],
@@ -98,6 +136,7 @@ impl OnPolicyConfig {
             budget_first_env: false,
             entropy_coef: 0.01,
             value_coef: 0.5,
+            value_loss: ValueLoss::Clipped,
             max_grad_norm: 0.5,
             normalize_advantages: true,
             optimizer: OptimizerKind::Adam,
@@ -133,7 +172,8 @@ pub struct OnPolicy {
     pub config: OnPolicyConfig,
     vs: nn::VarStore,
     net: ActorCritic,
-    optimizer: nn::Optimizer,
+    params: FlatParams,
+    optimizer: Optimizer,
     rollout: Rollout,
     rng: ChaCha8Rng,
     actions: i64,
@@ -154,21 +194,20 @@ impl OnPolicy {
         tch::manual_seed(seed as i64);
         let vs = nn::VarStore::new(Device::Cpu);
         let net = ActorCritic::new(&vs.root(), shape[0] * shape[1], &config.hidden, actions);
-        let optimizer = match config.optimizer {
-            OptimizerKind::RmsProp => nn::RmsProp {
-                alpha: config.rmsprop_alpha,
-                eps: config.optimizer_eps,
-                ..Default::default()
-            }
-            .build(&vs, config.learning_rate)?,
-            OptimizerKind::Adam => nn::Adam { eps: config.optimizer_eps, ..Default::default() }
-                .build(&vs, config.learning_rate)?,
-        };
+        let params = FlatParams::new(&vs);
+        let optimizer = Optimizer::new(
+            config.optimizer,
+            params.values(),
+            config.learning_rate,
+            config.optimizer_eps,
+            config.rmsprop_alpha,
+        );
         Ok(OnPolicy {
             rollout: Rollout::new(config.envs),
             config,
             vs,
             net,
+            params,
             optimizer,
             rng: ChaCha8Rng::seed_from_u64(seed),
             actions,
@@ -182,8 +221,17 @@ impl OnPolicy {
         &self.vs
     }
 
-    pub fn var_store_mut(&mut self) -> &mut nn::VarStore {
-        &mut self.vs
+    /// Loads network weights (the optimiser's state starts afresh).
+    pub fn load_weights(&mut self, path: &std::path::Path) -> Result<(), tch::TchError> {
+        self.vs.load(path)?;
+        // Binding the variables again keeps the flat buffer theirs whatever the loader did.
+        self.params = FlatParams::new(&self.vs);
+        Ok(())
+    }
+
+    /// The action logits of observations `[batch, rows, features]` (no gradient).
+    pub fn logits(&self, obs: &Tensor) -> Tensor {
+        tch::no_grad(|| self.net.forward(obs).0)
     }
 
     pub fn action_count(&self) -> i64 {
@@ -267,11 +315,12 @@ impl OnPolicy {
         } else {
             (c.learning_rate, c.clip_range)
         };
-        self.optimizer.set_lr(lr);
+        self.optimizer.set_learning_rate(lr);
         let (advantages, returns) = self.rollout.advantages(c.gamma, c.gae_lambda);
         let obs = Tensor::stack(&self.rollout.observations, 0);
         let actions = Tensor::from_slice(&self.rollout.actions);
         let old_log_probs = Tensor::from_slice(&self.rollout.log_probs).to_kind(Kind::Float);
+        let old_values = Tensor::from_slice(&self.rollout.values).to_kind(Kind::Float);
         let advantages = Tensor::from_slice(&advantages).to_kind(Kind::Float);
         let returns = Tensor::from_slice(&returns).to_kind(Kind::Float);
         let n = self.rollout.actions.len();
@@ -294,7 +343,7 @@ impl OnPolicy {
                     .mean(Kind::Float);
                 let mut adv = advantages.index_select(0, &index);
                 if c.normalize_advantages && chunk.len() > 1 {
-                    adv = (&adv - adv.mean(Kind::Float)) / (adv.std(true) + 1e-8);
+                    adv = normalized_advantages(&adv);
                 }
                 let policy_loss = match clip {
                     Some(clip) => clipped_policy_loss(
@@ -305,13 +354,17 @@ impl OnPolicy {
                     ),
                     None => -(&log_probs * &adv).mean(Kind::Float),
                 };
-                let value_loss =
-                    values.mse_loss(&returns.index_select(0, &index), tch::Reduction::Mean);
+                let value_loss = value_loss(
+                    c.value_loss,
+                    &values,
+                    &old_values.index_select(0, &index),
+                    &returns.index_select(0, &index),
+                    clip,
+                );
                 let loss = &policy_loss + c.value_coef * &value_loss - c.entropy_coef * &entropy;
-                self.optimizer.zero_grad();
-                loss.backward();
-                self.optimizer.clip_grad_norm(c.max_grad_norm);
-                self.optimizer.step();
+                let mut grad = self.params.gradient(&loss);
+                self.params.clip(&mut grad, GradientClip::GlobalNorm(c.max_grad_norm));
+                self.optimizer.step(self.params.values(), &grad);
                 stats = UpdateStats {
                     policy_loss: policy_loss.double_value(&[]),
                     value_loss: value_loss.double_value(&[]),

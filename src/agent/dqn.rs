@@ -1,8 +1,14 @@
-//! Double DQN (DESIGN.md §6), used by the MLP, attention and multi-query Q-networks alike:
-//! MSE on the double-DQN target, Adam, gradients clamped elementwise, a hard copy of the
-//! target network every `target_update` gradient steps, one gradient step per environment
-//! step once the buffer holds a batch, and ε-greedy exploration on an exponential schedule.
-//! Time-limit truncation bootstraps; termination does not.
+//! Double DQN (DESIGN.md §6) in the two forms the study ran:
+//!
+//! - rl-agents' ([`DqnConfig::default`]), for the MLP, attention and multi-query Q-networks:
+//!   MSE on the double-DQN target, Adam, gradients clamped elementwise, a hard copy of the
+//!   target network every `target_update` gradient steps, one gradient step per environment
+//!   step once the buffer holds a batch (drawn without replacement), ε-greedy on an
+//!   exponential schedule;
+//! - stable-baselines 2's deepq ([`DqnConfig::sb2`]), for its dueling MLP: Huber loss, each
+//!   variable's gradient clipped by norm, learning after `learning_starts` steps, the target
+//!   copied every `target_update` environment steps, ε decayed linearly, a batch drawn with
+//!   replacement.
 //!
 //! A gradient step is a short run of tensor ops: the forwards, the gradient as one flat buffer,
 //! its clamp and Adam each a few whole-buffer ops ([`super::flat`]), and nothing read back to
@@ -14,10 +20,10 @@ use serde::{Deserialize, Serialize};
 use tch::nn;
 use tch::{Device, Kind, Tensor};
 
-use super::flat::{Adam, FlatParams};
+use super::flat::{Adam, FlatParams, GradientClip};
 use super::nets::{AttentionConfig, QNet};
-use super::replay::{Batch, Replay};
-use super::schedule::Exponential;
+use super::replay::{Batch, Replay, Sampling};
+use super::schedule::{Exploration, Exponential, LinearDecay};
 
 /// Which Q-network.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -26,9 +32,32 @@ pub enum QNetKind {
     Mlp,
     Attention,
     MultiQuery,
+    /// Stable-baselines 2's dueling MLP.
+    Dueling,
 }
 
-/// DQN's hyperparameters; the defaults are the study's.
+/// What the target network's period counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetPeriod {
+    /// Gradient steps (rl-agents).
+    GradientSteps,
+    /// Environment steps (stable-baselines 2).
+    EnvSteps,
+}
+
+/// The temporal-difference loss.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TdLoss {
+    /// Mean squared error (rl-agents' `l2`).
+    Mse,
+    /// Huber with δ = 1 (stable-baselines 2).
+    Huber,
+}
+
+/// DQN's hyperparameters; the defaults are the study's rl-agents configuration, [`DqnConfig::sb2`]
+/// its stable-baselines 2 one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DqnConfig {
@@ -36,11 +65,17 @@ pub struct DqnConfig {
     pub gamma: f64,
     pub batch_size: i64,
     pub buffer_size: i64,
-    /// Gradient steps between hard copies to the target network.
+    /// Learning starts after this many environment steps: the first gradient step comes at
+    /// the step of index `learning_starts + 1` counted from 0, as stable-baselines 2's
+    /// `num_timesteps > learning_starts`, and never before the buffer holds a batch.
+    pub learning_starts: u64,
+    /// Steps between hard copies to the target network, counted as `target_period` says.
     pub target_update: u64,
-    /// Elementwise gradient clamp.
-    pub gradient_clamp: f64,
-    pub exploration: Exponential,
+    pub target_period: TargetPeriod,
+    pub loss: TdLoss,
+    pub gradient_clip: GradientClip,
+    pub replay_sampling: Sampling,
+    pub exploration: Exploration,
     pub mlp_hidden: Vec<i64>,
     pub attention_embedding: i64,
     pub attention_heads: i64,
@@ -54,13 +89,50 @@ impl Default for DqnConfig {
             gamma: 0.95,
             batch_size: 64,
             buffer_size: 15_000,
+            learning_starts: 0,
             target_update: 512,
-            gradient_clamp: 1.0,
-            exploration: Exponential { start: 1.0, end: 0.05, decay_steps: 15_000.0 },
+            target_period: TargetPeriod::GradientSteps,
+            loss: TdLoss::Mse,
+            gradient_clip: GradientClip::Elementwise(1.0),
+            replay_sampling: Sampling::WithoutReplacement,
+            exploration: Exploration::Exponential(Exponential {
+                start: 1.0,
+                end: 0.05,
+                decay_steps: 15_000.0,
+            }),
             mlp_hidden: vec![128, 128],
             attention_embedding: 64,
             attention_heads: 2,
             attention_output_hidden: 64,
+        }
+    }
+}
+
+impl DqnConfig {
+    /// Stable-baselines 2's `DQN(MlpPolicy, env, buffer_size=100000)` as the study's
+    /// experiment-1 scripts ran it for 8·10⁶ steps: dueling [64, 64] ReLU, γ 0.99, Adam 5e-4,
+    /// batch 32, learning from step 1 001, the target copied every 500 steps, Huber loss,
+    /// each variable's gradient clipped to norm 10, ε from 1 to 0.02 linearly over 10 % of
+    /// the 8·10⁶ steps (the intersection's script set the end to 0).
+    pub fn sb2() -> DqnConfig {
+        DqnConfig {
+            learning_rate: 5e-4,
+            gamma: 0.99,
+            batch_size: 32,
+            buffer_size: 100_000,
+            learning_starts: 1_000,
+            target_update: 500,
+            target_period: TargetPeriod::EnvSteps,
+            loss: TdLoss::Huber,
+            gradient_clip: GradientClip::NormPerVariable(10.0),
+            replay_sampling: Sampling::WithReplacement,
+            exploration: Exploration::Linear(LinearDecay {
+                start: 1.0,
+                end: 0.02,
+                steps: 800_000.0,
+            }),
+            mlp_hidden: vec![64, 64],
+            ..DqnConfig::default()
         }
     }
 }
@@ -107,6 +179,7 @@ fn build(
 ) -> QNet {
     match kind {
         QNetKind::Mlp => QNet::mlp(p, rows, features, &config.mlp_hidden, actions),
+        QNetKind::Dueling => QNet::dueling(p, rows, features, &config.mlp_hidden, actions),
         QNetKind::Attention | QNetKind::MultiQuery => QNet::attention(
             p,
             AttentionConfig {
@@ -173,6 +246,10 @@ impl Dqn {
         &self.q
     }
 
+    pub fn target_network(&self) -> &QNet {
+        &self.target
+    }
+
     pub fn epsilon(&self) -> f64 {
         self.config.exploration.at(self.env_steps)
     }
@@ -190,8 +267,8 @@ impl Dqn {
         self.q_values(obs).argmax(0, false).int64_value(&[])
     }
 
-    /// Stores a transition and, once the buffer holds a batch, takes one gradient step;
-    /// returns its loss (a scalar tensor, read only if wanted).
+    /// Stores a transition and, once learning has started and the buffer holds a batch, takes
+    /// one gradient step; returns its loss (a scalar tensor, read only if wanted).
     pub fn observe(
         &mut self,
         obs: &Tensor,
@@ -200,13 +277,24 @@ impl Dqn {
         next_obs: &Tensor,
         terminated: bool,
     ) -> Option<Tensor> {
+        // Stable-baselines 2 counts the step after it: the step's own index is `env_steps`
+        // before the increment.
+        let step = self.env_steps;
         self.env_steps += 1;
         self.replay.push(obs, action, reward, next_obs, terminated);
-        if self.replay.len() < self.config.batch_size {
+        let started = self.config.learning_starts == 0 || step > self.config.learning_starts;
+        if self.replay.len() < self.config.batch_size || !started {
             return None;
         }
-        let batch = self.replay.sample(self.config.batch_size, &mut self.rng);
-        Some(self.learn(&batch))
+        let batch =
+            self.replay.sample(self.config.batch_size, self.config.replay_sampling, &mut self.rng);
+        let loss = self.learn(&batch);
+        if self.config.target_period == TargetPeriod::EnvSteps
+            && step.is_multiple_of(self.config.target_update)
+        {
+            self.update_target();
+        }
+        Some(loss)
     }
 
     /// One gradient step on `batch` (and the target network's copy when due); returns the loss.
@@ -229,13 +317,17 @@ impl Dqn {
             .forward(&batch.obs())
             .gather(1, &batch.actions.unsqueeze(1), false)
             .squeeze_dim(1);
-        let loss = q.mse_loss(&target, tch::Reduction::Mean);
+        let loss = match self.config.loss {
+            TdLoss::Mse => q.mse_loss(&target, tch::Reduction::Mean),
+            TdLoss::Huber => q.huber_loss(&target, tch::Reduction::Mean, 1.0),
+        };
         let mut grad = self.params.gradient(&loss);
-        let clamp = self.config.gradient_clamp;
-        let _ = grad.clamp_(-clamp, clamp);
+        self.params.clip(&mut grad, self.config.gradient_clip);
         self.adam.step(self.params.values(), &grad);
         self.gradient_steps += 1;
-        if self.gradient_steps.is_multiple_of(self.config.target_update) {
+        if self.config.target_period == TargetPeriod::GradientSteps
+            && self.gradient_steps.is_multiple_of(self.config.target_update)
+        {
             self.update_target();
         }
         loss.detach()

@@ -1,6 +1,11 @@
 //! Policies: the baselines that need no learning ([`baseline`]) and the learners of the study
-//! — double DQN over three Q-networks ([`dqn`], [`nets`]), A2C and PPO ([`actor_critic`]) —
+//! — double DQN over four Q-networks ([`dqn`], [`nets`]), A2C and PPO ([`actor_critic`]) —
 //! behind [`Learner`], with their checkpoints ([`checkpoint`]).
+//!
+//! The study ran two libraries: stable-baselines 2 for experiment 1 (Table 1: `sb2-dqn`, `a2c`,
+//! `ppo`) and rl-agents for experiment 2 (Table 2: `dqn`, `attn-dqn`, `multiq-dqn`). Each
+//! algorithm here is its library's, by default down to the initialisation, the optimiser and
+//! which checkpoint is tested ([`Algo::tested_checkpoint`]).
 
 pub mod actor_critic;
 pub mod baseline;
@@ -28,31 +33,56 @@ use dqn::{Dqn, DqnConfig, QNetKind};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Algo {
-    /// Double DQN on the MLP Q-network.
+    /// rl-agents' double DQN on the MLP Q-network (Table 2's baseline).
     Dqn,
     /// Double DQN on the ego-attention Q-network (single query).
     AttnDqn,
     /// Double DQN on the multi-query attention Q-network.
     MultiqDqn,
+    /// Stable-baselines 2's deepq on its dueling MLP (Table 1's DQN).
+    Sb2Dqn,
+    /// Stable-baselines 2's A2C.
     A2c,
+    /// Stable-baselines 2's PPO2.
     Ppo,
 }
 
+/// Which checkpoint of a training run is tested.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TestedCheckpoint {
+    /// `best`, as rl-agents' runs were tested.
+    Best,
+    /// `last`, the final network, as stable-baselines 2's runs were tested.
+    Last,
+}
+
+impl TestedCheckpoint {
+    pub fn name(self) -> &'static str {
+        match self {
+            TestedCheckpoint::Best => "best",
+            TestedCheckpoint::Last => "last",
+        }
+    }
+}
+
 impl Algo {
+    pub const ALL: [Algo; 6] =
+        [Algo::Dqn, Algo::AttnDqn, Algo::MultiqDqn, Algo::Sb2Dqn, Algo::A2c, Algo::Ppo];
+
     pub fn name(self) -> &'static str {
         match self {
             Algo::Dqn => "dqn",
             Algo::AttnDqn => "attn-dqn",
             Algo::MultiqDqn => "multiq-dqn",
+            Algo::Sb2Dqn => "sb2-dqn",
             Algo::A2c => "a2c",
             Algo::Ppo => "ppo",
         }
     }
 
     pub fn from_name(name: &str) -> Option<Algo> {
-        [Algo::Dqn, Algo::AttnDqn, Algo::MultiqDqn, Algo::A2c, Algo::Ppo]
-            .into_iter()
-            .find(|a| a.name() == name)
+        Algo::ALL.into_iter().find(|a| a.name() == name)
     }
 
     fn q_net(self) -> Option<QNetKind> {
@@ -60,8 +90,20 @@ impl Algo {
             Algo::Dqn => Some(QNetKind::Mlp),
             Algo::AttnDqn => Some(QNetKind::Attention),
             Algo::MultiqDqn => Some(QNetKind::MultiQuery),
+            Algo::Sb2Dqn => Some(QNetKind::Dueling),
             Algo::A2c | Algo::Ppo => None,
         }
+    }
+
+    /// Whether the study ran it with stable-baselines 2 (experiment 1), else rl-agents.
+    pub fn is_sb2(self) -> bool {
+        matches!(self, Algo::Sb2Dqn | Algo::A2c | Algo::Ppo)
+    }
+
+    /// The checkpoint the study tested: the final model of stable-baselines 2's runs
+    /// (experiment 1's eval scripts load the saved model), rl-agents' `checkpoint-best`.
+    pub fn tested_checkpoint(self) -> TestedCheckpoint {
+        if self.is_sb2() { TestedCheckpoint::Last } else { TestedCheckpoint::Best }
     }
 }
 
@@ -73,7 +115,10 @@ pub struct AgentConfig {
     /// Whether the learners bootstrap through the time limit (gymnasium-correct). The study's
     /// learners (rl-agents, stable-baselines 2) took it as terminal: false by default.
     pub bootstrap_time_limit: bool,
+    /// rl-agents' DQN (`dqn`, `attn-dqn`, `multiq-dqn`).
     pub dqn: DqnConfig,
+    /// Stable-baselines 2's DQN (`sb2-dqn`).
+    pub sb2_dqn: DqnConfig,
     pub a2c: OnPolicyConfig,
     pub ppo: OnPolicyConfig,
 }
@@ -83,6 +128,7 @@ impl Default for AgentConfig {
         AgentConfig {
             bootstrap_time_limit: false,
             dqn: DqnConfig::default(),
+            sb2_dqn: DqnConfig::sb2(),
             a2c: OnPolicyConfig::a2c(),
             ppo: OnPolicyConfig::ppo(),
         }
@@ -98,6 +144,11 @@ impl AgentConfig {
             || (step.truncated
                 && !self.bootstrap_time_limit
                 && step.info.outcome != Some(Outcome::SimError))
+    }
+
+    /// The DQN settings of `algo` (a DQN algorithm).
+    pub fn dqn_of(&self, algo: Algo) -> &DqnConfig {
+        if algo == Algo::Sb2Dqn { &self.sb2_dqn } else { &self.dqn }
     }
 
     /// How many environments the algorithm steps at once.
@@ -161,9 +212,13 @@ impl Learner {
         seed: u64,
     ) -> Result<Learner, tch::TchError> {
         Ok(match (algo.q_net(), algo) {
-            (Some(kind), _) => {
-                Learner::Dqn(Box::new(Dqn::new(kind, config.dqn.clone(), shape, actions, seed)?))
-            }
+            (Some(kind), algo) => Learner::Dqn(Box::new(Dqn::new(
+                kind,
+                config.dqn_of(algo).clone(),
+                shape,
+                actions,
+                seed,
+            )?)),
             (None, algo) => {
                 let config = if algo == Algo::A2c { &config.a2c } else { &config.ppo };
                 // The decay runs over the configured horizon (the study's), else over the run.
@@ -237,7 +292,7 @@ impl Learner {
                 d.env_steps = meta.env_steps;
             }
             Learner::OnPolicy(p) => {
-                p.var_store_mut().load(weights).map_err(fail)?;
+                p.load_weights(weights).map_err(fail)?;
                 p.env_steps = meta.env_steps;
             }
         }

@@ -6,9 +6,49 @@
 //!
 //! Inputs are observations as `[batch, rows, features]` tensors; the presence feature (column
 //! `presence_index`) masks absent rows out of every attention.
+//!
+//! Each network starts from the initialisation of the library the study ran it with
+//! ([`Init`]): PyTorch's default for rl-agents' networks, orthogonal for stable-baselines 2's
+//! actor-critics, Glorot for its DQN.
 
 use tch::nn::{self, Module};
 use tch::{Kind, Tensor};
+
+/// How a network's linear layers start, as the library the study ran it with started them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Init {
+    /// PyTorch's `nn.Linear` default (rl-agents never re-initialises its networks): weights
+    /// and biases uniform in ±1/√fan_in.
+    Torch,
+    /// Stable-baselines 2's actor-critic layers: orthogonal weights, gain √2 in hidden layers
+    /// and `output_gain` in the last (0.01 for the policy head, 1 for the value head), zero
+    /// biases.
+    Orthogonal { output_gain: f64 },
+    /// TensorFlow's `fully_connected` default (stable-baselines 2's DQN): Glorot-uniform
+    /// weights, ±√(6 / (fan_in + fan_out)), zero biases.
+    Glorot,
+}
+
+impl Init {
+    /// The configuration of a layer `fan_in → fan_out`; `last`: the network's output layer.
+    pub fn linear(self, fan_in: i64, fan_out: i64, last: bool, bias: bool) -> nn::LinearConfig {
+        let uniform = |bound: f64| nn::Init::Uniform { lo: -bound, up: bound };
+        let (ws_init, bs_init) = match self {
+            Init::Torch => {
+                let bound = 1.0 / (fan_in as f64).sqrt();
+                (uniform(bound), uniform(bound))
+            }
+            Init::Orthogonal { output_gain } => {
+                let gain = if last { output_gain } else { std::f64::consts::SQRT_2 };
+                (nn::Init::Orthogonal { gain }, nn::Init::Const(0.0))
+            }
+            Init::Glorot => {
+                (uniform((6.0 / (fan_in + fan_out) as f64).sqrt()), nn::Init::Const(0.0))
+            }
+        };
+        nn::LinearConfig { ws_init, bs_init: Some(bs_init), bias }
+    }
+}
 
 /// An MLP: linear layers with an activation after each hidden layer (and after the last when
 /// `activate_last`).
@@ -35,17 +75,22 @@ impl Activation {
 }
 
 impl Mlp {
-    /// Layers of `sizes[0] → sizes[1] → … → sizes[n]`.
+    /// Layers of `sizes[0] → sizes[1] → … → sizes[n]`, started as `init` says.
     pub fn new(
         p: &nn::Path<'_>,
         sizes: &[i64],
         activation: Activation,
         activate_last: bool,
+        init: Init,
     ) -> Mlp {
+        let last = sizes.len().saturating_sub(2);
         let layers = sizes
             .windows(2)
             .enumerate()
-            .map(|(i, w)| nn::linear(p / format!("layer{i}"), w[0], w[1], Default::default()))
+            .map(|(i, w)| {
+                let config = init.linear(w[0], w[1], i == last, true);
+                nn::linear(p / format!("layer{i}"), w[0], w[1], config)
+            })
             .collect();
         Mlp { layers, activation, activate_last }
     }
@@ -82,12 +127,7 @@ struct Projections {
 impl Projections {
     fn new(p: &nn::Path<'_>, features: i64, heads: i64) -> Projections {
         let linear = |name: &str| {
-            nn::linear(
-                p / name,
-                features,
-                features,
-                nn::LinearConfig { bias: false, ..Default::default() },
-            )
+            nn::linear(p / name, features, features, Init::Torch.linear(features, features, false, false))
         };
         Projections {
             query: linear("query"),
@@ -181,12 +221,14 @@ impl EgoAttentionNet {
                 &[c.features, e, e],
                 Activation::Relu,
                 true,
+                Init::Torch,
             ),
             others_embedding: Mlp::new(
                 &(p / "others_embedding"),
                 &[c.features, e, e],
                 Activation::Relu,
                 true,
+                Init::Torch,
             ),
             self_attention: c
                 .multi_query
@@ -198,6 +240,7 @@ impl EgoAttentionNet {
                 &[e, c.output_hidden, c.output_hidden, c.actions],
                 Activation::Relu,
                 false,
+                Init::Torch,
             ),
             presence_index: c.presence_index,
         }
@@ -221,21 +264,46 @@ impl EgoAttentionNet {
     }
 }
 
-/// A Q-network of either kind.
+/// The sizes `inputs → hidden… → outputs`.
+fn layer_sizes(inputs: i64, hidden: &[i64], outputs: i64) -> Vec<i64> {
+    let mut sizes = vec![inputs];
+    sizes.extend_from_slice(hidden);
+    sizes.push(outputs);
+    sizes
+}
+
+/// A Q-network of any kind.
 #[derive(Debug)]
 pub enum QNet {
     /// On the flattened observation.
     Mlp(Mlp),
+    /// Stable-baselines 2's dueling MLP on the flattened observation: separate advantage and
+    /// state-value streams, Q = V + A − mean(A).
+    Dueling { advantage: Mlp, value: Mlp },
     Attention(Box<EgoAttentionNet>),
 }
 
 impl QNet {
-    /// The study's MLP: (rows × features) → 128 → 128 → actions, ReLU.
+    /// rl-agents' MLP: (rows × features) → hidden… → actions, ReLU, PyTorch's init.
     pub fn mlp(p: &nn::Path<'_>, rows: i64, features: i64, hidden: &[i64], actions: i64) -> QNet {
-        let mut sizes = vec![rows * features];
-        sizes.extend_from_slice(hidden);
-        sizes.push(actions);
-        QNet::Mlp(Mlp::new(p, &sizes, Activation::Relu, false))
+        let sizes = layer_sizes(rows * features, hidden, actions);
+        QNet::Mlp(Mlp::new(p, &sizes, Activation::Relu, false, Init::Torch))
+    }
+
+    /// Stable-baselines 2's deepq `MlpPolicy`: two ReLU streams of `hidden` layers each, one
+    /// to the actions' advantages and one to the state's value, Glorot init.
+    pub fn dueling(
+        p: &nn::Path<'_>,
+        rows: i64,
+        features: i64,
+        hidden: &[i64],
+        actions: i64,
+    ) -> QNet {
+        let stream = |name: &str, outputs: i64| {
+            let sizes = layer_sizes(rows * features, hidden, outputs);
+            Mlp::new(&(p / name), &sizes, Activation::Relu, false, Init::Glorot)
+        };
+        QNet::Dueling { advantage: stream("advantage", actions), value: stream("value", 1) }
     }
 
     pub fn attention(p: &nn::Path<'_>, config: AttentionConfig) -> QNet {
@@ -246,6 +314,12 @@ impl QNet {
     pub fn forward(&self, x: &Tensor) -> Tensor {
         match self {
             QNet::Mlp(mlp) => x.flatten(1, -1).apply(mlp),
+            QNet::Dueling { advantage, value } => {
+                let flat = x.flatten(1, -1);
+                let advantage = flat.apply(advantage);
+                let centred = &advantage - advantage.mean_dim(-1, true, Kind::Float);
+                flat.apply(value) + centred
+            }
             QNet::Attention(net) => net.forward_with_attention(x).0,
         }
     }
@@ -253,14 +327,15 @@ impl QNet {
     /// The ego's attention weights per head `[batch, heads, rows]` (attention networks).
     pub fn attention_weights(&self, x: &Tensor) -> Option<Tensor> {
         match self {
-            QNet::Mlp(_) => None,
+            QNet::Mlp(_) | QNet::Dueling { .. } => None,
             QNet::Attention(net) => Some(net.forward_with_attention(x).1),
         }
     }
 }
 
-/// The actor-critic of A2C and PPO (stable-baselines3's MlpPolicy): separate policy and value
-/// MLPs on the flattened observation, tanh.
+/// The actor-critic of A2C and PPO (stable-baselines 2's MlpPolicy): separate policy and value
+/// MLPs on the flattened observation, tanh, orthogonal init (policy head gain 0.01, value
+/// head 1).
 #[derive(Debug)]
 pub struct ActorCritic {
     policy: Mlp,
@@ -269,16 +344,11 @@ pub struct ActorCritic {
 
 impl ActorCritic {
     pub fn new(p: &nn::Path<'_>, inputs: i64, hidden: &[i64], actions: i64) -> ActorCritic {
-        let sizes = |out: i64| {
-            let mut s = vec![inputs];
-            s.extend_from_slice(hidden);
-            s.push(out);
-            s
+        let head = |name: &str, outputs: i64, output_gain: f64| {
+            let sizes = layer_sizes(inputs, hidden, outputs);
+            Mlp::new(&(p / name), &sizes, Activation::Tanh, false, Init::Orthogonal { output_gain })
         };
-        ActorCritic {
-            policy: Mlp::new(&(p / "policy"), &sizes(actions), Activation::Tanh, false),
-            value: Mlp::new(&(p / "value"), &sizes(1), Activation::Tanh, false),
-        }
+        ActorCritic { policy: head("policy", actions, 0.01), value: head("value", 1, 1.0) }
     }
 
     /// Action logits `[batch, actions]` and state values `[batch]`.

@@ -1,10 +1,22 @@
 //! The replay buffer of the DQN learners, in tensors allocated once: a ring of transitions
-//! (observation, action, reward, next observation, terminated) sampled uniformly. Observations
+//! (observation, action, reward, next observation, terminated) sampled uniformly, with or
+//! without replacement ([`Sampling`]). Observations
 //! and next observations share one buffer, and rewards and termination flags another, so that
 //! a batch is three gathers.
 
 use rand::RngExt;
+use serde::{Deserialize, Serialize};
 use tch::{Device, Kind, Tensor};
+
+/// How a batch is drawn from the buffer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sampling {
+    /// Distinct transitions (rl-agents' `random.sample`).
+    WithoutReplacement,
+    /// Each independently uniform (stable-baselines 2's `randint` per index).
+    WithReplacement,
+}
 
 pub struct Replay {
     /// Observation `i` at row `i`, its next observation at row `capacity + i`.
@@ -90,9 +102,20 @@ impl Replay {
         self.len = (self.len + 1).min(self.capacity);
     }
 
-    /// `size` transitions drawn uniformly (with replacement) with `rng`.
-    pub fn sample(&self, size: i64, rng: &mut impl rand::Rng) -> Batch {
-        let picks: Vec<i64> = (0..size).map(|_| rng.random_range(0..self.len)).collect();
+    /// `size` transitions drawn uniformly with `rng`, as `sampling` says (`size` at most
+    /// [`Replay::len`] without replacement).
+    pub fn sample(&self, size: i64, sampling: Sampling, rng: &mut impl rand::Rng) -> Batch {
+        let picks: Vec<i64> = match sampling {
+            Sampling::WithReplacement => {
+                (0..size).map(|_| rng.random_range(0..self.len)).collect()
+            }
+            Sampling::WithoutReplacement => {
+                rand::seq::index::sample(rng, self.len as usize, size as usize)
+                    .into_iter()
+                    .map(|i| i as i64)
+                    .collect()
+            }
+        };
         let rows: Vec<i64> =
             picks.iter().copied().chain(picks.iter().map(|&i| i + self.capacity)).collect();
         let index = Tensor::from_slice(&picks);

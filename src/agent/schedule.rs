@@ -1,5 +1,5 @@
-//! Schedules over training progress: DQN's exponential exploration rate and the linear decay
-//! of PPO's learning rate and clip range.
+//! Schedules over training progress: DQN's exploration rate (rl-agents' exponential,
+//! stable-baselines 2's linear) and the linear decay of PPO's learning rate and clip range.
 
 use serde::{Deserialize, Serialize};
 
@@ -16,6 +16,39 @@ pub struct Exponential {
 impl Exponential {
     pub fn at(&self, t: u64) -> f64 {
         self.end + (self.start - self.end) * (-(t as f64) / self.decay_steps).exp()
+    }
+}
+
+/// ε(t) = start + min(t / steps, 1) · (end − start), t in environment steps (stable-baselines
+/// 2's `LinearSchedule` over `exploration_fraction` of the planned steps).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearDecay {
+    pub start: f64,
+    pub end: f64,
+    pub steps: f64,
+}
+
+impl LinearDecay {
+    pub fn at(&self, t: u64) -> f64 {
+        self.start + (t as f64 / self.steps).min(1.0) * (self.end - self.start)
+    }
+}
+
+/// DQN's exploration rate; in a file, told apart by its keys (`decay_steps` or `steps`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Exploration {
+    Exponential(Exponential),
+    Linear(LinearDecay),
+}
+
+impl Exploration {
+    pub fn at(&self, t: u64) -> f64 {
+        match self {
+            Exploration::Exponential(e) => e.at(t),
+            Exploration::Linear(l) => l.at(t),
+        }
     }
 }
 

@@ -7,6 +7,7 @@
 use std::collections::HashMap;
 
 use cosim::agent::dqn::{Dqn, DqnConfig, QNetKind, double_dqn_target};
+use cosim::agent::flat::GradientClip;
 use cosim::agent::replay::Batch;
 use tch::nn::{self, OptimizerConfig};
 use tch::{Device, Kind, Tensor};
@@ -124,7 +125,10 @@ impl Reference {
             .gather(1, &batch.actions.unsqueeze(1), false)
             .squeeze_dim(1);
         let loss = q.mse_loss(&target, tch::Reduction::Mean);
-        self.optimizer.backward_step_clip(&loss, config.gradient_clamp);
+        let GradientClip::Elementwise(clamp) = config.gradient_clip else {
+            panic!("rl-agents' DQN clamps elementwise")
+        };
+        self.optimizer.backward_step_clip(&loss, clamp);
         if gradient_steps.is_multiple_of(config.target_update) {
             self.target = copies(&self.vs.variables());
         }

@@ -3,7 +3,7 @@
 //! so that the optimal policy has to read it.
 
 use cosim::agent::dqn::{Dqn, DqnConfig, QNetKind, double_dqn_target};
-use cosim::agent::schedule::{Exponential, linear};
+use cosim::agent::schedule::{Exploration, Exponential, linear};
 use tch::Tensor;
 
 const ROWS: i64 = 3;
@@ -64,7 +64,11 @@ fn each_q_network_learns_the_corridor_with_double_dqn() {
             batch_size: 32,
             buffer_size: 2_000,
             target_update: 50,
-            exploration: Exponential { start: 1.0, end: 0.05, decay_steps: 400.0 },
+            exploration: Exploration::Exponential(Exponential {
+                start: 1.0,
+                end: 0.05,
+                decay_steps: 400.0,
+            }),
             ..DqnConfig::default()
         };
         let mut dqn = Dqn::new(kind, config, [ROWS, FEATURES], 2, 1).unwrap();

@@ -20,6 +20,7 @@ mod policy_file;
 mod render;
 mod report;
 mod scenarios;
+mod study_learners;
 mod support;
 mod sweep;
 mod traci_codec;
