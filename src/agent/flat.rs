@@ -110,7 +110,13 @@ pub enum Optimizer {
 impl Optimizer {
     /// A fresh optimiser of `kind` for parameters shaped like `params`; `eps` is its ε and
     /// `alpha` RMSProp's decay.
-    pub fn new(kind: OptimizerKind, params: &Tensor, learning_rate: f64, eps: f64, alpha: f64) -> Optimizer {
+    pub fn new(
+        kind: OptimizerKind,
+        params: &Tensor,
+        learning_rate: f64,
+        eps: f64,
+        alpha: f64,
+    ) -> Optimizer {
         match kind {
             OptimizerKind::Adam => Optimizer::Adam(Adam::new(params, learning_rate).with_eps(eps)),
             OptimizerKind::RmsPropTf => {

@@ -9,6 +9,7 @@
 
 pub mod actor_critic;
 pub mod baseline;
+pub mod best;
 pub mod checkpoint;
 pub mod dqn;
 pub mod external;
@@ -115,6 +116,8 @@ pub struct AgentConfig {
     /// Whether the learners bootstrap through the time limit (gymnasium-correct). The study's
     /// learners (rl-agents, stable-baselines 2) took it as terminal: false by default.
     pub bootstrap_time_limit: bool,
+    /// Which network of a training run is saved as `best` (rl-agents' rule by default).
+    pub best_rule: best::BestRule,
     /// rl-agents' DQN (`dqn`, `attn-dqn`, `multiq-dqn`).
     pub dqn: DqnConfig,
     /// Stable-baselines 2's DQN (`sb2-dqn`).
@@ -127,6 +130,7 @@ impl Default for AgentConfig {
     fn default() -> Self {
         AgentConfig {
             bootstrap_time_limit: false,
+            best_rule: Default::default(),
             dqn: DqnConfig::default(),
             sb2_dqn: DqnConfig::sb2(),
             a2c: OnPolicyConfig::a2c(),

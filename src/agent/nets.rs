@@ -127,7 +127,12 @@ struct Projections {
 impl Projections {
     fn new(p: &nn::Path<'_>, features: i64, heads: i64) -> Projections {
         let linear = |name: &str| {
-            nn::linear(p / name, features, features, Init::Torch.linear(features, features, false, false))
+            nn::linear(
+                p / name,
+                features,
+                features,
+                Init::Torch.linear(features, features, false, false),
+            )
         };
         Projections {
             query: linear("query"),
@@ -279,7 +284,10 @@ pub enum QNet {
     Mlp(Mlp),
     /// Stable-baselines 2's dueling MLP on the flattened observation: separate advantage and
     /// state-value streams, Q = V + A − mean(A).
-    Dueling { advantage: Mlp, value: Mlp },
+    Dueling {
+        advantage: Mlp,
+        value: Mlp,
+    },
     Attention(Box<EgoAttentionNet>),
 }
 

@@ -106,9 +106,7 @@ impl Replay {
     /// [`Replay::len`] without replacement).
     pub fn sample(&self, size: i64, sampling: Sampling, rng: &mut impl rand::Rng) -> Batch {
         let picks: Vec<i64> = match sampling {
-            Sampling::WithReplacement => {
-                (0..size).map(|_| rng.random_range(0..self.len)).collect()
-            }
+            Sampling::WithReplacement => (0..size).map(|_| rng.random_range(0..self.len)).collect(),
             Sampling::WithoutReplacement => {
                 rand::seq::index::sample(rng, self.len as usize, size as usize)
                     .into_iter()

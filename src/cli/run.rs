@@ -1,14 +1,15 @@
 //! `cosim run --net FILE`: the main job. Picks the scenario that uses the network (or makes
 //! one by the rules of `cosim scenario new` and saves it in the run folder), trains the
 //! default agent (attention-DQN) with a preset sized for about 15 minutes on a 2-core machine,
-//! tests the best checkpoint with the study's protocol (trials × 100 episodes on fixed test
+//! tests the checkpoint the study tested (`best` for rl-agents' learners, `last` for
+//! stable-baselines 2's) with the study's protocol (trials × 100 episodes on fixed test
 //! seeds), writes the report, and says where everything is.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
 
-use crate::agent::Algo;
+use crate::agent::{Algo, TestedCheckpoint};
 use crate::backend::BackendKind;
 use crate::config::Override;
 use crate::run::eval::Protocol;
@@ -37,6 +38,10 @@ pub struct Args {
     pub algo: Algo,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The checkpoint tested [default: the one the study tested for the algorithm: best for
+    /// dqn, attn-dqn and multiq-dqn (rl-agents), last for sb2-dqn, a2c and ppo].
+    #[arg(long, value_enum)]
+    pub checkpoint: Option<TestedCheckpoint>,
     /// The run folder [default: results/<scenario>-<algo>-s<seed>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -110,6 +115,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         backend: args.backend,
         checkpoint_every: args.episodes.div_ceil(5).max(1),
         overrides: args.overrides,
+        test_overrides: Vec::new(),
+        checkpoint: args.checkpoint,
         protocol: Protocol::new(args.trials, 100, args.seed).context("--trials")?,
         out: out.clone(),
     };

@@ -1,8 +1,7 @@
 //! The record of a training run as it goes: its episodes (numbered in the order they end),
 //! the rolling windows of outcomes and rewards, the episode budget, the progress shown, and
 //! the checkpoint rule: `last` with the episodes table every K episodes and at the end,
-//! `episode-N` every K, `best` whenever the rolling mean total reward of a learned network
-//! beats every earlier one.
+//! `episode-N` every K, `best` whenever the run's [`BestRule`](crate::agent::best::BestRule) says.
 
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -10,6 +9,7 @@ use std::time::Instant;
 use crate::progress::Progress;
 
 use super::folder::{RunFolder, TrainConfig};
+use crate::agent::best::BestTracker;
 use crate::agent::checkpoint::CheckpointMeta;
 use crate::agent::{Algo, Trained};
 use crate::env::EpisodeSummary;
@@ -18,8 +18,6 @@ use crate::metrics::{EpisodeRecord, Place, Rates, RunLabels};
 
 /// The window of the rolling rates shown while training.
 pub const ROLLING: usize = 100;
-/// The window of the rolling mean total reward that chooses `best` (rl-agents' rule).
-pub const BEST_WINDOW: usize = 50;
 
 /// The record of a run as it goes: its episodes, the rolling windows, the budget, and the
 /// checkpoints they call for.
@@ -31,9 +29,8 @@ pub(super) struct Book {
     pub(super) labels: RunLabels,
     pub(super) records: Vec<EpisodeRecord>,
     pub(super) rolling: VecDeque<Outcome>,
-    /// The total rewards of the last [`BEST_WINDOW`] episodes that count in rates.
-    pub(super) rewards: VecDeque<f64>,
-    pub(super) best_reward: f64,
+    /// The `best` rule's state over the episodes that count in rates.
+    pub(super) best: BestTracker,
     /// Episodes the first environment has finished (A2C's budget, as the study counted it).
     pub(super) first_env_episodes: u64,
     pub(super) progress: Progress,
@@ -66,20 +63,10 @@ impl Book {
             self.rolling.pop_front();
         }
         let done = self.records.len() as u64;
-        if outcome.counts_in_rates() {
-            self.rewards.push_back(summary.reward);
-            if self.rewards.len() > BEST_WINDOW {
-                self.rewards.pop_front();
-            }
-            // `best`: the highest rolling mean total reward over a full window, of a network
-            // that has learned (never the untrained one).
-            let mean = self.rewards.iter().sum::<f64>() / self.rewards.len() as f64;
-            let full = self.rewards.len()
-                >= BEST_WINDOW.min((self.config.run.episodes as usize / 2).max(1));
-            if full && learner.has_learned() && mean > self.best_reward {
-                self.best_reward = mean;
-                self.save(learner, "best")?;
-            }
+        if outcome.counts_in_rates()
+            && self.best.observe(episode, summary.reward, learner.has_learned())
+        {
+            self.save(learner, "best")?;
         }
         if done.is_multiple_of(self.config.run.checkpoint_every.max(1)) {
             self.save(learner, &format!("episode-{done}"))?;

@@ -1,5 +1,6 @@
-//! A whole job of the protocol, as one call: train a learner on a scenario, then test its best
-//! checkpoint (`cosim run` and every sweep cell).
+//! A whole job of the protocol, as one call: train a learner on a scenario, then test the
+//! checkpoint the study tested for it (`best` for rl-agents' learners, the final network for
+//! stable-baselines 2's), `cosim run` and every sweep cell.
 
 use std::path::{Path, PathBuf};
 
@@ -7,7 +8,7 @@ use super::eval::{Evaluation, Protocol, evaluate};
 use super::folder::{RunConfig, TrainConfig};
 use super::train::Trainer;
 use crate::agent::policy::Policy;
-use crate::agent::{AgentConfig, Algo};
+use crate::agent::{AgentConfig, Algo, TestedCheckpoint};
 use crate::backend::BackendKind;
 use crate::config::{Override, split_agent, with_overrides};
 use crate::scenario::{LoadedScenario, Scenario};
@@ -24,6 +25,11 @@ pub struct Job {
     pub checkpoint_every: u64,
     /// Scenario keys (`traffic.density=1.5`) and agent keys (`agent.dqn.gamma=0.9`).
     pub overrides: Vec<Override>,
+    /// Scenario keys applied on top for the test only (the study tested some networks trained
+    /// on shuffled rows with sorted ones).
+    pub test_overrides: Vec<Override>,
+    /// The checkpoint tested; `None`: the one the study tested for the algorithm.
+    pub checkpoint: Option<TestedCheckpoint>,
     pub protocol: Protocol,
     /// The run folder; the test goes to its `test/`.
     pub out: PathBuf,
@@ -70,8 +76,9 @@ pub struct Done {
     pub test: Evaluation,
 }
 
-/// Trains the job's learner, then tests its best checkpoint (the last where none qualified as
-/// best) with the job's protocol on the same scenario.
+/// Trains the job's learner, then tests its checkpoint (`best`, or the last where none
+/// qualified as best; or `last`) with the job's protocol on the same scenario, with the test's
+/// own overrides on top.
 pub fn train_and_test(job: &Job, program: &Path) -> anyhow::Result<Done> {
     let run = RunConfig {
         algo: job.algo,
@@ -83,10 +90,18 @@ pub fn train_and_test(job: &Job, program: &Path) -> anyhow::Result<Done> {
     let (scenario, config) = new_run(&job.scenario, run, &job.overrides)?;
     let mut trainer = Trainer::create(scenario.clone(), config.clone(), &job.out, program)?;
     trainer.run()?;
-    let best = trainer.checkpoint_path("best");
-    let tested = if best.is_file() { best } else { trainer.checkpoint_path("last") };
+    let chosen = job.checkpoint.unwrap_or(job.algo.tested_checkpoint());
+    let wanted = trainer.checkpoint_path(chosen.name());
+    let tested = if wanted.is_file() { wanted } else { trainer.checkpoint_path("last") };
     drop(trainer);
-    // The trained network, on the scenario it was trained on.
+    // The trained network, on the scenario it was trained on (and the test's overrides).
+    let scenario = if job.test_overrides.is_empty() {
+        scenario
+    } else {
+        let (_, trained_with) = split_agent(&job.overrides);
+        let both = [trained_with, job.test_overrides.clone()].concat();
+        Scenario::load(&job.scenario, &both)?
+    };
     let mut policy = Policy::trained(&tested, &config.agent, &scenario)?;
     let test = evaluate(
         scenario,

@@ -1,6 +1,6 @@
 //! The study's protocol as a library: the seeds of training and test episodes
 //! ([`seeds`], from the simulation side), run folders ([`folder`], [`manifest`]), the training
-//! loops ([`train`]) and the record they keep (`book`: episodes, budget, the checkpoint rule),
+//! loops ([`train`]) and the record they keep (`book`: episodes, budget, checkpoints),
 //! the test protocol with cosim's policies ([`eval`]), a whole job of training then testing
 //! ([`job`]), and sweeps of jobs ([`sweep`]). The command line calls these and prints.
 //!

@@ -1,5 +1,6 @@
 //! Sweeps: a grid of scenarios × algorithms × seeds (× any scenario or agent key) expanded
-//! into cells, each a [`super::job`] (train, then test the best checkpoint) run by a child
+//! into cells, with settings for some cells (`[[sweep.override]]`), each a [`super::job`]
+//! (train, then test the checkpoint the study tested) run by a child
 //! process of its own (`cosim sweep FILE --out DIR --cell ID`, which calls [`run_cell`]), N at
 //! a time. A cell is done only when its `done`
 //! marker is written, after all its files; rerunning the same sweep redoes only the cells
@@ -15,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use super::eval::Protocol;
 use super::job::{Job, train_and_test};
-use crate::agent::Algo;
+use crate::agent::{Algo, TestedCheckpoint};
 use crate::atomic_file::write_atomically;
 use crate::backend::BackendKind;
 use crate::config::Override;
@@ -38,6 +39,35 @@ pub struct SweepSpec {
     /// the values it takes.
     #[serde(default)]
     pub grid: toml::Table,
+    /// The checkpoint every cell tests; by default the one the study tested per algorithm.
+    #[serde(default)]
+    pub checkpoint: Option<TestedCheckpoint>,
+    /// Settings of some cells only (`[[sweep.override]]`), in order, after the grid's.
+    #[serde(default, rename = "override")]
+    pub overrides: Vec<CellOverride>,
+}
+
+/// `[[sweep.override]]`: keys set for the cells of some scenarios and algorithms (all where
+/// a list is left out), for training and test (`set`) or the test alone (`test_set`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellOverride {
+    /// Scenario files as `sweep.scenarios` names them.
+    #[serde(default)]
+    pub scenarios: Vec<PathBuf>,
+    #[serde(default)]
+    pub algos: Vec<Algo>,
+    #[serde(default)]
+    pub set: Vec<String>,
+    #[serde(default)]
+    pub test_set: Vec<String>,
+}
+
+impl CellOverride {
+    fn applies(&self, scenario: &Path, algo: Algo) -> bool {
+        (self.scenarios.is_empty() || self.scenarios.iter().any(|s| s == scenario))
+            && (self.algos.is_empty() || self.algos.contains(&algo))
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -53,8 +83,11 @@ pub struct Cell {
     pub scenario: PathBuf,
     pub algo: Algo,
     pub seed: u64,
-    /// `key=value` overrides of this cell's grid point.
+    /// `key=value` overrides of this cell's grid point, then of the `[[sweep.override]]`
+    /// tables that apply to it.
     pub overrides: Vec<String>,
+    /// `key=value` scenario overrides for its test alone.
+    pub test_overrides: Vec<String>,
 }
 
 /// Reads a sweep file and expands its grid, cells sorted by id.
@@ -90,9 +123,23 @@ pub fn load(path: &Path) -> anyhow::Result<(SweepSpec, Vec<Cell>)> {
             })
             .collect();
     }
+    for o in &spec.overrides {
+        for named in &o.scenarios {
+            anyhow::ensure!(
+                spec.scenarios.contains(named),
+                "{}: sweep.override.scenarios: {} is not one of sweep.scenarios",
+                path.display(),
+                named.display()
+            );
+        }
+        for key in o.set.iter().chain(&o.test_set) {
+            key.parse::<Override>()
+                .map_err(|e| anyhow::anyhow!("{}: sweep.override: {key:?}: {e}", path.display()))?;
+        }
+    }
     let mut cells = Vec::new();
-    for scenario in &spec.scenarios {
-        let scenario = dir.join(scenario);
+    for named in &spec.scenarios {
+        let scenario = dir.join(named);
         anyhow::ensure!(
             scenario.is_file(),
             "{}: sweep.scenarios: {} does not exist",
@@ -107,12 +154,19 @@ pub fn load(path: &Path) -> anyhow::Result<(SweepSpec, Vec<Cell>)> {
                         .iter()
                         .map(|o| format!("-{}", o.replace(['=', '"', ' ', '/'], "_")))
                         .collect();
+                    let applying: Vec<&CellOverride> =
+                        spec.overrides.iter().filter(|o| o.applies(named, *algo)).collect();
+                    let set = applying.iter().flat_map(|o| o.set.iter().cloned());
                     cells.push(Cell {
                         id: format!("{name}-{}-s{seed}{suffix}", algo.name()),
                         scenario: scenario.clone(),
                         algo: *algo,
                         seed: *seed,
-                        overrides: point.clone(),
+                        overrides: point.iter().cloned().chain(set).collect(),
+                        test_overrides: applying
+                            .iter()
+                            .flat_map(|o| o.test_set.iter().cloned())
+                            .collect(),
                     });
                 }
             }
@@ -197,11 +251,11 @@ fn cell_command(
 
 /// The job of a cell, its run folder `dir`.
 pub fn cell_job(spec: &SweepSpec, cell: &Cell, dir: &Path) -> anyhow::Result<Job> {
-    let overrides = cell
-        .overrides
-        .iter()
-        .map(|o| o.parse::<Override>().map_err(anyhow::Error::msg))
-        .collect::<anyhow::Result<_>>()?;
+    let parse = |list: &[String]| {
+        list.iter()
+            .map(|o| o.parse::<Override>().map_err(anyhow::Error::msg))
+            .collect::<anyhow::Result<Vec<_>>>()
+    };
     Ok(Job {
         scenario: cell.scenario.clone(),
         algo: cell.algo,
@@ -209,7 +263,9 @@ pub fn cell_job(spec: &SweepSpec, cell: &Cell, dir: &Path) -> anyhow::Result<Job
         seed: cell.seed,
         backend: spec.backend,
         checkpoint_every: spec.episodes.div_ceil(4).max(1),
-        overrides,
+        overrides: parse(&cell.overrides)?,
+        test_overrides: parse(&cell.test_overrides)?,
+        checkpoint: spec.checkpoint,
         protocol: Protocol::new(spec.test_trials, spec.test_episodes, cell.seed)?,
         out: dir.to_owned(),
     })

@@ -1,6 +1,7 @@
 //! The environment ↔ learner loop: episodes of `JunctionEnv` (one, or several for A2C and
 //! PPO) fed to a learner, every episode recorded, checkpoints written as the run goes
-//! (`last`, `best` by the rolling mean total reward, and every K episodes), resumable from
+//! (`last`, `best` by rl-agents' rule or another [`BestRule`](crate::agent::best::BestRule), and every
+//! K episodes), resumable from
 //! its folder ([`super::folder`]). Ctrl-C stops after the current episode and writes
 //! everything finished.
 
@@ -24,7 +25,8 @@ use crate::progress::Progress;
 use crate::scenario::LoadedScenario;
 
 use super::book::Book;
-pub use super::book::{BEST_WINDOW, ROLLING};
+pub use super::book::ROLLING;
+use crate::agent::best::BestTracker;
 
 fn tensor(obs: &Observation) -> Tensor {
     Tensor::from_slice(&obs.values).view([obs.rows as i64, obs.features as i64])
@@ -161,13 +163,12 @@ impl Trainer {
             sumo_version: crate::sumo::binary::sumo_version(),
         };
         let rolling = records.iter().rev().take(ROLLING).rev().map(|r| r.outcome).collect();
-        let counted: Vec<f64> = records
-            .iter()
-            .filter(|r| r.outcome.counts_in_rates())
-            .map(|r| r.summary.reward)
-            .collect();
-        let rewards =
-            counted[counted.len().saturating_sub(BEST_WINDOW)..].iter().copied().collect();
+        // The `best` rule's state, replayed over the episodes so far (a resumed run goes on
+        // exactly; their networks had learned).
+        let mut best = BestTracker::new(config.agent.best_rule, run.episodes);
+        for r in records.iter().filter(|r| r.outcome.counts_in_rates()) {
+            best.observe(r.at.episode, r.summary.reward, true);
+        }
         // Environment i of n plays the episodes i, i + n, ... counted from the run's first seed.
         let n = config.agent.envs(run.algo) as u64;
         let first_seed = train_seed(run.seed, 0);
@@ -186,8 +187,7 @@ impl Trainer {
             labels,
             records,
             rolling,
-            rewards,
-            best_reward: f64::NEG_INFINITY,
+            best,
             first_env_episodes,
             progress,
             started: Instant::now(),
@@ -243,7 +243,8 @@ impl Trainer {
             // Too short a run for a full window of a network that learned: the last is all
             // there is, and later steps (cosim run, sweeps) test `best`.
             tracing::warn!(
-                "no checkpoint qualified as best (a full {BEST_WINDOW}-episode window after learning began): best is the last"
+                "no checkpoint qualified as best ({}): best is the last",
+                book.best.requirement()
             );
             book.save(trained_net, "best")?;
         }

@@ -6,6 +6,7 @@
 use cosim::agent::actor_critic::{
     OnPolicy, OnPolicyConfig, OptimizerKind, ValueLoss, normalized_advantages, value_loss,
 };
+use cosim::agent::best::{BestRule, BestTracker};
 use cosim::agent::dqn::{Dqn, DqnConfig, QNetKind, TargetPeriod, TdLoss};
 use cosim::agent::flat::{FlatParams, GradientClip, RmsPropTf};
 use cosim::agent::nets::{ActorCritic, AttentionConfig, QNet, parameter_count};
@@ -125,7 +126,10 @@ fn sb2_dqn_is_a_dueling_mlp_with_glorot_weights() {
             let [out, fan_in] = value.size()[..] else { panic!() };
             let bound = (6.0 / (fan_in + out) as f64).sqrt();
             let largest = largest(&value);
-            assert!(largest <= bound + 1e-6 && largest > 0.8 * bound, "{name}: {largest} / {bound}");
+            assert!(
+                largest <= bound + 1e-6 && largest > 0.8 * bound,
+                "{name}: {largest} / {bound}"
+            );
         }
     }
     let QNet::Dueling { advantage, value } = &net else { panic!("a dueling network") };
@@ -292,4 +296,27 @@ fn each_algorithm_is_tested_from_the_checkpoint_the_study_tested() {
         ]
     );
     assert_eq!(AgentConfig::default().dqn_of(Algo::Sb2Dqn), &DqnConfig::sb2());
+}
+
+/// The episodes at which a tracker of `rule` saves `best` over `rewards`.
+fn saves(rule: BestRule, rewards: impl Iterator<Item = f64>) -> Vec<u64> {
+    let mut tracker = BestTracker::new(rule, 10_000);
+    (0..).zip(rewards).filter(|&(e, r)| tracker.observe(e, r, true)).map(|(e, _)| e).collect()
+}
+
+#[test]
+fn best_is_chosen_by_rl_agents_rule_unless_asked_otherwise() {
+    assert_eq!(AgentConfig::default().best_rule, BestRule::RlAgents);
+    // A constant reward 1: the average 1 − 0.98^(k+1) after episode k; saves at episode 50,
+    // then when it is 10 % higher and 50 episodes later: 100 (0.870 > 1.1 · 0.643), 155
+    // (0.957 > 1.1 · 0.870); then never (1.1 · 0.957 > 1).
+    assert_eq!(saves(BestRule::RlAgents, std::iter::repeat_n(1.0, 400)), [50, 100, 155]);
+    // Negative, then positive: 1.1 × a negative best is lower, so the first rise saves.
+    let rising = (0..300).map(|e| if e < 100 { -1.0 } else { 2.0 });
+    assert_eq!(saves(BestRule::RlAgents, rising), [50, 102, 152, 202, 252]);
+    // The plain window mean: the first full window, then only a higher mean.
+    assert_eq!(saves(BestRule::WindowMean, std::iter::repeat_n(1.0, 400)), [49]);
+    // An untrained network is never best.
+    let mut tracker = BestTracker::new(BestRule::RlAgents, 100);
+    assert!(!(0..100).any(|e| tracker.observe(e, 1.0, false)));
 }

@@ -42,8 +42,45 @@ fn the_grid_expands_and_shards_deterministically() {
     let share = |s: &Shard| (0..cells.len()).filter(|i| s.contains(*i)).collect::<Vec<_>>();
     assert_eq!((share(&shards[0]), share(&shards[1])), (vec![0, 2], vec![1, 3]));
     assert!("2/2".parse::<Shard>().is_err() && "x".parse::<Shard>().is_err());
-    let (_, paper) = load(&root().join("scenarios/paper.toml")).unwrap();
-    assert_eq!(paper.len(), 2 * 5 * 5, "the study: 2 scenarios × 5 algorithms × 5 seeds");
+}
+
+#[test]
+fn the_papers_sweep_sets_each_cell_as_the_studys_scripts_did() {
+    let (spec, paper) = load(&root().join("scenarios/paper.toml")).unwrap();
+    assert_eq!(paper.len(), 2 * 6 * 5, "2 scenarios × (3 SB2 + 3 rl-agents learners) × 5 seeds");
+    assert_eq!(spec.checkpoint, None, "each algorithm tests the checkpoint the study tested");
+    let cell = |id: &str| paper.iter().find(|c| c.id == id).unwrap_or_else(|| panic!("{id}"));
+    let sorted = "observation.order=\"sorted\"";
+    let a2c = cell("intersection-a2c-s1");
+    assert_eq!(
+        (a2c.overrides.as_slice(), a2c.test_overrides.len()),
+        ([sorted.to_owned()].as_slice(), 0)
+    );
+    for id in ["intersection-ppo-s2", "intersection-sb2-dqn-s3"] {
+        assert_eq!(cell(id).test_overrides, [sorted], "{id}: trained shuffled, tested sorted");
+    }
+    assert_eq!(cell("intersection-sb2-dqn-s1").overrides, ["agent.sb2_dqn.exploration.end=0.0"]);
+    for id in ["roundabout-sb2-dqn-s1", "roundabout-a2c-s1", "intersection-attn-dqn-s1"] {
+        let c = cell(id);
+        assert!(c.overrides.is_empty() && c.test_overrides.is_empty(), "{id}: {c:?}");
+    }
+    // Every override parses against the settings it names.
+    for c in &paper {
+        let dir = tempfile::tempdir().unwrap();
+        let job = cosim::run::sweep::cell_job(&spec, c, dir.path()).unwrap();
+        cosim::run::job::agent_config(&job.overrides).unwrap();
+    }
+}
+
+#[test]
+fn a_sweep_override_naming_an_unknown_scenario_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = sweep_file(dir.path());
+    let text = std::fs::read_to_string(&path).unwrap()
+        + "[[sweep.override]]\nscenarios = [\"nowhere.toml\"]\nset = [\"traffic.density=2\"]\n";
+    std::fs::write(&path, text).unwrap();
+    let message = format!("{:#}", load(&path).unwrap_err());
+    assert!(message.contains("nowhere.toml") && message.contains("sweep.scenarios"), "{message}");
 }
 
 #[test]

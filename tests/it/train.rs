@@ -25,7 +25,7 @@ fn cosim(args: &[&str], paths: &[(&str, &Path)]) -> String {
 fn every_algorithm_trains_on_both_scenarios_and_writes_its_run_folder() {
     let dir = tempfile::tempdir().unwrap();
     for scenario in ["intersection", "roundabout"] {
-        for algo in ["dqn", "attn-dqn", "multiq-dqn", "a2c", "ppo"] {
+        for algo in ["dqn", "attn-dqn", "multiq-dqn", "sb2-dqn", "a2c", "ppo"] {
             let out = dir.path().join(format!("{scenario}-{algo}"));
             let file = root().join(format!("scenarios/{scenario}.toml"));
             cosim(
