@@ -98,6 +98,7 @@ fn observation(c: &mut Criterion) {
                 &config,
                 [0.0, 0.0],
                 None,
+                None,
                 &vehicles[0],
                 &vehicles,
                 &mut rng,

@@ -58,7 +58,7 @@ fn rows_are_normalised_clipped_ordered_and_padded() {
         vehicle("gone", 0.0, 200.0, 0.0, 0.0),    // 260 m away: out of the 180 m radius
         ego.clone(),                              // the ego itself is not repeated
     ];
-    let obs = observe(&config, [0.0, 0.0], None, &ego, &others, &mut rng());
+    let obs = observe(&config, [0.0, 0.0], None, None, &ego, &others, &mut rng());
     assert_eq!((obs.rows, obs.features), (15, 7));
     assert_eq!(obs.ids[..3], [Some("ego".into()), Some("near".into()), Some("far".into())]);
     assert!(obs.ids[3..].iter().all(Option::is_none));
@@ -82,7 +82,7 @@ fn relative_frame_and_shuffled_order() {
     let others: Vec<_> = (1..=6)
         .map(|i| vehicle(&format!("v{i}"), 0.0, -60.0 + 10.0 * i as f64, 8.0, 0.0))
         .collect();
-    let obs = observe(&config, [0.0, 0.0], None, &ego, &others, &mut rng());
+    let obs = observe(&config, [0.0, 0.0], None, None, &ego, &others, &mut rng());
     // The ego row stays absolute; the others are relative to it.
     assert!((obs.row(0)[2] as f64 + 0.625).abs() < 1e-6);
     assert!((obs.row(1)[2] as f64 - 0.1).abs() < 1e-6, "{:?}", obs.row(1));
@@ -93,6 +93,7 @@ fn relative_frame_and_shuffled_order() {
         let shuffled = observe(
             &config,
             [0.0, 0.0],
+            None,
             None,
             &ego,
             &others,
@@ -134,11 +135,12 @@ fn vehicles_far_behind_the_ego_are_left_out_unless_it_sees_behind() {
         vehicle("far_behind", 0.0, -75.0, 9.0, 0.0),
     ];
     let seen = |config: &cosim::scenario::ObservationSpec| {
-        let mut ids: Vec<String> = observe(config, [0.0, 0.0], None, &ego, &others, &mut rng())
-            .ids
-            .into_iter()
-            .flatten()
-            .collect();
+        let mut ids: Vec<String> =
+            observe(config, [0.0, 0.0], None, None, &ego, &others, &mut rng())
+                .ids
+                .into_iter()
+                .flatten()
+                .collect();
         ids.sort();
         ids
     };
@@ -154,7 +156,7 @@ fn only_the_nearest_fill_the_rows() {
     let ego = vehicle("ego", 0.0, 0.0, 0.0, 0.0);
     let others: Vec<_> =
         (1..=30).map(|i| vehicle(&format!("v{i:02}"), i as f64 * 3.0, 0.0, 0.0, 90.0)).collect();
-    let obs = observe(&config, [0.0, 0.0], None, &ego, &others, &mut rng());
+    let obs = observe(&config, [0.0, 0.0], None, None, &ego, &others, &mut rng());
     let ids: Vec<_> = obs.ids.iter().flatten().cloned().collect();
     assert_eq!(ids.len(), 15);
     assert_eq!(ids[1..], (1..=14).map(|i| format!("v{i:02}")).collect::<Vec<_>>()[..]);
@@ -199,4 +201,47 @@ fn the_studys_reward_terms() {
     assert!((reward(&r, &d(false, false, false, 16.0, 2)).total - map(0.5)).abs() < EPS);
     let terms = reward(&r, &d(false, false, true, 8.0, 2));
     assert_eq!((terms.collision, terms.high_speed, terms.lane_change), (0.0, 0.5, -0.05));
+}
+
+#[test]
+fn nearness_is_the_distance_along_the_egos_lane_for_the_order_and_the_cut() {
+    use cosim::scenario::Nearness;
+    use cosim::sumo::net::Lane;
+    // An L-shaped lane: north along x = 0 from y = −100 to 0, then east to x = 50.
+    let lane = Lane {
+        id: "l_0".into(),
+        index: 0,
+        length: 150.0,
+        speed: 13.9,
+        width: 3.2,
+        shape: vec![(0.0, -100.0), (0.0, 0.0), (50.0, 0.0)],
+    };
+    // Projections: beyond the start (extended), on the corner's second leg, beyond the end.
+    assert!((lane.longitudinal((1.0, -120.0)) + 20.0).abs() < 1e-9);
+    assert!((lane.longitudinal((20.0, 2.0)) - 120.0).abs() < 1e-9);
+    assert!((lane.longitudinal((70.0, 0.0)) - 170.0).abs() < 1e-9);
+    let mut config = load("intersection").scenario.observation;
+    config.order = Order::Sorted;
+    config.frame = ReferenceFrame::Absolute;
+    // The ego (centre at y = −52.5) heads north; "abreast" is 30 m to its side, level with it
+    // along the lane; "ahead" is 12 m up the lane.
+    let ego = vehicle("ego", 0.0, -50.0, 9.0, 0.0);
+    let others =
+        [vehicle("ahead", 0.0, -38.0, 9.0, 0.0), vehicle("abreast", 30.0, -51.0, 9.0, 0.0)];
+    let order = |config: &cosim::scenario::ObservationSpec| -> Vec<String> {
+        observe(config, [0.0, 0.0], None, Some(&lane), &ego, &others, &mut rng())
+            .ids
+            .into_iter()
+            .flatten()
+            .collect()
+    };
+    assert_eq!(config.nearest, Nearness::Lane, "the study's nearness by default");
+    assert_eq!(order(&config)[1..], ["abreast", "ahead"]);
+    config.nearest = Nearness::Euclidean;
+    assert_eq!(order(&config)[1..], ["ahead", "abreast"]);
+    // With one row for the others, the nearer by the key is the one kept.
+    config.vehicles = 2;
+    assert_eq!(order(&config), ["ego", "ahead"]);
+    config.nearest = Nearness::Lane;
+    assert_eq!(order(&config), ["ego", "abreast"]);
 }

@@ -273,3 +273,19 @@ fn the_tasks_have_the_studys_geometry() {
         assert!((lane.speed - 10.0).abs() < 1e-6, "{}: speed limit {} m/s", lane.id, lane.speed);
     }
 }
+
+#[test]
+fn the_studys_exit_lane_goal_has_its_hole_and_the_default_does_not() {
+    use cosim::scenario::Goal;
+    let r = load("roundabout");
+    assert_eq!(r.scenario.episode.goal, Goal::Reached);
+    let along = [5.0, 10.0, 16.9, 17.0, 20.0, 26.9, 27.0, 60.0];
+    let arrived = |goal: Goal| along.map(|p| goal.arrived(p, 10.0));
+    assert_eq!(arrived(Goal::Reached), [false, true, true, true, true, true, true, true]);
+    // highway-env: 10 m along the 17 m exit curve, or 10 m along the straight after it.
+    assert_eq!(arrived(Goal::StudyExitLanes), [false, true, true, false, false, false, true, true]);
+    let (_dir, path) =
+        variant("roundabout", |t| t.replace("goal = \"reached\"", "goal = \"study_exit_lanes\""));
+    let hole = cosim::scenario::Scenario::load(&path, &[]).unwrap();
+    assert_eq!(hole.scenario.episode.goal, Goal::StudyExitLanes);
+}

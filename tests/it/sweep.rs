@@ -60,10 +60,13 @@ fn the_papers_sweep_sets_each_cell_as_the_studys_scripts_did() {
         assert_eq!(cell(id).test_overrides, [sorted], "{id}: trained shuffled, tested sorted");
     }
     assert_eq!(cell("intersection-sb2-dqn-s1").overrides, ["agent.sb2_dqn.exploration.end=0.0"]);
-    for id in ["roundabout-sb2-dqn-s1", "roundabout-a2c-s1", "intersection-attn-dqn-s1"] {
+    let hole = "episode.goal=\"study_exit_lanes\"";
+    for id in ["roundabout-sb2-dqn-s1", "roundabout-a2c-s1", "roundabout-attn-dqn-s4"] {
         let c = cell(id);
-        assert!(c.overrides.is_empty() && c.test_overrides.is_empty(), "{id}: {c:?}");
+        assert!(c.overrides == [hole] && c.test_overrides.is_empty(), "{id}: {c:?}");
     }
+    let c = cell("intersection-attn-dqn-s1");
+    assert!(c.overrides.is_empty() && c.test_overrides.is_empty(), "{c:?}");
     // Every override parses against the settings it names.
     for c in &paper {
         let dir = tempfile::tempdir().unwrap();

@@ -268,6 +268,7 @@ impl JunctionEnv {
             &s.observation,
             s.sumo.junction_centre_m,
             signal,
+            self.scenario.net.lane(&ego.lane),
             &ego,
             &report.watched,
             &mut self.rng,
@@ -319,7 +320,7 @@ impl JunctionEnv {
         let ego = &episode.ego;
         let at_goal = arrived_out
             || (edge_of(&ego.lane) == s.ego.goal_edge
-                && ego.lane_position >= s.ego.goal_distance_m);
+                && s.episode.goal.arrived(ego.lane_position, s.ego.goal_distance_m));
         episode.blocked |= obstructed(&report, &episode.ego, &s.ego.route);
         let elapsed = report.time - episode.departure_s;
         let out_of_time = elapsed >= s.episode.time_limit_s - 1e-6;
@@ -368,6 +369,7 @@ impl JunctionEnv {
                 &s.observation,
                 s.sumo.junction_centre_m,
                 signal_ahead(&self.scenario, ego, report.time),
+                self.scenario.net.lane(&ego.lane),
                 ego,
                 &report.watched,
                 &mut self.rng,

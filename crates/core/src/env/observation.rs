@@ -6,8 +6,8 @@
 use rand::seq::SliceRandom;
 
 use crate::backend::VehicleState;
-use crate::scenario::{BEHIND_CUT_M, Feature, ObservationSpec, Order, ReferenceFrame};
-use crate::sumo::net::{Net, edge_of};
+use crate::scenario::{BEHIND_CUT_M, Feature, Nearness, ObservationSpec, Order, ReferenceFrame};
+use crate::sumo::net::{Lane, Net, edge_of};
 
 /// The light ahead of the ego (the `signal` features).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,12 +87,15 @@ impl Kinematics {
 /// Builds the observation from the ego and the vehicles around it (`others` may include the
 /// ego and vehicles beyond the radius: they are left out here, as are vehicles more than
 /// [`BEHIND_CUT_M`] behind the ego unless `see_behind`). Absolute positions are measured from
-/// `centre`, the junction's; `signal` is the light ahead of the ego, for the signal features.
-/// `rng` shuffles rows 1.. (empty rows included) when the scenario asks for it.
+/// `centre`, the junction's; `signal` is the light ahead of the ego, for the signal features;
+/// `ego_lane` the lane the ego is on, along which nearness is measured (straight-line where it
+/// is unknown or the scenario says so). `rng` shuffles rows 1.. (empty rows included) when the
+/// scenario asks for it.
 pub fn observe(
     config: &ObservationSpec,
     centre: [f64; 2],
     signal: Option<NextSignal>,
+    ego_lane: Option<&Lane>,
     ego: &VehicleState,
     others: &[VehicleState],
     rng: &mut impl rand::Rng,
@@ -101,17 +104,28 @@ pub fn observe(
     let mut obs =
         Observation { rows, features, values: vec![0.0; rows * features], ids: vec![None; rows] };
     let me = Kinematics::of(ego);
+    let lane = ego_lane.filter(|_| config.nearest == Nearness::Lane);
+    let my_along = lane.map(|l| l.longitudinal((me.x, me.y)));
+    // Signed distance ahead of the ego: along its lane, or along its heading.
+    let ahead = |k: &Kinematics| match (lane, my_along) {
+        (Some(l), Some(mine)) => l.longitudinal((k.x, k.y)) - mine,
+        _ => (k.x - me.x) * me.cos_h + (k.y - me.y) * me.sin_h,
+    };
     let mut near: Vec<(f64, &VehicleState, Kinematics)> = others
         .iter()
         .filter(|v| v.id != ego.id)
-        .map(|v| {
-            let k = Kinematics::of(v);
-            (((k.x - me.x).powi(2) + (k.y - me.y).powi(2)).sqrt(), v, k)
+        .map(|v| (v, Kinematics::of(v)))
+        .filter(|(_, k)| {
+            ((k.x - me.x).powi(2) + (k.y - me.y).powi(2)).sqrt() <= config.perception_radius_m
         })
-        .filter(|(d, _, _)| *d <= config.perception_radius_m)
-        .filter(|(_, _, k)| {
-            config.see_behind || (k.x - me.x) * me.cos_h + (k.y - me.y) * me.sin_h >= -BEHIND_CUT_M
+        .map(|(v, k)| {
+            let key = match lane {
+                Some(_) => ahead(&k).abs(),
+                None => ((k.x - me.x).powi(2) + (k.y - me.y).powi(2)).sqrt(),
+            };
+            (key, v, k)
         })
+        .filter(|(_, _, k)| config.see_behind || ahead(k) >= -BEHIND_CUT_M)
         .collect();
     near.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.id.cmp(&b.1.id)));
     near.truncate(rows.saturating_sub(1));

@@ -120,6 +120,40 @@ pub struct Episode {
     /// arrival is a collision.
     #[serde(default = "yes")]
     pub end_on_success: bool,
+    /// Where the ego counts as arrived (for the reward and for success).
+    #[serde(default)]
+    pub goal: Goal,
+}
+
+/// highway-env's roundabout exit: a 17 m curve (a sine lane of 0.2 × 85 m) before the
+/// straight exit road.
+pub const STUDY_EXIT_CURVE_M: f64 = 17.0;
+
+/// Where the ego counts as arrived.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Goal {
+    /// At least `ego.goal_distance_m` along `ego.goal_edge`.
+    #[default]
+    Reached,
+    /// As the study's roundabout judged it (highway-env's `has_arrived`): on an exit lane and at
+    /// least `goal_distance_m` along *that* lane, the exit being a [`STUDY_EXIT_CURVE_M`] curve
+    /// then a straight road; so an ego between 17 and 17 + `goal_distance_m` metres along the
+    /// goal edge is not arrived (the study's hole: such an ego is neither paid nor a success).
+    StudyExitLanes,
+}
+
+impl Goal {
+    /// Whether an ego `position_m` along the goal edge has arrived, the goal `distance_m` along.
+    pub fn arrived(self, position_m: f64, distance_m: f64) -> bool {
+        match self {
+            Goal::Reached => position_m >= distance_m,
+            Goal::StudyExitLanes => {
+                (distance_m..STUDY_EXIT_CURVE_M).contains(&position_m)
+                    || position_m >= STUDY_EXIT_CURVE_M + distance_m
+            }
+        }
+    }
 }
 
 fn yes() -> bool {
@@ -226,11 +260,25 @@ pub enum ReferenceFrame {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Order {
-    /// Other vehicles nearest first.
+    /// Other vehicles nearest first (by [`Nearness`]).
     Sorted,
     /// The rows after the ego's (the empty ones with them) in a random order each decision, as
     /// highway-env shuffles them.
     Shuffled,
+}
+
+/// What "nearest" means for the order of the rows and for which vehicles are kept when more
+/// are in range than there are rows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Nearness {
+    /// |longitudinal distance along the ego's lane| (highway-env's `lane_distance_to`, which
+    /// the study's code sorted and cut by), the lane's ends extended; vehicles behind are
+    /// told by it too.
+    #[default]
+    Lane,
+    /// Straight-line distance between centres; behind, along the ego's heading.
+    Euclidean,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -250,6 +298,9 @@ pub struct ObservationSpec {
     pub clip: bool,
     pub frame: ReferenceFrame,
     pub order: Order,
+    /// How nearness is measured for the order and the cut.
+    #[serde(default)]
+    pub nearest: Nearness,
     /// Whether vehicles more than [`BEHIND_CUT_M`] behind the ego along its heading are
     /// observed (highway-env's `see_behind`; the study ran with false).
     #[serde(default)]

@@ -438,6 +438,34 @@ pub fn parse_shape(text: &str) -> Option<Vec<Point>> {
 }
 
 impl Lane {
+    /// The longitudinal coordinate of `point` along the lane, metres of its drawn shape from
+    /// its start: the point projected onto the nearest segment, the first and last segments
+    /// extended beyond the lane's ends (as highway-env's `lane.local_coordinates(p)[0]`).
+    pub fn longitudinal(&self, point: Point) -> f64 {
+        let n = self.shape.len();
+        let mut best = (f64::INFINITY, 0.0);
+        let mut offset = 0.0;
+        for (i, w) in self.shape.windows(2).enumerate() {
+            let (a, b) = (w[0], w[1]);
+            let len = seg_len(a, b);
+            if len == 0.0 {
+                continue;
+            }
+            let (dx, dy) = ((b.0 - a.0) / len, (b.1 - a.1) / len);
+            let along = (point.0 - a.0) * dx + (point.1 - a.1) * dy;
+            let lo = if i == 0 { f64::NEG_INFINITY } else { 0.0 };
+            let hi = if i + 2 == n { f64::INFINITY } else { len };
+            let t = along.clamp(lo, hi);
+            let across =
+                ((point.0 - a.0 - t * dx).powi(2) + (point.1 - a.1 - t * dy).powi(2)).sqrt();
+            if across < best.0 {
+                best = (across, offset + t);
+            }
+            offset += len;
+        }
+        best.1
+    }
+
     /// The point at lane position `pos` (metres from the lane's start, SUMO's length scaled
     /// onto the drawn shape).
     pub fn point_at(&self, pos: f64) -> Point {
