@@ -92,6 +92,10 @@ fn the_summary_has_the_hand_computed_numbers() {
         "{attn:?}"
     );
     assert_eq!((attn.n_runs, attn.n_trials, attn.n_episodes, attn.sim_error_count), (2, 4, 17, 1));
+    // Attention: run C's trials 0, 0 and run D's 25, 25: no spread within a run, all of it
+    // between the runs (std of 0 and 25).
+    assert_eq!(attn.spread.within_run[0], 0.0, "{:?}", attn.spread);
+    assert!(close(attn.spread.between_run[0], 12.5 * 2f64.sqrt(), 1e-9), "{:?}", attn.spread);
     assert_eq!(
         (dqn.n_runs, dqn.n_trials, dqn.n_episodes),
         (2, 4, 16),
@@ -157,13 +161,16 @@ fn report_writes_its_tables_from_run_folders() {
         text.lines().next().unwrap(),
         "scenario,algo,n_runs,n_trials,n_episodes,collision_mean,collision_std,success_mean,success_std,freezing_mean,\
 freezing_std,blocked_count,sim_error_count,reward_mean,reward_std,min_ttc_median_s,min_pet_median_s,collision_vs_dqn_diff,\
-collision_vs_dqn_ci_low,collision_vs_dqn_ci_high,collision_vs_dqn_p,no_start_count"
+collision_vs_dqn_ci_low,collision_vs_dqn_ci_high,collision_vs_dqn_p,no_start_count,collision_within_run_std,\
+success_within_run_std,freezing_within_run_std,collision_between_run_std,success_between_run_std,freezing_between_run_std"
     );
     assert_eq!(text.lines().nth(1), Some("2"));
     // The pictures: PNG and SVG, at their sizes.
-    for (name, (w, h)) in
-        [("training-intersection", (1400u32, 1000u32)), ("test-rates", (1400, 600))]
-    {
+    for (name, (w, h)) in [
+        ("training-intersection", (1400u32, 1000u32)),
+        ("training-intersection-cumulative", (1400, 1000)),
+        ("test-rates", (1400, 600)),
+    ] {
         let png = std::fs::read(report.join(format!("plots/{name}.png"))).unwrap();
         assert_eq!(&png[1..4], b"PNG", "{name}");
         let size = (
@@ -185,4 +192,24 @@ collision_vs_dqn_ci_low,collision_vs_dqn_ci_high,collision_vs_dqn_p,no_start_cou
         !out.status.success()
             && String::from_utf8_lossy(&out.stderr).contains("no episodes.parquet under")
     );
+}
+
+#[test]
+fn a_tally_gives_the_rates_of_the_episodes_added_so_far() {
+    use cosim::metrics::{Rates, Tally};
+    let episodes = [
+        (Outcome::Collision, -5.0),
+        (Outcome::Success, 1.0),
+        (Outcome::SimError, 9.0),
+        (Outcome::Frozen, 0.5),
+        (Outcome::Blocked, 0.0),
+    ];
+    let mut tally = Tally::default();
+    for (i, &(outcome, reward)) in episodes.iter().enumerate() {
+        tally.add(outcome, reward);
+        assert_eq!(tally.rates(), Rates::of_outcomes(episodes[..=i].iter().copied()), "after {i}");
+    }
+    // Four count: 25 % collision, 25 % success, 50 % freezing (blocked included).
+    let r = tally.rates();
+    assert_eq!((r.collision, r.success, r.freezing, r.mean_reward), (25.0, 25.0, 50.0, -0.875));
 }

@@ -602,7 +602,7 @@ pub fn start_episode(
             });
         }
     };
-    if s.traffic.challenger {
+    if challenger_present(scenario, seed) {
         backend.apply(&[challenger(scenario, seed)])?;
     }
     if !sumo_drives {
@@ -655,6 +655,17 @@ fn signal_ahead(
 
 /// The id of the challenger vehicle ([`crate::scenario::Traffic::challenger`]).
 pub const CHALLENGER: &str = "challenger";
+
+/// Whether episode `seed` has a challenger: the scenario's `traffic.challenger`, drawn with
+/// `traffic.challenger_probability` from the seed (a stream of its own, so that where it is 1
+/// every episode's challenger is the one it always was).
+pub fn challenger_present(scenario: &LoadedScenario, seed: u64) -> bool {
+    use rand::RngExt;
+    let t = &scenario.scenario.traffic;
+    let p = t.challenger_probability;
+    t.challenger
+        && (p >= 1.0 || ChaCha8Rng::seed_from_u64(seed ^ 0x9e5e_9ce0_0000_0000).random::<f64>() < p)
+}
 
 /// The challenger of episode `seed`: on another edge entering the ego's first junction (drawn
 /// with the episode's own random numbers), going straight on, placed so that at its speed it

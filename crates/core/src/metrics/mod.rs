@@ -186,21 +186,27 @@ pub struct Rates {
     pub mean_reward: f64,
 }
 
-impl Rates {
-    /// The one rule of the study's rates, over (outcome, total reward) per episode: percent of
-    /// the episodes that count in rates (not no_start, not sim_error), frozen including
-    /// blocked; the mean reward over the same episodes. 0 when none counts.
-    pub fn of_outcomes(episodes: impl IntoIterator<Item = (Outcome, f64)>) -> Rates {
-        let mut counts = [0usize; Outcome::ALL.len()];
-        let (mut episodes_n, mut reward) = (0, 0.0);
-        for (outcome, r) in episodes {
-            episodes_n += 1;
-            counts[outcome as usize] += 1;
-            if outcome.counts_in_rates() {
-                reward += r;
-            }
+/// Counts of outcomes and the reward they sum to, added one episode at a time, whose
+/// [`Tally::rates`] are [`Rates::of_outcomes`] of the episodes added (a cumulative curve in
+/// one pass).
+#[derive(Debug, Clone, Default)]
+pub struct Tally {
+    counts: [usize; Outcome::ALL.len()],
+    episodes: usize,
+    reward: f64,
+}
+
+impl Tally {
+    pub fn add(&mut self, outcome: Outcome, reward: f64) {
+        self.episodes += 1;
+        self.counts[outcome as usize] += 1;
+        if outcome.counts_in_rates() {
+            self.reward += reward;
         }
-        let count = |o: Outcome| counts[o as usize];
+    }
+
+    pub fn rates(&self) -> Rates {
+        let count = |o: Outcome| self.counts[o as usize];
         let n = Outcome::ALL
             .into_iter()
             .filter(|o| o.counts_in_rates())
@@ -209,15 +215,28 @@ impl Rates {
             .max(1) as f64;
         let pct = |hits: usize| 100.0 * hits as f64 / n;
         Rates {
-            episodes: episodes_n,
+            episodes: self.episodes,
             no_starts: count(Outcome::NoStart),
             sim_errors: count(Outcome::SimError),
             collision: pct(count(Outcome::Collision)),
             success: pct(count(Outcome::Success)),
             freezing: pct(count(Outcome::Frozen) + count(Outcome::Blocked)),
             blocked: pct(count(Outcome::Blocked)),
-            mean_reward: reward / n,
+            mean_reward: self.reward / n,
         }
+    }
+}
+
+impl Rates {
+    /// The one rule of the study's rates, over (outcome, total reward) per episode: percent of
+    /// the episodes that count in rates (not no_start, not sim_error), frozen including
+    /// blocked; the mean reward over the same episodes. 0 when none counts.
+    pub fn of_outcomes(episodes: impl IntoIterator<Item = (Outcome, f64)>) -> Rates {
+        let mut tally = Tally::default();
+        for (outcome, reward) in episodes {
+            tally.add(outcome, reward);
+        }
+        tally.rates()
     }
 
     /// The rates of `records`.

@@ -1,7 +1,9 @@
 //! The report's pictures, as PNG and SVG: the study's 4-panel training figure per scenario
 //! (collision, success and freezing rate and total reward against training episode, each a
 //! rolling 100-episode window, mean over runs with a 95% Student-t band, one colour per
-//! algorithm) and a bar chart of the test rates (mean with the std over trials).
+//! algorithm), the same with cumulative rates since the start of training (as the study's
+//! experiment-1 figures plot them), and a bar chart of the test rates (mean with the std over
+//! trials).
 //!
 //! Text is drawn with the Roboto font that SUMO ships in its data folder.
 
@@ -13,7 +15,7 @@ use plotters::prelude::*;
 
 use super::stats::mean_ci95;
 use super::summary::SummaryRow;
-use super::{EpisodeRecord, Rates};
+use super::{EpisodeRecord, Rates, Tally};
 
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
@@ -77,9 +79,46 @@ struct Curve {
     high: Vec<f64>,
 }
 
-/// Per run, `f` of the rates of the last WINDOW episodes at every episode; across runs, mean
-/// and band up to the shortest run.
-fn curves(records: &[&EpisodeRecord], f: OfRates) -> Vec<Curve> {
+/// Which episodes each point of a training curve is the rates of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Window {
+    /// The last [`WINDOW`] episodes.
+    Rolling,
+    /// Every episode since the start of training.
+    Cumulative,
+}
+
+impl Window {
+    /// `f` of the rates at every episode of a run's `episodes`, in order.
+    fn over(self, episodes: &[&EpisodeRecord], f: OfRates) -> Vec<f64> {
+        match self {
+            Window::Rolling => (0..episodes.len())
+                .map(|i| f(&Rates::of(episodes[i.saturating_sub(WINDOW - 1)..=i].iter().copied())))
+                .collect(),
+            Window::Cumulative => {
+                let mut tally = Tally::default();
+                episodes
+                    .iter()
+                    .map(|r| {
+                        tally.add(r.outcome, r.summary.reward);
+                        f(&tally.rates())
+                    })
+                    .collect()
+            }
+        }
+    }
+
+    fn title(self) -> String {
+        match self {
+            Window::Rolling => format!("rolling {WINDOW}-episode window"),
+            Window::Cumulative => "cumulative since the start of training".into(),
+        }
+    }
+}
+
+/// Per run, `f` of the rates of `window` at every episode; across runs, mean and band up to
+/// the shortest run.
+fn curves(records: &[&EpisodeRecord], f: OfRates, window: Window) -> Vec<Curve> {
     let mut by_algo: BTreeMap<&str, BTreeMap<&str, Vec<&EpisodeRecord>>> = BTreeMap::new();
     for r in records {
         by_algo.entry(r.algo.as_str()).or_default().entry(r.run_id.as_str()).or_default().push(r);
@@ -91,9 +130,7 @@ fn curves(records: &[&EpisodeRecord], f: OfRates) -> Vec<Curve> {
                 .into_values()
                 .map(|mut episodes| {
                     episodes.sort_by_key(|r| r.at.episode);
-                    let window =
-                        |i: usize| episodes[i.saturating_sub(WINDOW - 1)..=i].iter().copied();
-                    (0..episodes.len()).map(|i| f(&Rates::of(window(i)))).collect()
+                    window.over(&episodes, f)
                 })
                 .collect();
             let len = rolled.iter().map(Vec::len).min().unwrap_or(0);
@@ -121,13 +158,12 @@ fn training_panels<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     scenario: &str,
     records: &[&EpisodeRecord],
+    window: Window,
 ) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let root = root
         .titled(
-            &format!(
-                "{scenario}: training (rolling {WINDOW}-episode window, mean over runs, 95% band)"
-            ),
+            &format!("{scenario}: training ({}, mean over runs, 95% band)", window.title()),
             (FONT, 22),
         )
         .map_err(|e| e.to_string())?;
@@ -141,7 +177,7 @@ fn training_panels<DB: DrawingBackend>(
     let valid: Vec<&EpisodeRecord> =
         records.iter().copied().filter(|r| r.outcome.counts_in_rates()).collect();
     for (area, (label, f)) in root.split_evenly((2, 2)).into_iter().zip(panels) {
-        let cs = curves(&valid, f);
+        let cs = curves(&valid, f, window);
         let episodes = cs.iter().map(|c| c.mean.len()).max().unwrap_or(1).max(2);
         // The axis follows the means (bands over few runs are wide: they are cut at its ends).
         let (lo, hi) = cs
@@ -276,8 +312,8 @@ fn test_bars<DB: DrawingBackend>(
     root.present().map_err(|e| e.to_string())
 }
 
-/// Draws every picture into `dir`: `training-<scenario>.{png,svg}` for the scenarios with
-/// training episodes, `test-rates.{png,svg}` when there are test rows. Returns the files.
+/// Draws every picture into `dir`: `training-<scenario>.{png,svg}` (rolling) and
+/// `training-<scenario>-cumulative.{png,svg}` for the scenarios with training episodes, `test-rates.{png,svg}` when there are test rows. Returns the files.
 pub fn draw_all(
     dir: &Path,
     records: &[EpisodeRecord],
@@ -291,13 +327,15 @@ pub fn draw_all(
     for scenario in scenarios {
         let here: Vec<&EpisodeRecord> =
             train.iter().copied().filter(|r| r.scenario == scenario).collect();
-        let (png, svg) = (
-            dir.join(format!("training-{scenario}.png")),
-            dir.join(format!("training-{scenario}.svg")),
-        );
-        save_png(&png, (1400, 1000), |area| training_panels(area, scenario, &here))?;
-        save_svg(&svg, (1400, 1000), |area| training_panels(area, scenario, &here))?;
-        files.extend([png, svg]);
+        for (window, suffix) in [(Window::Rolling, ""), (Window::Cumulative, "-cumulative")] {
+            let (png, svg) = (
+                dir.join(format!("training-{scenario}{suffix}.png")),
+                dir.join(format!("training-{scenario}{suffix}.svg")),
+            );
+            save_png(&png, (1400, 1000), |area| training_panels(area, scenario, &here, window))?;
+            save_svg(&svg, (1400, 1000), |area| training_panels(area, scenario, &here, window))?;
+            files.extend([png, svg]);
+        }
     }
     if !rows.is_empty() {
         let (png, svg) = (dir.join("test-rates.png"), dir.join("test-rates.svg"));

@@ -36,7 +36,8 @@ pub fn read_tables(tables: &[PathBuf]) -> Result<Vec<(PathBuf, EpisodesTable)>, 
     tables.iter().map(|p| Ok((p.clone(), read_table(p)?))).collect()
 }
 
-/// The summary as a table with DESIGN.md §5.1's columns, then `no_start_count`.
+/// The summary as a table with DESIGN.md §5.1's columns, then `no_start_count` and the
+/// within- and between-run spreads.
 pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
     let f = |g: fn(&SummaryRow) -> f64| rows.iter().map(g).collect::<Vec<_>>();
     let n = |g: fn(&SummaryRow) -> usize| rows.iter().map(|r| g(r) as u64).collect::<Vec<_>>();
@@ -66,6 +67,12 @@ pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
         "collision_vs_dqn_ci_high" => vs(|w| w.ci_high),
         "collision_vs_dqn_p" => vs(|w| w.p),
         "no_start_count" => n(|r| r.no_start_count),
+        "collision_within_run_std" => f(|r| r.spread.within_run[0]),
+        "success_within_run_std" => f(|r| r.spread.within_run[1]),
+        "freezing_within_run_std" => f(|r| r.spread.within_run[2]),
+        "collision_between_run_std" => f(|r| r.spread.between_run[0]),
+        "success_between_run_std" => f(|r| r.spread.between_run[1]),
+        "freezing_between_run_std" => f(|r| r.spread.between_run[2]),
     )
 }
 
@@ -73,7 +80,7 @@ pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
 /// one column per algorithm, "mean (std)" in percent; then the comparisons with DQN.
 pub fn summary_markdown(rows: &[SummaryRow]) -> String {
     let mut out = String::from(
-        "# Test results\n\nRates in % of the test episodes that started and whose simulation was not lost (not no_start, not sim_error), as mean (std) over trials.\n",
+        "# Test results\n\nRates in % of the test episodes that started and whose simulation was not lost (not no_start, not sim_error), as mean (std) over all trials of all runs. The spread lines split that std: *within run* is the std over the trials of one run, averaged over runs (the study's ±: one model, 100 trials); *between runs* is the std of the runs' mean rates (training seeds; – with one run).\n",
     );
     let scenarios: std::collections::BTreeSet<&str> =
         rows.iter().map(|r| r.scenario.as_str()).collect();
@@ -92,6 +99,16 @@ pub fn summary_markdown(rows: &[SummaryRow]) -> String {
         out += &line("collision", &|r| cell(r.collision));
         out += &line("success", &|r| cell(r.success));
         out += &line("freezing", &|r| cell(r.freezing));
+        let spreads = |v: [f64; 3]| {
+            let one = |x: f64| if x.is_finite() { format!("{x:.2}") } else { "–".into() };
+            format!("{} / {} / {}", one(v[0]), one(v[1]), one(v[2]))
+        };
+        out += &line("std within run: collision / success / freezing", &|r| {
+            spreads(r.spread.within_run)
+        });
+        out += &line("std between runs: collision / success / freezing", &|r| {
+            spreads(r.spread.between_run)
+        });
         out += &line("reward", &|r| format!("{:.3} ({:.3})", r.reward.0, r.reward.1));
         out += &line("blocked / no_start / sim_error", &|r| {
             format!("{} / {} / {}", r.blocked_count, r.no_start_count, r.sim_error_count)

@@ -29,6 +29,39 @@ pub struct SummaryRow {
     pub min_pet_median_s: f64,
     /// This algorithm's collision rate against DQN's, over runs.
     pub collision_vs_dqn: Option<Welch>,
+    /// How the collision, success and freezing rates vary within and between runs.
+    pub spread: Spread,
+}
+
+/// The two spreads of a rate, in percentage points, for [collision, success, freezing]: the
+/// std over the trials of one run (the study's ±, one model tested in 100 trials), averaged
+/// over runs; and the std of the runs' mean rates (how much training seeds differ; NaN with
+/// one run). The rows' pooled `(mean, std)` mixes both.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spread {
+    pub within_run: [f64; 3],
+    pub between_run: [f64; 3],
+}
+
+impl Spread {
+    fn of(trials: &[Trial]) -> Spread {
+        let mut runs: BTreeMap<&str, Vec<&Rates>> = BTreeMap::new();
+        for t in trials {
+            runs.entry(t.run.as_str()).or_default().push(&t.rates);
+        }
+        let rate = |i: usize, r: &Rates| [r.collision, r.success, r.freezing][i];
+        let per_run = |i: usize, f: fn(&[f64]) -> f64| -> Vec<f64> {
+            runs.values().map(|rs| f(&rs.iter().map(|r| rate(i, r)).collect::<Vec<_>>())).collect()
+        };
+        let between = |i: usize| {
+            let means = per_run(i, mean);
+            if means.len() < 2 { f64::NAN } else { std(&means) }
+        };
+        Spread {
+            within_run: [0, 1, 2].map(|i| mean(&per_run(i, std))),
+            between_run: [0, 1, 2].map(between),
+        }
+    }
 }
 
 /// A trial's rates (percent of its episodes that count in rates: not no_start, not
@@ -97,6 +130,7 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
                 min_ttc_median_s: median(episodes.iter().filter_map(|r| r.summary.min_ttc_s)),
                 min_pet_median_s: median(episodes.iter().filter_map(|r| r.summary.min_pet_s)),
                 collision_vs_dqn: vs_dqn,
+                spread: Spread::of(t),
             }
         })
         .collect()

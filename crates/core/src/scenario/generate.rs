@@ -265,6 +265,7 @@ pub fn generate(request: &Request) -> Result<Generated, GenerateError> {
             warmup_s,
             warmup_jitter_s: net.cycle_s(&route[0], &route[1]).unwrap_or(0.0),
             challenger: model.traffic.challenger && !net.crossing_entries(&route[0]).is_empty(),
+            challenger_probability: model.traffic.challenger_probability,
             challenger_speed_mps: model.traffic.challenger_speed_mps.min(top),
             challenger_vtype,
         },

@@ -72,11 +72,21 @@ pub struct Traffic {
     /// it reaches the junction when the ego does at its start speed.
     #[serde(default = "yes")]
     pub challenger: bool,
+    /// The share of episodes that have it (drawn from each episode's seed). The study's
+    /// intersection drew its arm from all four, the ego's own included (where the start
+    /// clearance removed it), and dropped it within 15 m of another vehicle: it existed in
+    /// about half of the episodes; its roundabout's always did.
+    #[serde(default = "always")]
+    pub challenger_probability: f64,
     #[serde(default = "challenger_speed")]
     pub challenger_speed_mps: f64,
     /// Its vType (an ordinary driver by default).
     #[serde(default = "challenger_vtype")]
     pub challenger_vtype: String,
+}
+
+fn always() -> f64 {
+    1.0
 }
 
 fn challenger_speed() -> f64 {
@@ -434,6 +444,12 @@ fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
     // [traffic]
     let t = &s.traffic;
     non_negative("traffic.density", t.density)?;
+    if !(0.0..=1.0).contains(&t.challenger_probability) {
+        bad(
+            "traffic.challenger_probability",
+            format!("{} must be a probability from 0 to 1", t.challenger_probability),
+        )?;
+    }
     if !(0.0..=1.0).contains(&t.anomalous_share) {
         bad(
             "traffic.anomalous_share",
