@@ -89,6 +89,7 @@ fn summary_into(info: &Bound<'_, PyDict>, summary: &EpisodeSummary) -> PyResult<
     }
     if let Some(outcome) = summary.outcome {
         info.set_item("outcome", outcome.as_str())?;
+        info.set_item("other_collisions", summary.other_collisions)?;
     }
     if let Some(partner) = &summary.collision_with {
         info.set_item("collision_with", partner)?;

@@ -107,6 +107,7 @@ def test_info_carries_what_the_environment_knows():
     assert decisions == list(range(1, len(decisions) + 1))
     assert info["outcome"] in {"collision", "success", "frozen", "blocked"}
     assert info["episode_steps"] == len(decisions)
+    assert isinstance(info["other_collisions"], int) and info["other_collisions"] >= 0
     # A collision ends the episode (terminated); the goal ends it where the scenario says so
     # (the roundabout drives on to its time limit, as highway-env's did); the rest is truncated.
     assert terminated or truncated

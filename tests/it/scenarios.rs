@@ -289,3 +289,20 @@ fn the_studys_exit_lane_goal_has_its_hole_and_the_default_does_not() {
     let hole = cosim::scenario::Scenario::load(&path, &[]).unwrap();
     assert_eq!(hole.scenario.episode.goal, Goal::StudyExitLanes);
 }
+
+#[test]
+fn the_challenger_is_present_in_the_share_of_episodes_the_scenario_says() {
+    use cosim::env::challenger_present;
+    use cosim::scenario::Scenario;
+    let path = crate::support::scenario_path("intersection");
+    let with = |p: &str| Scenario::load(&path, &[p.parse().unwrap()]).unwrap();
+    let share = |s: &cosim::scenario::LoadedScenario| {
+        (0..4000u64).filter(|&seed| challenger_present(s, seed)).count() as f64 / 4000.0
+    };
+    let half = with("traffic.challenger_probability=0.5");
+    assert!((share(&half) - 0.5).abs() < 0.03, "{}", share(&half));
+    assert_eq!(share(&with("traffic.challenger_probability=1.0")), 1.0);
+    assert_eq!(share(&with("traffic.challenger=false")), 0.0);
+    let message = load_error(&path, &["traffic.challenger_probability=1.5"]);
+    assert_mentions(&message, &["traffic.challenger_probability", "1.5", "from 0 to 1"]);
+}

@@ -143,6 +143,9 @@ pub struct EpisodeSummary {
     pub min_ttc_s: Option<f64>,
     pub min_pet_s: Option<f64>,
     pub max_drac_mps2: Option<f64>,
+    /// Vehicles other than the ego and its collision partner that were in a collision during
+    /// the episode: collisions among the other traffic (0 where none crashed).
+    pub other_collisions: u32,
 }
 
 struct Episode {
@@ -154,6 +157,8 @@ struct Episode {
     blocked: bool,
     summary: EpisodeSummary,
     speed_sum: f64,
+    /// The vehicles counted in `summary.other_collisions`.
+    others_collided: std::collections::BTreeSet<String>,
 }
 
 pub struct JunctionEnv {
@@ -282,6 +287,7 @@ impl JunctionEnv {
             blocked: false,
             summary: EpisodeSummary::default(),
             speed_sum: 0.0,
+            others_collided: Default::default(),
         });
         Ok((obs, ResetInfo { seed, sumo_seed, departure_s }))
     }
@@ -364,6 +370,11 @@ impl JunctionEnv {
                     (partner, "collision".into())
                 })
         });
+        let partner = collision.as_ref().map(|c| c.0.as_str());
+        let others =
+            report.colliding.iter().filter(|id| *id != EGO && Some(id.as_str()) != partner);
+        episode.others_collided.extend(others.cloned());
+        episode.summary.other_collisions = episode.others_collided.len() as u32;
         let obs = match &ego_now {
             Some(ego) => observe(
                 &s.observation,

@@ -158,6 +158,7 @@ pub fn episodes_frame(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         "min_ttc_s" => opt(|r| r.summary.min_ttc_s),
         "min_pet_s" => opt(|r| r.summary.min_pet_s),
         "max_drac_mps2" => opt(|r| r.summary.max_drac_mps2),
+        "other_collisions" => records.iter().map(|r| r.summary.other_collisions).collect::<Vec<_>>(),
         "cosim_version" => col(|r| r.cosim_version.clone()),
         "sumo_version" => col(|r| r.sumo_version.clone()),
     )
@@ -332,6 +333,7 @@ pub fn records_of(df: &DataFrame, source: &Path) -> Result<EpisodesTable, Metric
         t.reals("min_pet_s", false)?,
         t.reals("max_drac_mps2", false)?,
     );
+    let other_collisions = t.reals("other_collisions", false)?;
     let unknown = |row, value| MetricsError::UnknownOutcome { path: source.to_owned(), row, value };
     let outcome = outcome
         .into_iter()
@@ -372,6 +374,7 @@ pub fn records_of(df: &DataFrame, source: &Path) -> Result<EpisodesTable, Metric
                 min_ttc_s: ttc[i],
                 min_pet_s: pet[i],
                 max_drac_mps2: drac[i],
+                other_collisions: other_collisions[i].map_or(0, |n| n as u32),
             },
             cosim_version: text(&cosim_version[i]),
             sumo_version: text(&sumo_version[i]),
