@@ -165,7 +165,7 @@ pub fn agent_config_of(weights: &Path) -> anyhow::Result<AgentConfig> {
 }
 
 /// The scenario as a file of its own, with absolute paths, so the run folder replays it.
-fn absolute_scenario(scenario: &LoadedScenario) -> std::io::Result<String> {
+pub(super) fn absolute_scenario(scenario: &LoadedScenario) -> std::io::Result<String> {
     let mut s = scenario.scenario.clone();
     let absolute = |p: &Path| std::fs::canonicalize(p);
     s.sumo.net = absolute(&s.sumo.net)?;

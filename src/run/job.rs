@@ -102,6 +102,7 @@ pub fn train_and_test(job: &Job, program: &Path) -> anyhow::Result<Done> {
         let both = [trained_with, job.test_overrides.clone()].concat();
         Scenario::load(&job.scenario, &both)?
     };
+    write_test_setting(&job.out.join("test"), &scenario, &tested, &job.test_overrides)?;
     let mut policy = Policy::trained(&tested, &config.agent, &scenario)?;
     let test = evaluate(
         scenario,
@@ -112,4 +113,25 @@ pub fn train_and_test(job: &Job, program: &Path) -> anyhow::Result<Done> {
         program,
     )?;
     Ok(Done { tested, test })
+}
+
+/// `test/tested.toml`: which checkpoint the test played, with which test-only overrides, and
+/// the scenario it played on (`test/scenario.toml`, paths absolute).
+fn write_test_setting(
+    dir: &Path,
+    scenario: &LoadedScenario,
+    tested: &Path,
+    test_overrides: &[Override],
+) -> anyhow::Result<()> {
+    use crate::atomic_file::write_atomically;
+    std::fs::create_dir_all(dir)?;
+    let mut setting = toml::Table::new();
+    setting.insert("checkpoint".into(), tested.display().to_string().into());
+    let overrides: Vec<toml::Value> = test_overrides.iter().map(|o| o.to_string().into()).collect();
+    setting.insert("test_overrides".into(), overrides.into());
+    let text = toml::to_string(&setting)?;
+    write_atomically(&dir.join("tested.toml"), |w| w.write_all(text.as_bytes()))?;
+    let text = super::folder::absolute_scenario(scenario)?;
+    write_atomically(&dir.join("scenario.toml"), |w| w.write_all(text.as_bytes()))?;
+    Ok(())
 }

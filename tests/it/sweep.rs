@@ -76,6 +76,25 @@ fn the_papers_sweep_sets_each_cell_as_the_studys_scripts_did() {
 }
 
 #[test]
+fn the_small_papers_sweep_is_the_papers_at_a_smaller_size() {
+    let (spec, small) = load(&root().join("scenarios/paper-small.toml")).unwrap();
+    let (_, paper) = load(&root().join("scenarios/paper.toml")).unwrap();
+    assert_eq!(small.len(), 2 * 6);
+    for cell in &small {
+        let twin =
+            paper.iter().find(|c| c.scenario == cell.scenario && c.algo == cell.algo).unwrap();
+        // The same settings, but SB2's exploration scaled to the run.
+        let scaled: Vec<&String> =
+            cell.overrides.iter().filter(|o| !o.contains("exploration.steps")).collect();
+        assert_eq!(scaled, twin.overrides.iter().collect::<Vec<_>>(), "{}", cell.id);
+        assert_eq!(cell.test_overrides, twin.test_overrides, "{}", cell.id);
+        let dir = tempfile::tempdir().unwrap();
+        let job = cosim::run::sweep::cell_job(&spec, cell, dir.path()).unwrap();
+        cosim::run::job::agent_config(&job.overrides).unwrap();
+    }
+}
+
+#[test]
 fn a_sweep_override_naming_an_unknown_scenario_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let path = sweep_file(dir.path());
@@ -137,4 +156,43 @@ fn a_killed_sweep_resumes_with_only_the_unfinished_cells() {
     let report = Process::new(&cosim).arg("report").arg(&out).output().unwrap();
     let text = String::from_utf8_lossy(&report.stdout);
     assert!(report.status.success() && text.contains("16 test episodes from 8 tables"), "{text}");
+}
+
+#[test]
+fn a_cell_tests_the_studys_checkpoint_with_its_test_only_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("one.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "[sweep]\nscenarios = [\"{}\"]\nalgos = [\"ppo\", \"dqn\"]\nseeds = [1]\nepisodes = 2\ntest_trials = 1\ntest_episodes = 2\nbackend = \"traci\"\n\
+[[sweep.override]]\nalgos = [\"ppo\"]\ntest_set = [\"observation.order=\\\"sorted\\\"\"]\n",
+            root().join("scenarios/intersection.toml").display()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let status = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .args(["-q", "sweep"])
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let cell = |id: &str, file: &str| {
+        std::fs::read_to_string(out.join("cells").join(id).join(file)).unwrap()
+    };
+    // PPO (stable-baselines 2): the final network, tested on sorted rows it was not trained on.
+    let tested: toml::Table =
+        toml::from_str(&cell("intersection-ppo-s1", "test/tested.toml")).unwrap();
+    assert!(tested["checkpoint"].as_str().unwrap().ends_with("checkpoints/last.safetensors"));
+    assert_eq!(tested["test_overrides"].as_array().unwrap().len(), 1);
+    assert!(cell("intersection-ppo-s1", "test/scenario.toml").contains("order = \"sorted\""));
+    assert!(cell("intersection-ppo-s1", "scenario.toml").contains("order = \"shuffled\""));
+    // DQN (rl-agents): `best`.
+    let tested: toml::Table =
+        toml::from_str(&cell("intersection-dqn-s1", "test/tested.toml")).unwrap();
+    assert!(tested["checkpoint"].as_str().unwrap().ends_with("checkpoints/best.safetensors"));
+    assert!(cell("intersection-dqn-s1", "test/scenario.toml").contains("order = \"shuffled\""));
 }
