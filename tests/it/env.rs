@@ -408,7 +408,8 @@ fn a_prefetching_env_whose_simulations_are_killed_loses_at_most_the_next_episode
 #[test]
 fn a_challenger_comes_from_another_entry_timed_to_meet_the_ego_at_the_junction() {
     for name in ["intersection", "roundabout"] {
-        let mut env = make_env(name, &["traffic.density=0"], BackendKind::Traci);
+        let always = "traffic.challenger_probability=1.0";
+        let mut env = make_env(name, &["traffic.density=0", always], BackendKind::Traci);
         let mut entries = std::collections::BTreeSet::new();
         for seed in 0..8 {
             let (obs, _) = env.reset(seed).unwrap();

@@ -299,6 +299,9 @@ fn the_challenger_is_present_in_the_share_of_episodes_the_scenario_says() {
     let share = |s: &cosim::scenario::LoadedScenario| {
         (0..4000u64).filter(|&seed| challenger_present(s, seed)).count() as f64 / 4000.0
     };
+    // The study's shares: about half the intersection's episodes, every roundabout episode.
+    assert_eq!(crate::support::load("intersection").scenario.traffic.challenger_probability, 0.45);
+    assert_eq!(crate::support::load("roundabout").scenario.traffic.challenger_probability, 1.0);
     let half = with("traffic.challenger_probability=0.5");
     assert!((share(&half) - 0.5).abs() < 0.03, "{}", share(&half));
     assert_eq!(share(&with("traffic.challenger_probability=1.0")), 1.0);
