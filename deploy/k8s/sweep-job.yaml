@@ -13,8 +13,8 @@ metadata:
   name: cosim-sweep-paper
 spec:
   completionMode: Indexed
-  completions: 50
-  parallelism: 50
+  completions: 60
+  parallelism: 60
   backoffLimit: 100
   template:
     spec:
@@ -26,7 +26,7 @@ spec:
           command: ["target/release/cosim", "sweep", "scenarios/paper.toml", "--out", "/results/paper", "--jobs", "2"]
           env:
             - name: COSIM_SHARD_COUNT
-              value: "50"
+              value: "60"
           resources:
             requests: { cpu: "2", memory: 8Gi }
             limits: { cpu: "2", memory: 8Gi }

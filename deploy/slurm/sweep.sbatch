@@ -4,7 +4,7 @@
 # folder. Cells are independent and resumable: resubmitting the array redoes only unfinished
 # cells. When every task is done: cosim report "$OUT".
 #
-#   sbatch --array=0-49 deploy/slurm/sweep.sbatch scenarios/paper.toml /shared/results/paper
+#   sbatch --array=0-59 deploy/slurm/sweep.sbatch scenarios/paper.toml /shared/results/paper
 #
 #SBATCH --job-name=cosim-sweep
 #SBATCH --cpus-per-task=2
