@@ -14,10 +14,16 @@ fn run(scenario: &LoadedScenario, seed: u64, end_s: f64) -> headless::HeadlessRu
     headless::run(&args, end_s).unwrap_or_else(|e| panic!("{}: {e}", scenario.scenario.name))
 }
 
+/// Scenario `name` with SUMO's own drivers only (`traffic.anomalous_share` 0).
+fn own_drivers(name: &str) -> LoadedScenario {
+    Scenario::load(&scenario_path(name), &["traffic.anomalous_share=0".parse().unwrap()]).unwrap()
+}
+
 #[test]
 fn both_networks_run_120_s_with_traffic_on_every_arm() {
     for name in ["intersection", "roundabout"] {
-        let scenario = load(name);
+        // The networks with SUMO's own drivers only (no drivers who ignore right of way).
+        let scenario = own_drivers(name);
         let r = run(&scenario, 42, 120.0);
         for arm in ARMS {
             let departed = r.departed_by_edge.get(&format!("{arm}_in")).copied().unwrap_or(0);
@@ -151,7 +157,7 @@ fn the_intersection_carries_the_studys_demand_evenly() {
     // carry that across the junction on every arm, the minor ones included. The minor arms run
     // close to what they can take: a few vehicles may wait for their insertion at times, but
     // no queue grows without end.
-    let scenario = load("intersection");
+    let scenario = own_drivers("intersection");
     for seed in [3, 11] {
         let r = run(&scenario, seed, 1800.0);
         let per_s = |n: u64| n as f64 / 1800.0;

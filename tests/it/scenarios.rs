@@ -211,7 +211,8 @@ fn sumo_args_always_carry_the_comparability_flags() {
             "--time-to-teleport -1",
             "roundabout.net.xml",
             "roundabout.rou.xml",
-            "vtypes.add.xml",
+            // The vType file, or its copy carrying `traffic.anomalous_share`.
+            "roundabout.vtypes.add",
         ],
     );
     assert!(!joined.contains("--random"));
