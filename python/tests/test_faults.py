@@ -41,6 +41,11 @@ def test_closing_or_collecting_an_env_leaves_no_process():
         before = {pid for pid, _ in children(os.getpid())}
         env = gymnasium.make("cosim/Intersection-v0", backend=backend)
         env.reset(seed=1)
+        # The standby's worker starts on the standby's thread as it prepares the next episode
+        # (with native, the episode itself runs in this process): wait for it.
+        deadline = time.monotonic() + 10
+        while not ours(before) and time.monotonic() < deadline:
+            time.sleep(0.05)
         assert ours(before), f"{backend}: a simulation or standby process runs"
         env.close()
         assert not ours(before), f"{backend}: left after close"
