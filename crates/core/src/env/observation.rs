@@ -111,21 +111,21 @@ pub fn observe(
         (Some(l), Some(mine)) => l.longitudinal((k.x, k.y)) - mine,
         _ => (k.x - me.x) * me.cos_h + (k.y - me.y) * me.sin_h,
     };
+    // Each vehicle in range with its sort key (distance along the lane, or straight-line),
+    // each measure computed once.
     let mut near: Vec<(f64, &VehicleState, Kinematics)> = others
         .iter()
         .filter(|v| v.id != ego.id)
-        .map(|v| (v, Kinematics::of(v)))
-        .filter(|(_, k)| {
-            ((k.x - me.x).powi(2) + (k.y - me.y).powi(2)).sqrt() <= config.perception_radius_m
+        .filter_map(|v| {
+            let k = Kinematics::of(v);
+            let distance = ((k.x - me.x).powi(2) + (k.y - me.y).powi(2)).sqrt();
+            if distance > config.perception_radius_m {
+                return None;
+            }
+            let along = ahead(&k);
+            let key = if lane.is_some() { along.abs() } else { distance };
+            (config.see_behind || along >= -BEHIND_CUT_M).then_some((key, v, k))
         })
-        .map(|(v, k)| {
-            let key = match lane {
-                Some(_) => ahead(&k).abs(),
-                None => ((k.x - me.x).powi(2) + (k.y - me.y).powi(2)).sqrt(),
-            };
-            (key, v, k)
-        })
-        .filter(|(_, _, k)| config.see_behind || ahead(k) >= -BEHIND_CUT_M)
         .collect();
     near.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.id.cmp(&b.1.id)));
     near.truncate(rows.saturating_sub(1));
