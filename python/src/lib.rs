@@ -94,6 +94,17 @@ fn summary_into(info: &Bound<'_, PyDict>, summary: &EpisodeSummary) -> PyResult<
     if let Some(partner) = &summary.collision_with {
         info.set_item("collision_with", partner)?;
     }
+    if let Some(cause) = &summary.cause {
+        info.set_item("collision_kind", &cause.kind)?;
+        info.set_item("collision_lane", &cause.lane)?;
+        info.set_item("ego_collider", cause.ego_collider)?;
+        info.set_item("collision_ego_speed_mps", cause.ego_speed_mps)?;
+        info.set_item("collision_partner_speed_mps", cause.partner_speed_mps)?;
+    }
+    if let Some(blockage) = &summary.blockage {
+        info.set_item("blocked_by", &blockage.by)?;
+        info.set_item("blocked_after_s", blockage.after_s)?;
+    }
     info.set_item("episode_reward", summary.reward)?;
     info.set_item("episode_steps", summary.steps)?;
     info.set_item("episode_time_s", summary.sim_time_s)?;

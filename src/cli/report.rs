@@ -11,7 +11,7 @@ pub struct Args {
     /// Run folders, sweep folders or episodes.parquet files.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
-    /// Where summary.md and summary.parquet go [default: <first input>/report].
+    /// Where summary.md, summary.parquet and collision_kinds.parquet go [default: <first input>/report].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
@@ -34,7 +34,7 @@ pub fn print_report(report: &Report) {
         report.pictures.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
     );
     println!(
-        "\n{} test episodes from {} tables; summary.md and summary.parquet in {}",
+        "\n{} test episodes from {} tables; summary.md, summary.parquet and collision_kinds.parquet in {}",
         report.test_episodes,
         report.tables.len(),
         report.out.display()

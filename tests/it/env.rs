@@ -153,10 +153,20 @@ fn faster_into_priority_traffic_collides_with_a_partner_named() {
         found.expect("driving FASTER through busy priority traffic collides within 30 seeds");
     let last = steps.last().unwrap();
     assert!(last.terminated && !last.truncated, "seed {seed}");
-    let (partner, kind) = last.info.collision.clone().expect("the partner is named");
-    assert!(!partner.is_empty() && partner != "ego", "seed {seed}: {partner:?} {kind:?}");
+    let (partner, cause) = last.info.collision.clone().expect("the partner is named");
+    assert!(!partner.is_empty() && partner != "ego", "seed {seed}: {partner:?} {cause:?}");
     assert_eq!(last.info.terms.collision, -5.0);
-    assert_eq!(env.summary().unwrap().collision_with.as_deref(), Some(partner.as_str()));
+    let summary = env.summary().unwrap();
+    assert_eq!(summary.collision_with.as_deref(), Some(partner.as_str()));
+    // SUMO's record of it, kept although the contact may have ended within the advance.
+    let cause = cause.expect("SUMO's record of the collision is kept");
+    assert_eq!(summary.cause.as_ref(), Some(&cause));
+    assert!(
+        ["collision", "junction", "side", "frontal"].contains(&cause.kind.as_str()),
+        "{cause:?}"
+    );
+    assert!(cause.ego_speed_mps > 0.0 && cause.partner_speed_mps.is_finite(), "{cause:?}");
+    assert_eq!(cause.junction().is_some(), cause.lane.starts_with(':'), "{cause:?}");
 }
 
 #[test]
@@ -186,6 +196,11 @@ fn a_collision_of_others_in_the_egos_way_makes_a_frozen_episode_blocked() {
         steps.iter().map(|s| s.info.time_s).collect::<Vec<_>>()
     );
     assert!(steps.last().unwrap().truncated);
+    // Which wreck blocked it, and when after the ego's start.
+    let blockage = env.summary().unwrap().blockage.clone().expect("the wreck is named");
+    assert_eq!(blockage.by, "main,reckless");
+    assert!(blockage.after_s >= 0.0 && blockage.after_s <= 13.0, "{blockage:?}");
+    assert!(env.summary().unwrap().cause.is_none(), "the ego itself did not collide");
     // The wreck stays where it happened, in the junction, to the episode's end.
     let vehicles = env.vehicles().unwrap();
     for id in ["reckless", "main"] {

@@ -4,6 +4,7 @@
 mod agent_nets;
 mod backends;
 mod cli;
+mod collision_causes;
 mod config;
 mod dqn_step;
 mod env;

@@ -209,6 +209,8 @@ impl Backend for LibsumoBackend {
                         victim: c.getattr("victim")?.extract()?,
                         kind: c.getattr("type")?.extract()?,
                         lane: c.getattr("lane")?.extract()?,
+                        collider_speed: c.getattr("colliderSpeed")?.extract()?,
+                        victim_speed: c.getattr("victimSpeed")?.extract()?,
                     });
                 }
             }

@@ -76,6 +76,9 @@ pub struct Collision {
     /// SUMO's kind: "collision", "frontal", "side", "junction", ...
     pub kind: String,
     pub lane: String,
+    /// Metres per second at the moment of the collision.
+    pub collider_speed: f64,
+    pub victim_speed: f64,
 }
 
 /// What one advance of the simulation did.

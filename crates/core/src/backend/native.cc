@@ -152,8 +152,8 @@ int cosim_native_remove(const char* id) {
 }
 
 // Advances to `target` seconds; answers the time, the departed, arrived, colliding and
-// teleporting vehicles of the whole advance, the collisions (collider, victim, type, lane),
-// and the context of `watched` (when not null and still there) in SUMO's order.
+// teleporting vehicles of the whole advance, the collisions (collider, victim, type, lane,
+// both speeds), and the context of `watched` (when not null and still there) in SUMO's order.
 int cosim_native_step(double target, const char* watched, double radius) {
     return guarded([&] {
         libsumo::Simulation::step(target);
@@ -176,6 +176,8 @@ int cosim_native_step(double target, const char* watched, double radius) {
                 put_string(c.victim);
                 put_string(c.type);
                 put_string(c.lane);
+                put_f64(c.colliderSpeed);
+                put_f64(c.victimSpeed);
             }
         }
         bool present = watched != nullptr;

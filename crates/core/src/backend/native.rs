@@ -224,6 +224,8 @@ impl Answer<'_> {
             victim: self.string()?,
             kind: self.string()?,
             lane: self.string()?,
+            collider_speed: self.f64()?,
+            victim_speed: self.f64()?,
         })
     }
 }

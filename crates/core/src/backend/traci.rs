@@ -242,6 +242,8 @@ impl Backend for TraciBackend {
                     victim: c.victim,
                     kind: c.kind,
                     lane: c.lane,
+                    collider_speed: c.collider_speed,
+                    victim_speed: c.victim_speed,
                 })
                 .collect();
         }

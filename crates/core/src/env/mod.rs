@@ -8,6 +8,8 @@
 //! time limit (counted from the ego's departure).
 
 pub mod action;
+mod advance;
+pub mod cause;
 pub mod observation;
 pub mod outcome;
 mod prefetch;
@@ -22,6 +24,7 @@ use crate::backend::{Backend, BackendError, Control, StepReport, VehicleState};
 use crate::scenario::{Action, LoadedScenario};
 use crate::sumo::SumoArgs;
 use action::{Driver, EGO, edge_of};
+use cause::{Blockage, CollisionCause, ego_collision};
 use observation::{Observation, observe};
 use outcome::Outcome;
 use prefetch::Standby;
@@ -112,8 +115,8 @@ pub struct StepInfo {
     pub time_s: f64,
     /// Set in the last step of an episode.
     pub outcome: Option<Outcome>,
-    /// The ego's collision partner and SUMO's kind of collision.
-    pub collision: Option<(String, String)>,
+    /// The ego's collision partner, and how it happened where SUMO recorded it.
+    pub collision: Option<(String, Option<CollisionCause>)>,
     pub ego_speed_mps: f64,
 }
 
@@ -146,6 +149,10 @@ pub struct EpisodeSummary {
     /// Vehicles other than the ego and its collision partner that were in a collision during
     /// the episode: collisions among the other traffic (0 where none crashed).
     pub other_collisions: u32,
+    /// How the ego's collision happened, where SUMO recorded it.
+    pub cause: Option<CollisionCause>,
+    /// The first wreck of other vehicles that blocked the ego's way, whatever the outcome.
+    pub blockage: Option<Blockage>,
 }
 
 struct Episode {
@@ -154,7 +161,9 @@ struct Episode {
     now_s: f64,
     ego: VehicleState,
     obs: Observation,
-    blocked: bool,
+    /// The ego could touch another vehicle within the next decision period: its advance is
+    /// made step by step ([`advance`]).
+    contact_possible: bool,
     summary: EpisodeSummary,
     speed_sum: f64,
     /// The vehicles counted in `summary.other_collisions`.
@@ -278,13 +287,14 @@ impl JunctionEnv {
             &report.watched,
             &mut self.rng,
         );
+        let period = s.episode.decision_period_s;
         self.episode = Some(Episode {
             driver,
             departure_s,
             now_s: report.time,
+            contact_possible: advance::contact_possible(&ego, &report.watched, period),
             ego,
             obs: obs.clone(),
-            blocked: false,
             summary: EpisodeSummary::default(),
             speed_sum: 0.0,
             others_collided: Default::default(),
@@ -310,7 +320,13 @@ impl JunctionEnv {
         // The study paid the lane-change term for the action, whether or not a lane was there.
         let lane_change = matches!(action, Action::LaneLeft | Action::LaneRight);
         let target = episode.now_s + period;
-        let report = match self.backend.apply(&controls).and_then(|()| self.backend.step(target)) {
+        let (now, stepwise) = (episode.now_s, episode.contact_possible);
+        let step_s = s.sumo.step_length_s;
+        let advanced = self
+            .backend
+            .apply(&controls)
+            .and_then(|()| advance::advance(self.backend.as_mut(), now, target, step_s, stepwise));
+        let report = match advanced {
             Ok(report) => report,
             Err(e) if e.is_lost() => return Ok(self.end_lost(action, e)),
             Err(e) => return Err(e.into()),
@@ -327,8 +343,11 @@ impl JunctionEnv {
         let at_goal = arrived_out
             || (edge_of(&ego.lane) == s.ego.goal_edge
                 && s.episode.goal.arrived(ego.lane_position, s.ego.goal_distance_m));
-        episode.blocked |= obstructed(&report, &episode.ego, &s.ego.route);
         let elapsed = report.time - episode.departure_s;
+        if episode.summary.blockage.is_none() {
+            episode.summary.blockage = obstruction(&report, &episode.ego, &s.ego.route)
+                .map(|by| Blockage { by, after_s: elapsed });
+        }
         let out_of_time = elapsed >= s.episode.time_limit_s - 1e-6;
 
         let terms = reward(
@@ -349,27 +368,15 @@ impl JunctionEnv {
         } else if at_goal && (s.episode.end_on_success || out_of_time || ego_now.is_none()) {
             Some(Outcome::Success)
         } else if out_of_time || ego_now.is_none() {
-            Some(if episode.blocked { Outcome::Blocked } else { Outcome::Frozen })
+            Some(if episode.summary.blockage.is_some() {
+                Outcome::Blocked
+            } else {
+                Outcome::Frozen
+            })
         } else {
             None
         };
-        let collision = crashed.then(|| {
-            report
-                .collisions
-                .iter()
-                .find(|c| c.collider == EGO || c.victim == EGO)
-                .map(|c| {
-                    (
-                        if c.collider == EGO { c.victim.clone() } else { c.collider.clone() },
-                        c.kind.clone(),
-                    )
-                })
-                .unwrap_or_else(|| {
-                    let partner =
-                        report.colliding.iter().find(|id| *id != EGO).cloned().unwrap_or_default();
-                    (partner, "collision".into())
-                })
-        });
+        let collision = crashed.then(|| ego_collision(&report, EGO));
         let partner = collision.as_ref().map(|c| c.0.as_str());
         let others =
             report.colliding.iter().filter(|id| *id != EGO && Some(id.as_str()) != partner);
@@ -388,6 +395,9 @@ impl JunctionEnv {
             None => episode.obs.clone(),
         };
         episode.obs = obs.clone();
+        if let Some(ego) = &ego_now {
+            episode.contact_possible = advance::contact_possible(ego, &report.watched, period);
+        }
         let sum = &mut episode.summary;
         sum.steps += 1;
         sum.reward += terms.total;
@@ -421,7 +431,10 @@ impl JunctionEnv {
             let ego_present = ego_now.is_some();
             let episode = self.episode.as_mut().expect("running");
             episode.summary.outcome = Some(outcome);
-            episode.summary.collision_with = collision.map(|c| c.0);
+            if let Some((partner, cause)) = collision {
+                episode.summary.collision_with = Some(partner);
+                episode.summary.cause = cause;
+            }
             if ego_present {
                 self.read_ssm();
             }
@@ -703,12 +716,13 @@ fn challenger(scenario: &LoadedScenario, seed: u64) -> Control {
     }
 }
 
-/// Whether two other vehicles in a collision block the ego's way: one of them is on an edge
-/// of the ego's route it has not yet left, or on a junction before its last edge.
-fn obstructed(report: &StepReport, ego: &VehicleState, route: &[String]) -> bool {
-    let others: Vec<&String> = report.colliding.iter().filter(|id| *id != EGO).collect();
+/// The wreck of two other vehicles that blocks the ego's way, named by its vehicles, if one
+/// does: one of them is on an edge of the ego's route it has not yet left, or on a junction
+/// before its last edge.
+fn obstruction(report: &StepReport, ego: &VehicleState, route: &[String]) -> Option<String> {
+    let mut others: Vec<&String> = report.colliding.iter().filter(|id| *id != EGO).collect();
     if others.len() < 2 {
-        return false;
+        return None;
     }
     let here = route.iter().position(|e| e == edge_of(&ego.lane));
     let ahead: &[String] = match here {
@@ -717,14 +731,25 @@ fn obstructed(report: &StepReport, ego: &VehicleState, route: &[String]) -> bool
         None => route,
     };
     let on_last_edge = here == Some(route.len() - 1);
-    let lanes = report
-        .collisions
-        .iter()
-        .filter(|c| c.collider != EGO && c.victim != EGO)
-        .map(|c| c.lane.as_str())
-        .chain(report.watched.iter().filter(|v| others.contains(&&v.id)).map(|v| v.lane.as_str()));
-    lanes.into_iter().any(|lane| {
+    let blocks = |lane: &str| {
         let edge = edge_of(lane);
         ahead.iter().any(|e| e == edge) || (lane.starts_with(':') && !on_last_edge)
+    };
+    let recorded = report
+        .collisions
+        .iter()
+        .filter(|c| c.collider != EGO && c.victim != EGO && blocks(&c.lane))
+        .map(|c| {
+            let mut pair = [c.collider.as_str(), c.victim.as_str()];
+            pair.sort_unstable();
+            pair.join(",")
+        })
+        .next();
+    // Without SUMO's record of it: the colliding vehicles in view, where one of them is ahead.
+    recorded.or_else(|| {
+        let ahead_in_view =
+            report.watched.iter().any(|v| others.contains(&&v.id) && blocks(&v.lane));
+        others.sort_unstable();
+        ahead_in_view.then(|| others.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(","))
     })
 }

@@ -14,6 +14,7 @@ use polars::prelude::*;
 
 use crate::atomic_file::{WriteError, write_atomically};
 use crate::env::EpisodeSummary;
+use crate::env::cause::{Blockage, CollisionCause};
 use crate::env::outcome::Outcome;
 
 /// One row of `episodes.parquet`. Read from a table that lacks a column, its label is ""
@@ -136,6 +137,17 @@ pub fn episodes_frame(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
     let num = |f: fn(&EpisodeRecord) -> f64| records.iter().map(f).collect::<Vec<_>>();
     let opt = |f: fn(&EpisodeRecord) -> Option<f64>| records.iter().map(f).collect::<Vec<_>>();
     let int = |f: fn(&EpisodeRecord) -> u64| records.iter().map(f).collect::<Vec<_>>();
+    // NaN (a speed a table did not hold) is written as null.
+    let cause_real = |f: fn(&CollisionCause) -> f64| {
+        let value = |c: &CollisionCause| Some(f(c)).filter(|v| v.is_finite());
+        records.iter().map(|r| r.summary.cause.as_ref().and_then(value)).collect::<Vec<_>>()
+    };
+    let cause_text = |f: fn(&CollisionCause) -> Option<&str>| {
+        records
+            .iter()
+            .map(|r| r.summary.cause.as_ref().and_then(f).map(str::to_owned))
+            .collect::<Vec<_>>()
+    };
     df!(
         "run_id" => col(|r| r.run_id.clone()),
         "scenario" => col(|r| r.scenario.clone()),
@@ -161,6 +173,14 @@ pub fn episodes_frame(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         "other_collisions" => records.iter().map(|r| r.summary.other_collisions).collect::<Vec<_>>(),
         "cosim_version" => col(|r| r.cosim_version.clone()),
         "sumo_version" => col(|r| r.sumo_version.clone()),
+        "collision_kind" => cause_text(|c| Some(c.kind.as_str())),
+        "collision_lane" => cause_text(|c| Some(c.lane.as_str())),
+        "collision_junction" => cause_text(CollisionCause::junction),
+        "ego_collider" => records.iter().map(|r| r.summary.cause.as_ref().map(|c| c.ego_collider)).collect::<Vec<_>>(),
+        "collision_ego_speed_mps" => cause_real(|c| c.ego_speed_mps),
+        "collision_partner_speed_mps" => cause_real(|c| c.partner_speed_mps),
+        "blocked_by" => records.iter().map(|r| r.summary.blockage.as_ref().map(|b| b.by.clone())).collect::<Vec<_>>(),
+        "blocked_after_s" => records.iter().map(|r| r.summary.blockage.as_ref().map(|b| b.after_s)).collect::<Vec<_>>(),
     )
 }
 
@@ -334,6 +354,15 @@ pub fn records_of(df: &DataFrame, source: &Path) -> Result<EpisodesTable, Metric
         t.reals("max_drac_mps2", false)?,
     );
     let other_collisions = t.reals("other_collisions", false)?;
+    let (kind, lane) = (t.texts("collision_kind", false)?, t.texts("collision_lane", false)?);
+    t.texts("collision_junction", false)?; // derived from the lane
+    let ego_collider = t.bools("ego_collider", false)?;
+    let (ego_speed, partner_speed) = (
+        t.reals("collision_ego_speed_mps", false)?,
+        t.reals("collision_partner_speed_mps", false)?,
+    );
+    let (blocked_by, blocked_after) =
+        (t.texts("blocked_by", false)?, t.reals("blocked_after_s", false)?);
     let unknown = |row, value| MetricsError::UnknownOutcome { path: source.to_owned(), row, value };
     let outcome = outcome
         .into_iter()
@@ -375,6 +404,16 @@ pub fn records_of(df: &DataFrame, source: &Path) -> Result<EpisodesTable, Metric
                 min_pet_s: pet[i],
                 max_drac_mps2: drac[i],
                 other_collisions: other_collisions[i].map_or(0, |n| n as u32),
+                cause: kind[i].clone().map(|kind| CollisionCause {
+                    kind,
+                    lane: text(&lane[i]),
+                    ego_collider: ego_collider[i].unwrap_or(false),
+                    ego_speed_mps: real(ego_speed[i]),
+                    partner_speed_mps: real(partner_speed[i]),
+                }),
+                blockage: blocked_by[i]
+                    .clone()
+                    .map(|by| Blockage { by, after_s: real(blocked_after[i]) }),
             },
             cosim_version: text(&cosim_version[i]),
             sumo_version: text(&sumo_version[i]),
@@ -396,6 +435,7 @@ const TEXT: &str = "String, LargeString or Categorical";
 const WHOLE: &str =
     "an integer type of any width and signedness, or a float type holding whole numbers";
 const REAL: &str = "a float or integer type";
+const BOOLEAN: &str = "Boolean";
 
 impl Columns<'_> {
     /// The column `name`; `None` (noted as missing) when the table lacks an optional one.
@@ -452,6 +492,23 @@ impl Columns<'_> {
             .iter()
             .map(|s| s.map(str::to_owned))
             .collect())
+    }
+
+    /// Every row's value; `None` where it is null.
+    fn bools(
+        &mut self,
+        name: &'static str,
+        required: bool,
+    ) -> Result<Vec<Option<bool>>, MetricsError> {
+        let height = self.df.height();
+        let Some(c) = self.get(name, required)? else { return Ok(vec![None; height]) };
+        let c = c.clone();
+        let c = match c.dtype() {
+            DataType::Boolean => c,
+            DataType::Null => self.cast(name, &c, &DataType::Boolean, BOOLEAN)?,
+            _ => return Err(self.wrong_type(name, &c, BOOLEAN)),
+        };
+        Ok(c.bool().map_err(|_| self.wrong_type(name, &c, BOOLEAN))?.iter().collect())
     }
 
     fn reals(

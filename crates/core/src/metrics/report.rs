@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use polars::prelude::*;
 
 use super::stats::Welch;
-use super::summary::{SummaryRow, summarize};
+use super::summary::{KindCount, SummaryRow, summarize};
 use super::{EpisodeRecord, EpisodesTable, MetricsError, read_table};
 use crate::atomic_file::write_atomically;
 
@@ -76,6 +76,57 @@ pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
     )
 }
 
+/// The collisions of each row by kind, one line per (scenario, algorithm, kind): its count,
+/// its share of the row's collisions (%), and how many of them hit a standing ego.
+pub fn collision_kinds_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
+    let lines: Vec<(&SummaryRow, &KindCount)> =
+        rows.iter().flat_map(|r| r.collision_kinds.iter().map(move |k| (r, k))).collect();
+    let total = |r: &SummaryRow| r.collision_kinds.iter().map(|k| k.collisions).sum::<usize>();
+    df!(
+        "scenario" => lines.iter().map(|(r, _)| r.scenario.clone()).collect::<Vec<_>>(),
+        "algo" => lines.iter().map(|(r, _)| r.algo.clone()).collect::<Vec<_>>(),
+        "kind" => lines.iter().map(|(_, k)| k.label.clone()).collect::<Vec<_>>(),
+        "collisions" => lines.iter().map(|(_, k)| k.collisions as u64).collect::<Vec<_>>(),
+        "share_pct" => lines.iter().map(|(r, k)| 100.0 * k.collisions as f64 / total(r) as f64).collect::<Vec<_>>(),
+        "ego_stopped" => lines.iter().map(|(_, k)| k.ego_stopped as u64).collect::<Vec<_>>(),
+    )
+}
+
+/// Per scenario, one line per kind of collision and one column per algorithm: "count
+/// (share of its collisions %)", and how many hit a standing ego.
+fn collision_kinds_markdown(scenario: &str, here: &[&SummaryRow]) -> String {
+    let labels: std::collections::BTreeSet<&str> =
+        here.iter().flat_map(|r| r.collision_kinds.iter().map(|k| k.label.as_str())).collect();
+    if labels.is_empty() {
+        return String::new();
+    }
+    let mut out = format!(
+        "\n### {scenario}: collisions by kind\n\nSUMO's record of each test collision of the ego: the kind, and who SUMO held more responsible (the collider: the follower of a rear-end, the one without right of way on a junction). Count (share of the algorithm's collisions); *stood*: the ego was standing when hit.\n\n| kind | {} |\n|---|{}\n",
+        here.iter().map(|r| r.algo.as_str()).collect::<Vec<_>>().join(" | "),
+        "---|".repeat(here.len())
+    );
+    for label in labels {
+        let cells = here.iter().map(|r| {
+            let total: usize = r.collision_kinds.iter().map(|k| k.collisions).sum();
+            match r.collision_kinds.iter().find(|k| k.label == label) {
+                Some(k) => format!(
+                    "{} ({:.0}%){}",
+                    k.collisions,
+                    100.0 * k.collisions as f64 / total as f64,
+                    if k.ego_stopped > 0 {
+                        format!(", {} stood", k.ego_stopped)
+                    } else {
+                        String::new()
+                    }
+                ),
+                None => "–".into(),
+            }
+        });
+        out += &format!("| {label} | {} |\n", cells.collect::<Vec<_>>().join(" | "));
+    }
+    out
+}
+
 /// The summary as Markdown in the study's table shape: per scenario, one line per metric,
 /// one column per algorithm, "mean (std)" in percent; then the comparisons with DQN.
 pub fn summary_markdown(rows: &[SummaryRow]) -> String {
@@ -127,15 +178,19 @@ pub fn summary_markdown(rows: &[SummaryRow]) -> String {
             ),
             None => "–".into(),
         });
+        out += &collision_kinds_markdown(scenario, &here);
     }
     out
 }
 
-/// Writes `summary.parquet` and `summary.md` into `out`.
+/// Writes `summary.parquet`, `collision_kinds.parquet` and `summary.md` into `out`.
 pub fn write_summary(out: &Path, rows: &[SummaryRow]) -> Result<(), MetricsError> {
     let mut bytes = Vec::new();
     ParquetWriter::new(&mut bytes).finish(&mut summary_frame(rows)?)?;
     write_atomically(&out.join("summary.parquet"), |w| w.write_all(&bytes))?;
+    let mut bytes = Vec::new();
+    ParquetWriter::new(&mut bytes).finish(&mut collision_kinds_frame(rows)?)?;
+    write_atomically(&out.join("collision_kinds.parquet"), |w| w.write_all(&bytes))?;
     let md = summary_markdown(rows);
     write_atomically(&out.join("summary.md"), |w| w.write_all(md.as_bytes()))?;
     Ok(())

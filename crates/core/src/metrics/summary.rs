@@ -2,12 +2,13 @@
 //! (scenario, algorithm) — collision, success and freezing rates as mean (std) % over
 //! trials, blocked and sim_error counts, total reward, surrogate-safety medians — and each
 //! algorithm against DQN over runs (difference of mean run collision rates, its 95% CI and
-//! Welch's p-value).
+//! Welch's p-value); and each row's collisions by kind.
 
 use std::collections::BTreeMap;
 
 use super::stats::{Welch, mean, median, std, welch};
 use super::{EpisodeRecord, Rates};
+use crate::env::cause::CollisionCause;
 use crate::env::outcome::Outcome;
 
 /// One row of `summary.parquet`.
@@ -31,6 +32,39 @@ pub struct SummaryRow {
     pub collision_vs_dqn: Option<Welch>,
     /// How the collision, success and freezing rates vary within and between runs.
     pub spread: Spread,
+    /// The test collisions by kind ([`CollisionCause::label`]), the most frequent first.
+    pub collision_kinds: Vec<KindCount>,
+}
+
+/// How many of a row's collisions were of one kind, and in how many of them the ego stood.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KindCount {
+    /// [`CollisionCause::label`], or [`UNRECORDED`].
+    pub label: String,
+    pub collisions: usize,
+    pub ego_stopped: usize,
+}
+
+/// The kind of a collision without SUMO's record (a table written before the record was kept).
+pub const UNRECORDED: &str = "unrecorded";
+
+/// The collisions among `episodes` by kind, the most frequent first (ties by label).
+pub fn collision_kinds(episodes: &[&EpisodeRecord]) -> Vec<KindCount> {
+    let mut kinds: BTreeMap<String, KindCount> = BTreeMap::new();
+    for r in episodes.iter().filter(|r| r.outcome == Outcome::Collision) {
+        let cause = r.summary.cause.as_ref();
+        let label = cause.map_or_else(|| UNRECORDED.to_owned(), CollisionCause::label);
+        let kind = kinds.entry(label.clone()).or_insert(KindCount {
+            label,
+            collisions: 0,
+            ego_stopped: 0,
+        });
+        kind.collisions += 1;
+        kind.ego_stopped += usize::from(cause.is_some_and(CollisionCause::ego_stopped));
+    }
+    let mut kinds: Vec<KindCount> = kinds.into_values().collect();
+    kinds.sort_by(|a, b| b.collisions.cmp(&a.collisions).then_with(|| a.label.cmp(&b.label)));
+    kinds
 }
 
 /// The two spreads of a rate, in percentage points, for [collision, success, freezing]: the
@@ -131,6 +165,7 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
                 min_pet_median_s: median(episodes.iter().filter_map(|r| r.summary.min_pet_s)),
                 collision_vs_dqn: vs_dqn,
                 spread: Spread::of(t),
+                collision_kinds: collision_kinds(episodes),
             }
         })
         .collect()

@@ -403,6 +403,12 @@ pub fn edge_of(lane: &str) -> &str {
     lane.rsplit_once('_').map_or(lane, |(edge, _)| edge)
 }
 
+/// The junction an internal lane (`:<junction>_<link>_<lane>`) lies on; `None` for a lane of
+/// a normal edge.
+pub fn junction_of(lane: &str) -> Option<&str> {
+    edge_of(lane).strip_prefix(':')?.rsplit_once('_').map(|(junction, _)| junction)
+}
+
 fn lane(el: &xml::Element) -> Result<Lane, String> {
     let id = el.attr("id").unwrap_or_default().to_owned();
     let number = |key: &str| -> Result<f64, String> {
