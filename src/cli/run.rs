@@ -28,6 +28,8 @@ pub struct Args {
     /// scenario in scenarios/ uses it).
     #[command(flatten)]
     pub choices: super::scenario::Choices,
+    #[command(flatten)]
+    pub calibrate: super::scenario::CalibrateArgs,
     /// Training episodes (the preset takes about 15 minutes on 2 cores and shows learning).
     #[arg(long, default_value_t = 10_000)]
     pub episodes: u64,
@@ -94,7 +96,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     args.scenarios.display(),
                     args.net.display()
                 );
-                super::scenario::new_scenario(generated, &path)?;
+                super::scenario::new_scenario(generated, &path, &args.calibrate)?;
             }
             (path, name, out)
         }

@@ -2,8 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
+use anyhow::bail;
+
+use crate::run::calibrate::{Calibration, Criteria, calibrate};
 use crate::scenario::LoadedScenario;
-use crate::scenario::generate::{Request, Turn, generate};
+use crate::scenario::generate::{GenerateError, Generated, Request, Turn, generate};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -57,6 +60,22 @@ impl Choices {
     }
 }
 
+/// How a made scenario is calibrated before it is written (`cosim scenario new`, `cosim run
+/// --net`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct CalibrateArgs {
+    /// Write the scenario without measuring it first.
+    #[arg(long)]
+    pub no_calibrate: bool,
+    /// Write the scenario even where its calibration fails (the failure is written at its head).
+    #[arg(long, conflicts_with = "no_calibrate")]
+    pub accept_uncalibrated: bool,
+    /// Episodes of each scripted policy in the calibration (at least 100 for SUMO's driver's 1 %
+    /// to mean something).
+    #[arg(long, value_name = "N", default_value_t = Criteria::default().episodes)]
+    pub calibration_episodes: u64,
+}
+
 #[derive(Debug, clap::Args)]
 pub struct NewArgs {
     /// The SUMO network (.net.xml).
@@ -67,6 +86,8 @@ pub struct NewArgs {
     /// The scenario file to write [default: scenarios/<net>-<junction>.toml].
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub calibrate: CalibrateArgs,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -76,18 +97,44 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let out = args.out.unwrap_or_else(|| {
                 PathBuf::from(format!("scenarios/{}.toml", generated.scenario.name))
             });
-            let loaded = new_scenario(generated, &out)?;
+            let loaded = new_scenario(generated, &out, &args.calibrate)?;
             println!("check it with `cosim check {}`", loaded.path.display());
             Ok(())
         }
     }
 }
 
-/// Writes a generated scenario to `out` and prints its choices and the ego's task.
+/// Calibrates a generated scenario (unless told not to), writes it to `out` with its
+/// calibration at its head, and prints its choices and the ego's task. A failed calibration
+/// writes nothing unless `--accept-uncalibrated`.
 pub fn new_scenario(
-    generated: crate::scenario::generate::Generated,
+    mut generated: Generated,
     out: &Path,
+    calibrate: &CalibrateArgs,
 ) -> anyhow::Result<LoadedScenario> {
+    if out.exists() {
+        return Err(GenerateError::Exists { path: out.to_owned() }.into());
+    }
+    if !calibrate.no_calibrate {
+        let calibration = calibrated(&generated, calibrate)?;
+        let lines = calibration.lines(generated.arms);
+        for line in &lines {
+            println!("  {line}");
+        }
+        if !calibration.passed() && !calibrate.accept_uncalibrated {
+            let last = calibration.tries.last().expect("a calibration has a try");
+            bail!(
+                "{}: the scenario failed its calibration ({}); nothing written. Pass \
+                 --accept-uncalibrated to write it anyway, or --no-calibrate to skip the measurement",
+                out.display(),
+                last.failed.join("; ")
+            );
+        }
+        let last = calibration.tries.last().expect("a calibration has a try");
+        generated.scenario.traffic.density = last.density;
+        generated.scenario.traffic.challenger = last.challenger;
+        generated.choices.extend(lines);
+    }
     let (loaded, choices) = generated.write(out)?;
     println!("scenario {} written to {}", loaded.scenario.name, out.display());
     for line in choices {
@@ -95,4 +142,19 @@ pub fn new_scenario(
     }
     println!("  ego path   {}", super::check::ego_path(&loaded));
     Ok(loaded)
+}
+
+/// The calibration of `generated`, measured on a copy written to a temporary folder; its
+/// demand is lowered where it is cosim's own (a network's own demand is measured as it is).
+fn calibrated(generated: &Generated, args: &CalibrateArgs) -> anyhow::Result<Calibration> {
+    let dir = tempfile::tempdir()?;
+    let draft = dir.path().join(format!("{}.toml", generated.scenario.name));
+    generated.clone().write(&draft)?;
+    let criteria = Criteria { episodes: args.calibration_episodes, ..Criteria::default() };
+    let program = std::env::current_exe()?;
+    println!(
+        "calibrating {}: the traffic alone for an hour, then {} episodes of each scripted policy",
+        generated.scenario.name, criteria.episodes
+    );
+    calibrate(&draft, &criteria, generated.arms > 0, &program)
 }

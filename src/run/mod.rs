@@ -10,6 +10,7 @@
 //! take.
 
 mod book;
+pub mod calibrate;
 pub mod eval;
 pub mod folder;
 pub mod job;

@@ -88,12 +88,9 @@ fn scripted_crashes_on_both_scenarios_carry_their_cause_into_the_report() {
     let kinds = ParquetReader::new(file).finish().unwrap();
     let names: Vec<&str> = kinds.get_column_names().iter().map(|n| n.as_str()).collect();
     assert_eq!(names, ["scenario", "algo", "kind", "collisions", "share_pct", "ego_stopped"]);
-    let counted: u64 =
-        kinds.column("collisions").unwrap().u64().unwrap().iter().flatten().sum();
+    let counted: u64 = kinds.column("collisions").unwrap().u64().unwrap().iter().flatten().sum();
     assert_eq!(counted as usize, collisions, "every test collision is in one kind");
-    assert!(
-        !kinds.column("kind").unwrap().str().unwrap().iter().any(|k| k == Some("unrecorded"))
-    );
+    assert!(!kinds.column("kind").unwrap().str().unwrap().iter().any(|k| k == Some("unrecorded")));
 }
 
 #[test]

@@ -1,46 +1,87 @@
-//! How one decision's advance is made: in one go, or one SUMO step at a time when the ego
-//! could touch another vehicle within it. SUMO keeps its record of a collision (kind, lane,
-//! speeds, who hit whom) only while the two vehicles touch, and an advance reports the
-//! records of its last step alone, so a collision that ends inside an advance made in one
-//! go loses its record. Stepping changes nothing in the simulation: the same steps are made.
+//! Replaying an episode for SUMO's record of its collision. SUMO keeps its record of a
+//! collision (kind, lane, speeds, who hit whom) for the step it began in, and an advance of
+//! several steps reports the records of its last step alone, so the record of a collision
+//! that began earlier in a decision's advance is gone when the advance returns. Advancing
+//! every decision step by step would keep it, at several times the cost of a decision; an
+//! episode that ends in such a collision is instead played again, the same seed and controls
+//! giving the same simulation, with its last advance made one step at a time.
 
-use crate::backend::{Backend, BackendError, StepReport, VehicleState};
+use super::action::EGO;
+use super::cause::{CollisionCause, ego_collision};
+use crate::backend::{Backend, BackendError, Control, StepReport};
+use crate::scenario::LoadedScenario;
 
-/// A bound on any vehicle's acceleration (m/s²), for how far it can get within an advance.
-const MAX_ACCELERATION_MPS2: f64 = 5.0;
-
-/// Whether the ego could touch one of `others` within `period_s`: some vehicle is closer,
-/// centre to centre, than both can drive towards each other in that time (each at its speed
-/// plus [`MAX_ACCELERATION_MPS2`]) plus half of both diagonals. Vehicles outside the watch
-/// radius are too far to reach it within one decision period.
-pub fn contact_possible(ego: &VehicleState, others: &[VehicleState], period_s: f64) -> bool {
-    let reach = |v: &VehicleState| (v.speed + MAX_ACCELERATION_MPS2 * period_s) * period_s;
-    let half_diagonal = |v: &VehicleState| v.length.hypot(v.width) / 2.0;
-    others.iter().filter(|v| v.id != ego.id).any(|v| {
-        let gap = (v.x - ego.x).hypot(v.y - ego.y);
-        gap <= reach(ego) + reach(v) + half_diagonal(ego) + half_diagonal(v)
-    })
+/// One decision as the simulation saw it: the controls applied, and the advance's times.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decision {
+    pub controls: Vec<Control>,
+    pub from_s: f64,
+    pub to_s: f64,
 }
 
-/// Advances `backend` to `target_s`: in one go, or (`stepwise`) one step of `step_s` at a
-/// time, with every step's arrivals, departures, collisions and records in the report.
-pub fn advance(
+/// Plays the episode of `seed` again on `backend` with `decisions` (those it played), its
+/// last advance step by step; the report of that advance, every step's records in it.
+pub fn replay(
+    backend: &mut dyn Backend,
+    scenario: &LoadedScenario,
+    sumo_drives: bool,
+    seed: u64,
+    decisions: &[Decision],
+    step_s: f64,
+) -> Result<StepReport, super::EnvError> {
+    super::start_episode(backend, scenario, sumo_drives, seed)?;
+    let Some((last, earlier)) = decisions.split_last() else {
+        return Ok(StepReport::default());
+    };
+    for d in earlier {
+        backend.apply(&d.controls)?;
+        backend.step(d.to_s)?;
+    }
+    backend.apply(&last.controls)?;
+    Ok(stepwise(backend, last.from_s, last.to_s, step_s)?)
+}
+
+/// The ego's collision in the episode of `seed` with SUMO's record of it, from a replay on
+/// `backend` (which then stands where the episode ended); `None` where the replay could not
+/// find it.
+pub fn replayed_collision(
+    backend: &mut dyn Backend,
+    scenario: &LoadedScenario,
+    sumo_drives: bool,
+    seed: u64,
+    decisions: &[Decision],
+) -> Option<(String, Option<CollisionCause>)> {
+    let step_s = scenario.scenario.sumo.step_length_s;
+    match replay(backend, scenario, sumo_drives, seed, decisions, step_s) {
+        Ok(report) => match ego_collision(&report, EGO) {
+            (partner, Some(cause)) => Some((partner, Some(cause))),
+            _ => {
+                tracing::warn!("seed {seed}: the replay did not find the ego's collision record");
+                None
+            }
+        },
+        Err(e) => {
+            tracing::warn!("seed {seed}: replaying for the ego's collision record: {e}");
+            None
+        }
+    }
+}
+
+/// Advances `backend` from `now_s` to `target_s` one step of `step_s` at a time, with every
+/// step's arrivals, departures, collisions and records in the report.
+fn stepwise(
     backend: &mut dyn Backend,
     now_s: f64,
     target_s: f64,
     step_s: f64,
-    stepwise: bool,
 ) -> Result<StepReport, BackendError> {
-    if !stepwise {
-        return backend.step(target_s);
-    }
     let steps = ((target_s - now_s) / step_s).round().max(1.0) as usize;
     let mut merged = StepReport::default();
     for k in 1..=steps {
         let t = if k == steps { target_s } else { now_s + k as f64 * step_s };
         let report = backend.step(t)?;
         merge(&mut merged, report);
-        if !merged.watched.iter().any(|v| v.id == crate::env::action::EGO) {
+        if !merged.watched.iter().any(|v| v.id == EGO) {
             // The ego left (arrived or was removed): the rest of the advance in one go.
             if k < steps {
                 merge(&mut merged, backend.step(target_s)?);

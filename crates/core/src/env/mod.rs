@@ -161,9 +161,10 @@ struct Episode {
     now_s: f64,
     ego: VehicleState,
     obs: Observation,
-    /// The ego could touch another vehicle within the next decision period: its advance is
-    /// made step by step ([`advance`]).
-    contact_possible: bool,
+    seed: u64,
+    /// Every decision's controls and the times its advance went from and to, for a replay
+    /// ([`advance`]).
+    decisions: Vec<advance::Decision>,
     summary: EpisodeSummary,
     speed_sum: f64,
     /// The vehicles counted in `summary.other_collisions`.
@@ -287,12 +288,12 @@ impl JunctionEnv {
             &report.watched,
             &mut self.rng,
         );
-        let period = s.episode.decision_period_s;
         self.episode = Some(Episode {
             driver,
             departure_s,
             now_s: report.time,
-            contact_possible: advance::contact_possible(&ego, &report.watched, period),
+            seed,
+            decisions: Vec::new(),
             ego,
             obs: obs.clone(),
             summary: EpisodeSummary::default(),
@@ -320,12 +321,10 @@ impl JunctionEnv {
         // The study paid the lane-change term for the action, whether or not a lane was there.
         let lane_change = matches!(action, Action::LaneLeft | Action::LaneRight);
         let target = episode.now_s + period;
-        let (now, stepwise) = (episode.now_s, episode.contact_possible);
-        let step_s = s.sumo.step_length_s;
-        let advanced = self
-            .backend
-            .apply(&controls)
-            .and_then(|()| advance::advance(self.backend.as_mut(), now, target, step_s, stepwise));
+        let decision = advance::Decision { controls, from_s: episode.now_s, to_s: target };
+        let advanced =
+            self.backend.apply(&decision.controls).and_then(|()| self.backend.step(target));
+        episode.decisions.push(decision);
         let report = match advanced {
             Ok(report) => report,
             Err(e) if e.is_lost() => return Ok(self.end_lost(action, e)),
@@ -376,7 +375,25 @@ impl JunctionEnv {
         } else {
             None
         };
-        let collision = crashed.then(|| ego_collision(&report, EGO));
+        let collision = if crashed {
+            Some(match ego_collision(&report, EGO) {
+                (partner, None) => {
+                    let backend = self.backend.as_mut();
+                    let (seed, decisions) = (episode.seed, &episode.decisions);
+                    advance::replayed_collision(
+                        backend,
+                        &self.scenario,
+                        self.sumo_drives,
+                        seed,
+                        decisions,
+                    )
+                    .unwrap_or((partner, None))
+                }
+                recorded => recorded,
+            })
+        } else {
+            None
+        };
         let partner = collision.as_ref().map(|c| c.0.as_str());
         let others =
             report.colliding.iter().filter(|id| *id != EGO && Some(id.as_str()) != partner);
@@ -395,9 +412,6 @@ impl JunctionEnv {
             None => episode.obs.clone(),
         };
         episode.obs = obs.clone();
-        if let Some(ego) = &ego_now {
-            episode.contact_possible = advance::contact_possible(ego, &report.watched, period);
-        }
         let sum = &mut episode.summary;
         sum.steps += 1;
         sum.reward += terms.total;

@@ -96,6 +96,8 @@ pub struct Generated {
     vtypes: Option<String>,
     /// The longest the ego's light stays red, seconds (0 without one).
     red_s: f64,
+    /// The arms cosim's demand has flows on (0 with the network's own demand).
+    pub arms: usize,
 }
 
 /// The junction a scenario is built around: one node, or a roundabout's ring of nodes.
@@ -331,7 +333,8 @@ pub fn generate(request: &Request) -> Result<Generated, GenerateError> {
         ));
     }
     let vtypes = (!clash).then(traffic_types);
-    Ok(Generated { scenario, choices, demand, vtypes, red_s })
+    let arms = if demand.is_some() { entries.len() } else { 0 };
+    Ok(Generated { scenario, choices, demand, vtypes, red_s, arms })
 }
 
 impl Generated {
