@@ -118,10 +118,10 @@ pub fn new_scenario(
     if !calibrate.no_calibrate {
         let calibration = calibrated(&generated, calibrate)?;
         let lines = calibration.lines(generated.arms);
-        for line in &lines {
-            println!("  {line}");
-        }
         if !calibration.passed() && !calibrate.accept_uncalibrated {
+            for line in &lines {
+                println!("  {line}");
+            }
             let last = calibration.tries.last().expect("a calibration has a try");
             bail!(
                 "{}: the scenario failed its calibration ({}); nothing written. Pass \

@@ -30,7 +30,8 @@ pub struct Criteria {
     pub max_sumo_collision_pct: f64,
     pub min_sumo_success_pct: f64,
     /// Vehicles the backlog (waiting for insertion or still in the network) may grow by
-    /// between the half hour and the hour.
+    /// between the half hour and the hour, at least: a quarter of its size at the half hour
+    /// where that is more (its ordinary ups and downs).
     pub backlog_slack: u64,
     /// Tries, each with the demand lowered by [`Criteria::demand_factor`].
     pub tries: usize,
@@ -44,7 +45,7 @@ impl Default for Criteria {
             episodes: 100,
             max_sumo_collision_pct: 1.0,
             min_sumo_success_pct: 50.0,
-            backlog_slack: 5,
+            backlog_slack: 10,
             tries: 4,
             demand_factor: 0.6,
         }
@@ -183,7 +184,7 @@ pub fn calibrate(
                 .collect::<anyhow::Result<_>>()?;
         let scenario = Scenario::load(path, &overrides)?;
         let t = measure(&scenario, criteria, density, challenger, program)?;
-        tracing::info!("calibration try {}: density {density}: {:?}", k + 1, t.failed);
+        tracing::debug!("calibration try {}: density {density}: {:?}", k + 1, t.failed);
         let (passed, hit_challenger) = (t.failed.is_empty(), t.hit_challenger);
         tries.push(t);
         if passed || !adjust {
@@ -211,10 +212,11 @@ fn measure(
 ) -> anyhow::Result<Try> {
     let traffic = traffic_alone(scenario, criteria.traffic_s)?;
     let mut failed = Vec::new();
-    if traffic.backlog_end > traffic.backlog_half + criteria.backlog_slack {
+    let slack = criteria.backlog_slack.max(traffic.backlog_half / 4);
+    if traffic.backlog_end > traffic.backlog_half + slack {
         failed.push(format!(
-            "not sustainable: the backlog grew from {} to {} vehicles between the half hour and the hour (at most {} more)",
-            traffic.backlog_half, traffic.backlog_end, criteria.backlog_slack
+            "not sustainable: the backlog (waiting for insertion or in the network) grew from {} to {} vehicles between the half hour and the hour (at most {slack} more)",
+            traffic.backlog_half, traffic.backlog_end
         ));
     }
     if traffic.collisions > 0 {

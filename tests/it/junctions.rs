@@ -53,15 +53,21 @@ fn netconvert(nodes: &Path, edges: &Path, out: &Path) -> PathBuf {
     out.to_owned()
 }
 
-/// `cosim scenario new` on the net; returns the scenario file and what the command printed.
+/// `cosim scenario new` on the net, uncalibrated (the calibration has tests of its own);
+/// returns the scenario file and what the command printed.
 fn scenario_new(net: &Path, dir: &Path, extra: &[&str]) -> (PathBuf, String) {
+    scenario_new_as(net, dir, &[&["--no-calibrate"], extra].concat())
+}
+
+/// `cosim scenario new` on the net with `args`, which must succeed.
+fn scenario_new_as(net: &Path, dir: &Path, args: &[&str]) -> (PathBuf, String) {
     let out = dir.join("scenario.toml");
     let done = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
         .args(["scenario", "new", "--net"])
         .arg(net)
         .arg("--out")
         .arg(&out)
-        .args(extra)
+        .args(args)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&done.stdout).into_owned();
@@ -279,7 +285,8 @@ fn run_on_a_network_no_scenario_uses_makes_one_and_runs_it() {
         .current_dir(root())
         .args(["-q", "run", "--net"])
         .arg(&net)
-        .args(["--episodes", "4", "--trials", "1", "--algo", "dqn", "--out"])
+        .args(["--episodes", "4", "--trials", "1", "--algo", "dqn", "--calibration-episodes", "10"])
+        .arg("--out")
         .arg(&out)
         .output()
         .unwrap();
@@ -287,7 +294,13 @@ fn run_on_a_network_no_scenario_uses_makes_one_and_runs_it() {
     assert!(done.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&done.stderr));
     assert_mentions(
         &stdout,
-        &["no scenario in scenarios uses", "made one", "the second exit", "| collision |"],
+        &[
+            "no scenario in scenarios uses",
+            "made one",
+            "the second exit",
+            "calibration passed",
+            "| collision |",
+        ],
     );
     let saved = out.join("generated/single_lane_roundabout-roundabout.toml");
     assert!(saved.is_file(), "{stdout}");
@@ -421,4 +434,90 @@ fn a_random_network_of_many_junctions_gets_a_scenario_for_its_busiest() {
     let idle =
         outcomes(&scenario, Baseline::Idle, 3, &["traffic.density=0", "traffic.challenger=false"]);
     assert!(idle.iter().all(|o| *o == Outcome::Success), "{idle:?}");
+}
+
+/// The right-before-left fixture with its junction unregulated: nobody yields, so at the
+/// generated demand its traffic crashes and jams by itself.
+fn unregulated_net(dir: &Path) -> PathBuf {
+    let sources = root().join("tests/fixtures/junctions");
+    let nodes = std::fs::read_to_string(sources.join("right_before_left.nod.xml"))
+        .unwrap()
+        .replace("type=\"right_before_left\"", "type=\"unregulated\"");
+    let edges = std::fs::read_to_string(sources.join("right_before_left.edg.xml")).unwrap();
+    build_net_of(dir, "unregulated", &nodes, &edges)
+}
+
+#[test]
+fn a_junction_its_generated_demand_saturates_is_calibrated_down() {
+    let dir = tempfile::tempdir().unwrap();
+    let net = unregulated_net(dir.path());
+    let (file, stdout) = scenario_new_as(&net, dir.path(), &["--calibration-episodes", "20"]);
+    assert_mentions(
+        &stdout,
+        &[
+            "calibration try 1: density 1",
+            "not sustainable: the backlog",
+            "the traffic alone collided",
+            "calibration try 2: density 0.6",
+            "calibration policies (20 episodes each, seed 1)",
+            "calibration passed",
+        ],
+    );
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(text.contains("#   calibration try 1") && text.contains("#     sumo"), "{text}");
+    let loaded = Scenario::load(&file, &[]).unwrap();
+    let density = loaded.scenario.traffic.density;
+    assert!(density < 1.0 && density > 0.0, "the demand was lowered: {density}");
+    // The calibrated demand runs an hour without a collision.
+    let run =
+        cosim::sumo::headless::run(&loaded.sumo_args(1), loaded.scenario.traffic.warmup_s + 3600.0)
+            .unwrap();
+    assert_eq!(run.collisions, 0, "{run:?}");
+}
+
+#[test]
+fn a_networks_own_demand_that_crashes_is_refused_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let net = build_net(dir.path(), "right_before_left");
+    // Drivers who ignore right of way, on both crossing roads all hour: not cosim's to change.
+    let demand = dir.path().join("reckless.rou.xml");
+    std::fs::write(
+        &demand,
+        r#"<routes><vType id="reckless" sigma="0" jmIgnoreFoeProb="1" jmIgnoreFoeSpeed="50" jmIgnoreJunctionFoeProb="1" impatience="1"/><flow id="ns" type="reckless" from="n_in" to="s_out" begin="0" end="7200" probability="0.15"/><flow id="ew" type="reckless" from="e_in" to="w_out" begin="0" end="7200" probability="0.15"/></routes>"#,
+    )
+    .unwrap();
+    let out = dir.path().join("scenario.toml");
+    let args = ["--routes", demand.to_str().unwrap(), "--calibration-episodes", "20"];
+    let done = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .args(["scenario", "new", "--net"])
+        .arg(&net)
+        .arg("--out")
+        .arg(&out)
+        .args(args)
+        .output()
+        .unwrap();
+    let (stdout, stderr) =
+        (String::from_utf8_lossy(&done.stdout), String::from_utf8_lossy(&done.stderr));
+    assert!(!done.status.success(), "{stdout}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_mentions(
+        &stderr,
+        &[
+            "failed its calibration",
+            "the traffic alone collided",
+            "nothing written",
+            "--accept-uncalibrated",
+        ],
+    );
+    assert_mentions(&stdout, &["calibration try 1", "calibration FAILED"]);
+    assert!(
+        !stdout.contains("calibration try 2"),
+        "a network's own demand is measured, not changed: {stdout}"
+    );
+    assert!(!out.exists(), "nothing written");
+    // Asked to, it writes the scenario with the failed calibration at its head.
+    let (file, _) =
+        scenario_new_as(&net, dir.path(), &[&args[..], &["--accept-uncalibrated"]].concat());
+    let text = std::fs::read_to_string(file).unwrap();
+    assert!(text.contains("#   calibration FAILED"), "{text}");
 }
