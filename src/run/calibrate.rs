@@ -1,9 +1,12 @@
 //! A generated scenario measured before it is used (`cosim scenario new`, `cosim run --net`):
 //! its traffic alone for an hour (sustainable: the backlog does not grow; safe: no collision),
 //! then SUMO's own driver as the ego (the safe reference: at most 1 % collisions, success in
-//! most) and the other scripted policies on fixed seeds. Where the traffic fails, the demand
-//! is lowered (`traffic.density`) and, where SUMO's driver hits the challenger, the challenger
-//! is removed, and the scenario measured again, a bounded number of times.
+//! most) and the other scripted policies on fixed seeds. Where it fails, the causes it can
+//! identify are removed and the scenario measured again, a bounded number of times: contacts
+//! of the junction check on the network's geometry (a vehicle standing on the junction
+//! touched by one passing it, as on imported junctions whose left-turners wait with a corner
+//! in the oncoming lane) get a tolerance; where SUMO's driver hits the challenger, the
+//! challenger is removed; otherwise the demand is lowered (`traffic.density`).
 
 use std::path::Path;
 use std::time::Instant;
@@ -17,6 +20,7 @@ use crate::metrics::{EpisodeRecord, Rates};
 use crate::run::eval::{Protocol, evaluate};
 use crate::scenario::{LoadedScenario, Scenario};
 use cosim_core::env::CHALLENGER;
+use cosim_core::env::cause::STOPPED_MPS;
 use cosim_core::metrics::summary::collision_kinds;
 use cosim_core::sumo::headless;
 
@@ -52,6 +56,13 @@ impl Default for Criteria {
     }
 }
 
+/// How far two vehicles' shapes may overlap on a junction before SUMO's junction check calls
+/// it a collision, where the calibration found the network's geometry to be the cause
+/// (`--collision.check-junctions.mingap`). On the RESCO cologne1 junction (an OpenStreetMap
+/// import), a left-turner waiting at its internal junction has a front corner about 0.2 m into
+/// the oncoming lane; physical crashes overlap far more within a step.
+pub const JUNCTION_TOLERANCE_M: f64 = 0.3;
+
 /// The seed of every calibration run (its episodes are the test protocol's of this seed).
 pub const SEED: u64 = 1;
 
@@ -66,6 +77,8 @@ pub struct TrafficCheck {
     pub collisions: u64,
     /// Arrivals per simulated minute.
     pub per_minute: f64,
+    /// Junction collisions whose victim stood.
+    pub standing_junction_contacts: u64,
     /// Simulated seconds after the warm-up.
     pub seconds: f64,
 }
@@ -75,6 +88,8 @@ pub struct TrafficCheck {
 pub struct Try {
     pub density: f64,
     pub challenger: bool,
+    /// [`JUNCTION_TOLERANCE_M`] applied.
+    pub junction_tolerance: bool,
     pub traffic: TrafficCheck,
     /// Each scripted policy's rates (SUMO's driver last; the others only where it passed),
     /// once the traffic passed.
@@ -83,6 +98,18 @@ pub struct Try {
     pub failed: Vec<String>,
     /// SUMO's driver collided with the challenger.
     pub hit_challenger: bool,
+    /// Of the collisions (the traffic's alone, then SUMO's driver's), those on a junction
+    /// whose victim stood: the signature of the junction check on the network's geometry.
+    pub collisions: u64,
+    pub standing_junction_contacts: u64,
+}
+
+impl Try {
+    /// The geometry looks like the cause: most collisions are junction contacts with a
+    /// standing vehicle.
+    fn geometry_suspected(&self) -> bool {
+        self.collisions > 0 && 2 * self.standing_junction_contacts >= self.collisions
+    }
 }
 
 /// The calibration: every try, the last one deciding.
@@ -97,13 +124,14 @@ impl Calibration {
         self.tries.last().is_some_and(|t| t.failed.is_empty())
     }
 
-    /// The overrides of the last try (the demand and challenger it measured).
-    pub fn overrides(&self) -> Vec<(String, String)> {
+    /// Sets the demand, challenger and junction tolerance of the last try in `scenario`.
+    pub fn apply(&self, scenario: &mut Scenario) {
         let last = self.tries.last().expect("a calibration has a try");
-        vec![
-            ("traffic.density".into(), format!("{}", last.density)),
-            ("traffic.challenger".into(), last.challenger.to_string()),
-        ]
+        scenario.traffic.density = last.density;
+        scenario.traffic.challenger = last.challenger;
+        if last.junction_tolerance {
+            scenario.sumo.extra_args.extend(tolerance_args());
+        }
     }
 
     /// The lines printed and written at the head of the scenario file.
@@ -112,11 +140,16 @@ impl Calibration {
         for (k, t) in self.tries.iter().enumerate() {
             let verdict = if t.failed.is_empty() { "passed".into() } else { t.failed.join("; ") };
             lines.push(format!(
-                "calibration try {}: density {} ({}), {} veh/min through the junction, {} inserted, \
+                "calibration try {}: density {} ({}{}), {} veh/min through the junction, {} inserted, \
                  {} arrived, backlog {} → {}, {} traffic collisions in {} s: {verdict}",
                 k + 1,
                 t.density,
                 if t.challenger { "challenger" } else { "no challenger" },
+                if t.junction_tolerance {
+                    format!(", junction contacts below {JUNCTION_TOLERANCE_M} m overlap ignored")
+                } else {
+                    String::new()
+                },
                 round1(t.traffic.per_minute),
                 t.traffic.inserted,
                 t.traffic.arrived,
@@ -172,31 +205,51 @@ pub fn calibrate(
     program: &Path,
 ) -> anyhow::Result<Calibration> {
     let started = Instant::now();
-    let base = Scenario::load(path, &[])?;
-    let (mut density, mut challenger) =
-        (base.scenario.traffic.density, base.scenario.traffic.challenger);
+    let base = Scenario::load(path, &[])?.scenario;
+    let (mut density, mut challenger, mut tolerance) =
+        (base.traffic.density, base.traffic.challenger, false);
     let mut tries = Vec::new();
     for k in 0..criteria.tries.max(1) {
-        let overrides: Vec<Override> =
-            [format!("traffic.density={density}"), format!("traffic.challenger={challenger}")]
-                .iter()
-                .map(|o| o.parse().map_err(anyhow::Error::msg))
-                .collect::<anyhow::Result<_>>()?;
+        let mut extra = base.sumo.extra_args.clone();
+        if tolerance {
+            extra.extend(tolerance_args());
+        }
+        let extra = toml::Value::Array(extra.into_iter().map(toml::Value::String).collect());
+        let overrides: Vec<Override> = [
+            format!("traffic.density={density}"),
+            format!("traffic.challenger={challenger}"),
+            format!("sumo.extra_args={extra}"),
+        ]
+        .iter()
+        .map(|o| o.parse().map_err(anyhow::Error::msg))
+        .collect::<anyhow::Result<_>>()?;
         let scenario = Scenario::load(path, &overrides)?;
-        let t = measure(&scenario, criteria, density, challenger, program)?;
+        let mut t = measure(&scenario, criteria, density, challenger, program)?;
+        t.junction_tolerance = tolerance;
         tracing::debug!("calibration try {}: density {density}: {:?}", k + 1, t.failed);
-        let (passed, hit_challenger) = (t.failed.is_empty(), t.hit_challenger);
+        let passed = t.failed.is_empty();
+        let (geometry, hit_challenger) = (t.geometry_suspected(), t.hit_challenger);
         tries.push(t);
-        if passed || !adjust {
+        if passed {
             break;
         }
-        if hit_challenger && challenger {
+        // The network's geometry is not its demand: a tolerance is tried for its own too.
+        if geometry && !tolerance {
+            tolerance = true;
+        } else if !adjust {
+            break;
+        } else if hit_challenger && challenger {
             challenger = false;
         } else {
             density = round3(density * criteria.demand_factor);
         }
     }
     Ok(Calibration { tries, wall_s: started.elapsed().as_secs_f64() })
+}
+
+/// SUMO's options for [`JUNCTION_TOLERANCE_M`].
+fn tolerance_args() -> [String; 2] {
+    ["--collision.check-junctions.mingap".into(), format!("-{JUNCTION_TOLERANCE_M}")]
 }
 
 fn round3(v: f64) -> f64 {
@@ -225,8 +278,17 @@ fn measure(
             traffic.collisions, criteria.traffic_s
         ));
     }
-    let mut t =
-        Try { density, challenger, traffic, policies: Vec::new(), failed, hit_challenger: false };
+    let mut t = Try {
+        density,
+        challenger,
+        junction_tolerance: false,
+        collisions: traffic.collisions,
+        standing_junction_contacts: traffic.standing_junction_contacts,
+        traffic,
+        policies: Vec::new(),
+        failed,
+        hit_challenger: false,
+    };
     if !t.failed.is_empty() {
         return Ok(t);
     }
@@ -237,6 +299,15 @@ fn measure(
         sumo_records.iter().filter(|r| r.outcome == Outcome::Collision).collect();
     t.hit_challenger =
         crashed.iter().any(|r| r.summary.collision_with.as_deref() == Some(CHALLENGER));
+    t.collisions += crashed.len() as u64;
+    t.standing_junction_contacts += crashed
+        .iter()
+        .filter_map(|r| r.summary.cause.as_ref())
+        .filter(|c| {
+            let standing = if c.ego_collider { c.partner_speed_mps } else { c.ego_speed_mps };
+            c.kind == "junction" && standing < STOPPED_MPS
+        })
+        .count() as u64;
     if sumo.collision > criteria.max_sumo_collision_pct {
         let kinds = collision_kinds(&crashed)
             .iter()
@@ -285,6 +356,11 @@ fn traffic_alone(scenario: &LoadedScenario, seconds: f64) -> anyhow::Result<Traf
         backlog_half: backlog(&half),
         backlog_end: backlog(&end),
         collisions: end.collisions,
+        standing_junction_contacts: end
+            .collision_records
+            .iter()
+            .filter(|c| c.kind == "junction" && c.victim_speed_mps < STOPPED_MPS)
+            .count() as u64,
         per_minute: arrived as f64 / ((start + seconds) / 60.0),
         seconds,
     })

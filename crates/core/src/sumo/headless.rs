@@ -33,6 +33,8 @@ pub struct HeadlessRun {
     pub waiting: u64,
     pub teleports: u64,
     pub collisions: u64,
+    /// Each collision from SUMO's collision output: its type and the victim's speed.
+    pub collision_records: Vec<HeadlessCollision>,
     /// Inserted vehicles by the edge they departed from.
     pub departed_by_edge: BTreeMap<String, u64>,
     /// Arrived vehicles by the edge they arrived on.
@@ -44,11 +46,21 @@ pub struct HeadlessRun {
     pub wall_time: Duration,
 }
 
+/// One collision of a headless run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeadlessCollision {
+    /// SUMO's type: `collision` (rear-end), `junction`, `frontal`, `side`, ...
+    pub kind: String,
+    pub lane: String,
+    pub victim_speed_mps: f64,
+}
+
 /// Runs `sumo` with `args` until simulated time `end_s`.
 pub fn run(args: &SumoArgs, end_s: f64) -> Result<HeadlessRun, HeadlessError> {
     let program = binary::find("sumo")?;
     let dir = tempfile::tempdir().map_err(HeadlessError::TempDir)?;
     let (trips, stats) = (dir.path().join("tripinfo.xml"), dir.path().join("statistics.xml"));
+    let collisions = dir.path().join("collisions.xml");
     let args = args.clone().with([
         "--end".to_owned(),
         end_s.to_string(),
@@ -58,6 +70,8 @@ pub fn run(args: &SumoArgs, end_s: f64) -> Result<HeadlessRun, HeadlessError> {
         "true".to_owned(),
         "--statistic-output".to_owned(),
         stats.display().to_string(),
+        "--collision-output".to_owned(),
+        collisions.display().to_string(),
     ]);
     let started = Instant::now();
     let output = Command::new(&program)
@@ -77,6 +91,18 @@ pub fn run(args: &SumoArgs, end_s: f64) -> Result<HeadlessRun, HeadlessError> {
         .collect();
     read_statistics(&stats, &mut run)?;
     read_tripinfo(&trips, &mut run)?;
+    xml::read_elements(&collisions, |el| {
+        if el.name == "collision" {
+            run.collision_records.push(HeadlessCollision {
+                kind: el.attr("type").unwrap_or_default().to_owned(),
+                lane: el.attr("lane").unwrap_or_default().to_owned(),
+                victim_speed_mps: el
+                    .attr("victimSpeed")
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(f64::NAN),
+            });
+        }
+    })?;
     Ok(run)
 }
 
