@@ -17,8 +17,10 @@ pub struct Args {
     /// Cells run at once (each in processes of its own).
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
-    /// Run only shard I of N (0-based) [default: from SLURM_ARRAY_TASK_ID/COUNT or
-    /// JOB_COMPLETION_INDEX/COSIM_SHARD_COUNT, else everything].
+    /// Run only shard I of N (0-based) [default: from a Slurm array task
+    /// ((SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN) / SLURM_ARRAY_TASK_STEP of
+    /// SLURM_ARRAY_TASK_COUNT) or a Kubernetes indexed Job (JOB_COMPLETION_INDEX of
+    /// COSIM_SHARD_COUNT), else every cell].
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
     /// Run this one cell here (how the sweep runs each cell, in a child process).
@@ -28,7 +30,10 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (spec, cells) = sweep::load(&args.file)?;
-    let shard = args.shard.or_else(Shard::from_environment);
+    let shard = match args.shard {
+        Some(shard) => Some(shard),
+        None => Shard::from_environment()?,
+    };
     let program = std::env::current_exe().context("locating the cosim binary")?;
     if let Some(id) = &args.cell {
         let cell = cells

@@ -2,7 +2,9 @@
 //! ([`seeds`], from the simulation side), run folders ([`folder`], [`manifest`]), the training
 //! loops ([`train`]) and the record they keep (`book`: episodes, budget, checkpoints),
 //! the test protocol with cosim's policies ([`eval`]), a whole job of training then testing
-//! ([`job`]), and sweeps of jobs ([`sweep`]). The command line calls these and prints.
+//! ([`job`]), sweeps of jobs ([`sweep`]) and which of their cells a process runs ([`shard`]),
+//! and the calibration of a made scenario ([`calibrate`]). The command line calls these and
+//! prints.
 //!
 //! `tests/it/library.rs` runs the study's test protocol from Rust, as a user of the crate
 //! would write it (what `cosim eval` does): `Scenario::load`, `Protocol::new`, a `Policy`,
@@ -16,5 +18,6 @@ pub mod folder;
 pub mod job;
 pub mod manifest;
 pub use cosim_core::protocol::seeds;
+pub mod shard;
 pub mod sweep;
 pub mod train;

@@ -7,6 +7,7 @@
 //! without one (from scratch), so a kill at any moment leaves nothing corrupt or duplicated.
 //! `--shard I/N` (or Slurm's and Kubernetes' array indices) runs a deterministic share.
 
+pub use super::shard::Shard;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 use std::time::Duration;
@@ -174,42 +175,6 @@ pub fn load(path: &Path) -> anyhow::Result<(SweepSpec, Vec<Cell>)> {
     }
     cells.sort_by(|a, b| a.id.cmp(&b.id));
     Ok((spec, cells))
-}
-
-/// A shard `I/N` (0-based index).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Shard {
-    pub index: usize,
-    pub count: usize,
-}
-
-impl std::str::FromStr for Shard {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Shard, String> {
-        let (i, n) = s.split_once('/').ok_or_else(|| format!("{s:?}: a shard is I/N, e.g. 0/4"))?;
-        let (index, count) = (i.trim().parse::<usize>(), n.trim().parse::<usize>());
-        match (index, count) {
-            (Ok(index), Ok(count)) if count > 0 && index < count => Ok(Shard { index, count }),
-            _ => Err(format!("{s:?}: a shard is I/N with 0 ≤ I < N")),
-        }
-    }
-}
-
-impl Shard {
-    /// The shard given by a cluster's array job, if any: Slurm's SLURM_ARRAY_TASK_ID and
-    /// SLURM_ARRAY_TASK_COUNT, or Kubernetes' JOB_COMPLETION_INDEX with COSIM_SHARD_COUNT.
-    pub fn from_environment() -> Option<Shard> {
-        let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<usize>().ok());
-        let (index, count) = match (var("SLURM_ARRAY_TASK_ID"), var("SLURM_ARRAY_TASK_COUNT")) {
-            (Some(i), Some(n)) => (i, n),
-            _ => (var("JOB_COMPLETION_INDEX")?, var("COSIM_SHARD_COUNT")?),
-        };
-        (index < count).then_some(Shard { index, count })
-    }
-
-    pub fn contains(&self, position: usize) -> bool {
-        position % self.count == self.index
-    }
 }
 
 fn done_marker(cell_dir: &Path) -> PathBuf {

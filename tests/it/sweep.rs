@@ -196,3 +196,93 @@ fn a_cell_tests_the_studys_checkpoint_with_its_test_only_settings() {
     assert!(tested["checkpoint"].as_str().unwrap().ends_with("checkpoints/best.safetensors"));
     assert!(cell("intersection-dqn-s1", "test/scenario.toml").contains("order = \"shuffled\""));
 }
+
+/// The shard of a Slurm array task `id` of `--array=MIN-MAX[:STEP]`, as Slurm sets it.
+fn slurm_shard(id: usize, min: usize, step: usize, count: usize) -> Result<Option<Shard>, String> {
+    let vars = [
+        ("SLURM_ARRAY_TASK_ID", id),
+        ("SLURM_ARRAY_TASK_MIN", min),
+        ("SLURM_ARRAY_TASK_STEP", step),
+        ("SLURM_ARRAY_TASK_COUNT", count),
+    ];
+    Shard::from_vars(|name| vars.iter().find(|(n, _)| *n == name).map(|(_, v)| v.to_string()))
+        .map_err(|e| e.to_string())
+}
+
+#[test]
+fn slurm_and_kubernetes_array_indices_give_every_shard_once() {
+    // --array=0-49, 1-50, 0-98:2 and 5-9: every task a shard, every shard one task.
+    for (min, max, step) in [(0, 49, 1), (1, 50, 1), (0, 98, 2), (5, 9, 1)] {
+        let ids: Vec<usize> = (min..=max).step_by(step).collect();
+        let count = ids.len();
+        let mut indices: Vec<usize> = ids
+            .iter()
+            .map(|&id| {
+                let shard = slurm_shard(id, min, step, count).unwrap().expect("a shard");
+                assert_eq!(shard.count, count, "--array={min}-{max}:{step}");
+                shard.index
+            })
+            .collect();
+        indices.sort_unstable();
+        assert_eq!(indices, (0..count).collect::<Vec<_>>(), "--array={min}-{max}:{step}");
+    }
+    // Kubernetes: the completion index of the count the template sets.
+    let k8s = |index: &str, count: Option<&str>| {
+        Shard::from_vars(|name| match name {
+            "JOB_COMPLETION_INDEX" => Some(index.to_owned()),
+            "COSIM_SHARD_COUNT" => count.map(str::to_owned),
+            _ => None,
+        })
+        .map_err(|e| e.to_string())
+    };
+    assert_eq!(k8s("3", Some("60")), Ok(Some(Shard { index: 3, count: 60 })));
+    // No variables: every cell.
+    assert_eq!(Shard::from_vars(|_| None), Ok(None));
+
+    // What names no shard is an error naming the variables and their values, never "all".
+    let e = slurm_shard(50, 0, 1, 50).unwrap_err();
+    assert!(e.contains("SLURM_ARRAY_TASK_ID=50") && e.contains("not below the count 50"), "{e}");
+    let e = slurm_shard(3, 0, 2, 50).unwrap_err();
+    assert!(e.contains("not MIN + k × STEP"), "{e}");
+    let e = Shard::from_vars(|name| (name == "SLURM_ARRAY_TASK_ID").then(|| "7".to_owned()))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("SLURM_ARRAY_TASK_ID=7")
+            && e.contains(
+                "without SLURM_ARRAY_TASK_MIN, SLURM_ARRAY_TASK_STEP, SLURM_ARRAY_TASK_COUNT"
+            ),
+        "{e}"
+    );
+    let e = k8s("60", Some("60")).unwrap_err();
+    assert!(e.contains("JOB_COMPLETION_INDEX=60") && e.contains("COSIM_SHARD_COUNT=60"), "{e}");
+    let e = k8s("2", None).unwrap_err();
+    assert!(e.contains("without COSIM_SHARD_COUNT"), "{e}");
+    let e = k8s("x", Some("4")).unwrap_err();
+    assert!(e.contains("JOB_COMPLETION_INDEX=x is not a whole number"), "{e}");
+}
+
+#[test]
+fn a_sweep_whose_array_index_names_no_shard_runs_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sweep_file(dir.path());
+    let out = dir.path().join("out");
+    // Task 50 of --array=1-50 taken as a 0-based index was "every cell" before.
+    let done = Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .args(["sweep"])
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .envs([
+            ("SLURM_ARRAY_TASK_ID", "51"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_STEP", "1"),
+            ("SLURM_ARRAY_TASK_COUNT", "50"),
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(!done.status.success(), "{stderr}");
+    assert!(stderr.contains("SLURM_ARRAY_TASK_ID=51") && !stderr.contains("panicked"), "{stderr}");
+    assert!(!out.join("cells").exists(), "no cell was started");
+}

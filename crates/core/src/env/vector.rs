@@ -32,7 +32,10 @@ pub enum Work {
     Step(usize),
 }
 
-/// What one member did.
+/// What one member did. A step (observation, info and the episode's summary) is larger than
+/// a reset; each answer is made and taken apart once a step, so boxing would only add an
+/// allocation.
+#[allow(clippy::large_enum_variant)]
 pub enum Done {
     Reset(Reset),
     Step(VecStep),
