@@ -20,6 +20,10 @@ fn main() -> ExitCode {
         .init();
     match cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<cosim::interrupt::Interrupted>() => {
+            eprintln!("{e}; run the same command again to continue");
+            ExitCode::from(cosim::interrupt::EXIT_INTERRUPTED)
+        }
         Err(e) => {
             eprintln!("error: {}", describe(&e));
             ExitCode::FAILURE

@@ -15,10 +15,16 @@ spec:
   completionMode: Indexed
   completions: 60
   parallelism: 60
-  backoffLimit: 100
+  # A failed pod is retried per index, and its replacement starts only once it has ended
+  # (not while it is terminating), so two pods never run one index (Kubernetes 1.29+).
+  backoffLimitPerIndex: 3
+  podReplacementPolicy: Failed
   template:
     spec:
-      restartPolicy: OnFailure
+      restartPolicy: Never
+      # Eviction sends SIGTERM: cosim stops after the episode it is in and writes what it
+      # finished (an episode takes seconds); SIGKILL only after this.
+      terminationGracePeriodSeconds: 120
       containers:
         - name: cosim
           image: cosim:latest

@@ -1,8 +1,14 @@
 #!/bin/bash
-# A sweep as a Slurm job array: each array task runs its share of the cells
-# (cosim reads SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT), all writing into one shared
-# folder. Cells are independent and resumable: resubmitting the array redoes only unfinished
-# cells. When every task is done: cosim report "$OUT".
+# A sweep as a Slurm job array: each array task runs its share of the cells (cosim reads
+# SLURM_ARRAY_TASK_ID, _MIN, _STEP and _COUNT: any range a-b or a-b:s, throttled or not,
+# gives every task a shard of its own), all writing into one shared folder. Cells are
+# independent and resumable: resubmitting the array redoes only unfinished cells. When every
+# task is done: cosim report "$OUT".
+#
+# Two minutes before the time limit Slurm sends SIGUSR1 to cosim (the batch shell execs it),
+# as SIGTERM at scancel or preemption: cosim stops its cells after the episode they are in,
+# writes what they finished and exits 75; the stopped cells are redone from their start by
+# the next submission.
 #
 #   sbatch --array=0-59 deploy/slurm/sweep.sbatch scenarios/paper.toml /shared/results/paper
 #
@@ -11,6 +17,7 @@
 #SBATCH --mem=8G
 #SBATCH --time=48:00:00
 #SBATCH --output=cosim-sweep-%A_%a.log
+#SBATCH --signal=B:USR1@120
 set -euo pipefail
 SWEEP=${1:?usage: sbatch --array=0-K deploy/slurm/sweep.sbatch SWEEP_FILE OUT_DIR}
 OUT=${2:?usage: sbatch --array=0-K deploy/slurm/sweep.sbatch SWEEP_FILE OUT_DIR}

@@ -61,6 +61,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    crate::interrupt::install_stop_signals();
     // clap's `requires` does not hold where a conflicting flag is given instead.
     if let (true, Some(baseline)) = (args.greedy, args.policy) {
         anyhow::bail!(
@@ -82,5 +83,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let done = evaluate(scenario, &mut policy, &protocol, args.backend, &args.out, &program)?;
     println!("{}", summary(policy.name(), &name, &protocol, args.backend, &done.records));
     println!("episodes written to {}", done.table.display());
-    Ok(())
+    Ok(crate::interrupt::check()?)
 }

@@ -59,6 +59,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    crate::interrupt::install_stop_signals();
     let shipped = if args.choices.any() {
         None
     } else {

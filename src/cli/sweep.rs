@@ -29,6 +29,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    crate::interrupt::install_stop_signals();
     let (spec, cells) = sweep::load(&args.file)?;
     let shard = match args.shard {
         Some(shard) => Some(shard),

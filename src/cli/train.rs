@@ -40,6 +40,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    crate::interrupt::install_stop_signals();
     let program =
         std::env::current_exe().context("locating the cosim binary for worker processes")?;
     let (mut trainer, out) = match (&args.resume, &args.scenario, &args.out) {
@@ -70,5 +71,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "run folder {} (checkpoints/last.safetensors, checkpoints/best.safetensors, episodes.parquet)",
         out.display()
     );
-    Ok(())
+    Ok(crate::interrupt::check()?)
 }

@@ -90,6 +90,8 @@ pub fn train_and_test(job: &Job, program: &Path) -> anyhow::Result<Done> {
     let (scenario, config) = new_run(&job.scenario, run, &job.overrides)?;
     let mut trainer = Trainer::create(scenario.clone(), config.clone(), &job.out, program)?;
     trainer.run()?;
+    // A training stopped on request is not tested (its cell is not done).
+    crate::interrupt::check()?;
     let chosen = job.checkpoint.unwrap_or(job.algo.tested_checkpoint());
     let wanted = trainer.checkpoint_path(chosen.name());
     let tested = if wanted.is_file() { wanted } else { trainer.checkpoint_path("last") };
@@ -112,6 +114,7 @@ pub fn train_and_test(job: &Job, program: &Path) -> anyhow::Result<Done> {
         &job.out.join("test"),
         program,
     )?;
+    crate::interrupt::check()?;
     Ok(Done { tested, test })
 }
 

@@ -273,8 +273,18 @@ pub fn run(
     let mut queue = todo.into_iter();
     let mut running: Vec<Running> = Vec::new();
     let mut ran = 0;
+    // A stop requested of the sweep (or of one of its cells) starts no new cell, passes the
+    // request on to the running ones, and waits for them to write what they finished.
+    let (mut stopping, mut passed_on) = (false, false);
     loop {
-        while running.len() < jobs.max(1) {
+        stopping |= crate::interrupt::requested();
+        if stopping && !passed_on {
+            passed_on = true;
+            for r in &running {
+                crate::interrupt::request_stop_of(r.child.id());
+            }
+        }
+        while !stopping && running.len() < jobs.max(1) {
             let Some(cell) = queue.next() else { break };
             let dir = out.join("cells").join(&cell.id);
             // An unfinished cell starts over: whatever a killed run left is removed first.
@@ -289,6 +299,9 @@ pub fn run(
             running.push(Running { cell: cell.clone(), dir, child });
         }
         if running.is_empty() {
+            if stopping {
+                return Err(crate::interrupt::Interrupted.into());
+            }
             return Ok(ran);
         }
         std::thread::sleep(Duration::from_millis(100));
@@ -299,6 +312,15 @@ pub fn run(
                 continue;
             };
             let r = &mut running[i];
+            // Stopped on request (or killed by the signal before it could take it as one).
+            let stopped = status.code() == Some(i32::from(crate::interrupt::EXIT_INTERRUPTED))
+                || (stopping && !status.success());
+            if stopped {
+                tracing::warn!("cell {} stopped on request; the next run redoes it", r.cell.id);
+                stopping = true;
+                running.remove(i);
+                continue;
+            }
             anyhow::ensure!(
                 status.success(),
                 "cell {} failed ({status}); see {}; the cell is redone by the next run",

@@ -286,3 +286,100 @@ fn a_sweep_whose_array_index_names_no_shard_runs_nothing() {
     assert!(stderr.contains("SLURM_ARRAY_TASK_ID=51") && !stderr.contains("panicked"), "{stderr}");
     assert!(!out.join("cells").exists(), "no cell was started");
 }
+
+/// The pids of `pid`'s child processes.
+fn children_of(pid: u32) -> Vec<u32> {
+    std::fs::read_to_string(format!("/proc/{pid}/task/{pid}/children"))
+        .unwrap_or_default()
+        .split_whitespace()
+        .filter_map(|p| p.parse().ok())
+        .collect()
+}
+
+#[test]
+fn a_sweep_sent_sigterm_stops_its_cell_starts_no_other_and_a_rerun_finishes_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("two.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "[sweep]\nscenarios = [\"{}\"]\nalgos = [\"dqn\"]\nseeds = [1, 2]\nepisodes = 40\ntest_trials = 1\ntest_episodes = 2\nbackend = \"traci\"\n",
+            root().join("scenarios/intersection.toml").display()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let cosim = assert_cmd::cargo::cargo_bin("cosim");
+    let mut sweep = Process::new(&cosim)
+        .arg("-q")
+        .arg("sweep")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // SIGTERM (as Slurm and Kubernetes send it) once the first cell has trained a few episodes.
+    let first = out.join("cells/intersection-dqn-s1");
+    let started = Instant::now();
+    while std::fs::read_to_string(first.join("monitor.csv")).unwrap_or_default().lines().count() < 4
+    {
+        assert!(started.elapsed() < Duration::from_secs(120), "the first cell never trained");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut descendants = children_of(sweep.id());
+    descendants.extend(descendants.clone().iter().flat_map(|&c| children_of(c)));
+    assert!(!descendants.is_empty(), "the sweep runs its cell in a process of its own");
+    let signalled = Instant::now();
+    assert!(
+        Process::new("kill").args(["-TERM", &sweep.id().to_string()]).status().unwrap().success()
+    );
+    let status = sweep.wait().unwrap();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut sweep.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(75), "a stopped sweep exits 75: {stderr}");
+    assert!(
+        signalled.elapsed() < Duration::from_secs(30),
+        "it stopped after the episode it was in"
+    );
+    assert!(
+        stderr.contains("interrupted") && stderr.contains("run the same command again"),
+        "{stderr}"
+    );
+    assert!(!first.join("done").exists(), "a cell stopped mid-training is not done");
+    assert!(
+        !out.join("cells/intersection-dqn-s2").exists(),
+        "no cell is started after the request"
+    );
+    let trained = read_episodes(&first.join("episodes.parquet")).unwrap();
+    assert!(
+        !trained.is_empty() && trained.len() < 40,
+        "the finished episodes are written: {}",
+        trained.len()
+    );
+    assert!(!first.join("test/episodes.parquet").exists(), "a stopped training is not tested");
+    for pid in descendants {
+        let gone = (0..100).any(|_| {
+            std::thread::sleep(Duration::from_millis(20));
+            !std::path::Path::new(&format!("/proc/{pid}")).exists()
+                || std::fs::read_to_string(format!("/proc/{pid}/stat"))
+                    .is_ok_and(|s| s.contains(") Z "))
+        });
+        assert!(gone, "process {pid} outlived the stopped sweep");
+    }
+    // The same command again finishes both cells.
+    let rerun = Process::new(&cosim)
+        .arg("-q")
+        .arg("sweep")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(rerun.status.success(), "{}", String::from_utf8_lossy(&rerun.stderr));
+    for seed in [1, 2] {
+        let cell = out.join(format!("cells/intersection-dqn-s{seed}"));
+        assert!(cell.join("done").is_file(), "seed {seed}");
+        assert_eq!(read_episodes(&cell.join("episodes.parquet")).unwrap().len(), 40, "seed {seed}");
+    }
+}
