@@ -75,7 +75,7 @@ pub struct TrafficCheck {
     pub backlog_half: u64,
     pub backlog_end: u64,
     pub collisions: u64,
-    /// Arrivals per simulated minute.
+    /// Arrivals per simulated minute in the second half hour (the traffic's steady state).
     pub per_minute: f64,
     /// Junction collisions whose victim stood.
     pub standing_junction_contacts: u64,
@@ -361,7 +361,8 @@ fn traffic_alone(scenario: &LoadedScenario, seconds: f64) -> anyhow::Result<Traf
             .iter()
             .filter(|c| c.kind == "junction" && c.victim_speed_mps < STOPPED_MPS)
             .count() as u64,
-        per_minute: arrived as f64 / ((start + seconds) / 60.0),
+        per_minute: arrived.saturating_sub(half.arrived_by_edge.values().sum()) as f64
+            / (seconds / 2.0 / 60.0),
         seconds,
     })
 }
