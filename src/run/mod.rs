@@ -2,7 +2,8 @@
 //! ([`seeds`], from the simulation side), run folders ([`folder`], [`manifest`]), the training
 //! loops ([`train`]) and the record they keep (`book`: episodes, budget, checkpoints),
 //! the test protocol with cosim's policies ([`eval`]), a whole job of training then testing
-//! ([`job`]), sweeps of jobs ([`sweep`]) and which of their cells a process runs ([`shard`]),
+//! ([`job`]), sweeps of jobs ([`sweep`]), which of their cells a process runs ([`shard`]) and
+//! the lease that keeps a cell to one runner ([`lease`]),
 //! and the calibration of a made scenario ([`calibrate`]). The command line calls these and
 //! prints.
 //!
@@ -16,6 +17,7 @@ pub mod calibrate;
 pub mod eval;
 pub mod folder;
 pub mod job;
+pub mod lease;
 pub mod manifest;
 pub use cosim_core::protocol::seeds;
 pub mod shard;

@@ -8,15 +8,17 @@
 //! `--shard I/N` (or Slurm's and Kubernetes' array indices) runs a deterministic share.
 
 pub use super::shard::Shard;
+use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
 use super::eval::Protocol;
 use super::job::{Job, train_and_test};
+use super::lease::{self, Lease, Taken};
 use crate::agent::{Algo, TestedCheckpoint};
 use crate::atomic_file::write_atomically;
 use crate::backend::BackendKind;
@@ -242,15 +244,19 @@ pub fn run_cell(spec: &SweepSpec, cell: &Cell, dir: &Path, program: &Path) -> an
     Ok(())
 }
 
-/// A cell being worked on: its folder and its process.
+/// A cell being worked on: its folder, its process, and the lease that makes it this
+/// sweep's.
 struct Running {
     cell: Cell,
     dir: PathBuf,
     child: Child,
+    lease: Lease,
+    beat: Instant,
 }
 
 /// Runs the unfinished cells (of `shard`) of the sweep file `file`, `jobs` at a time; returns
-/// how many ran.
+/// how many ran. A cell another live sweep holds the lease of is left to it and waited for;
+/// the sweep returns once each of its cells is done (or fails, or a stop was requested).
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     program: &Path,
@@ -267,10 +273,10 @@ pub fn run(
         .filter(|(i, _)| shard.is_none_or(|s| s.contains(*i)))
         .map(|(_, c)| c)
         .collect();
-    let todo: Vec<&Cell> = mine.iter().copied().filter(|c| !is_done(out, c)).collect();
+    let todo: VecDeque<&Cell> = mine.iter().copied().filter(|c| !is_done(out, c)).collect();
     bar.set_length(mine.len() as u64);
     bar.set_position((mine.len() - todo.len()) as u64);
-    let mut queue = todo.into_iter();
+    let (mut queue, mut elsewhere) = (todo, Vec::<&Cell>::new());
     let mut running: Vec<Running> = Vec::new();
     let mut ran = 0;
     // A stop requested of the sweep (or of one of its cells) starts no new cell, passes the
@@ -285,40 +291,46 @@ pub fn run(
             }
         }
         while !stopping && running.len() < jobs.max(1) {
-            let Some(cell) = queue.next() else { break };
-            let dir = out.join("cells").join(&cell.id);
-            // An unfinished cell starts over: whatever a killed run left is removed first.
-            if dir.exists() {
-                std::fs::remove_dir_all(&dir)
-                    .with_context(|| format!("clearing the unfinished cell {}", dir.display()))?;
+            let Some(cell) = queue.pop_front() else { break };
+            match start(program, file, out, cell)? {
+                Some(r) => running.push(r),
+                None if is_done(out, cell) => bar.inc(1),
+                None => elsewhere.push(cell),
             }
-            std::fs::create_dir_all(&dir)?;
-            let child = cell_command(program, file, out, cell, &dir)?
-                .spawn()
-                .with_context(|| format!("starting cell {}", cell.id))?;
-            running.push(Running { cell: cell.clone(), dir, child });
         }
-        if running.is_empty() {
-            if stopping {
-                return Err(crate::interrupt::Interrupted.into());
-            }
-            return Ok(ran);
+        if running.is_empty() && (stopping || (queue.is_empty() && elsewhere.is_empty())) {
+            return if stopping { Err(crate::interrupt::Interrupted.into()) } else { Ok(ran) };
         }
         std::thread::sleep(Duration::from_millis(100));
+        if running.is_empty() && queue.is_empty() {
+            // Only cells other sweeps run are left: done, or theirs to take once they are gone.
+            std::thread::sleep(Duration::from_millis(900));
+            let (done, left): (Vec<&Cell>, Vec<&Cell>) =
+                elsewhere.drain(..).partition(|c| is_done(out, c));
+            bar.inc(done.len() as u64);
+            queue.extend(left);
+        }
         let mut i = 0;
         while i < running.len() {
+            if running[i].beat.elapsed() >= Duration::from_secs(lease::HEARTBEAT_S) {
+                running[i].lease.heartbeat()?;
+                running[i].beat = Instant::now();
+            }
             let Some(status) = running[i].child.try_wait()? else {
                 i += 1;
                 continue;
             };
-            let r = &mut running[i];
+            let r = running.remove(i);
             // Stopped on request (or killed by the signal before it could take it as one).
             let stopped = status.code() == Some(i32::from(crate::interrupt::EXIT_INTERRUPTED))
                 || (stopping && !status.success());
+            if status.success() {
+                write_atomically(&done_marker(&r.dir), |w| w.write_all(b"done\n"))?;
+            }
+            r.lease.release()?;
             if stopped {
                 tracing::warn!("cell {} stopped on request; the next run redoes it", r.cell.id);
                 stopping = true;
-                running.remove(i);
                 continue;
             }
             anyhow::ensure!(
@@ -327,10 +339,38 @@ pub fn run(
                 r.cell.id,
                 r.dir.join("log.txt").display()
             );
-            write_atomically(&done_marker(&r.dir), |w| w.write_all(b"done\n"))?;
             ran += 1;
             bar.inc(1);
-            running.remove(i);
         }
     }
+}
+
+/// Starts `cell` where this sweep can take its lease: its folder cleared of whatever an
+/// unfinished run left, its process spawned. `None` where another live sweep holds the lease,
+/// or the cell turned out done.
+fn start(program: &Path, file: &Path, out: &Path, cell: &Cell) -> anyhow::Result<Option<Running>> {
+    let dir = out.join("cells").join(&cell.id);
+    let lease = match lease::take(&dir)
+        .with_context(|| format!("the lease of {}", dir.display()))?
+    {
+        Taken::Mine(lease) => lease,
+        Taken::Held(holder) => {
+            tracing::info!("cell {} is run by {}:{}; left to it", cell.id, holder.host, holder.pid);
+            return Ok(None);
+        }
+    };
+    // Done by another sweep between the listing and the lease: never cleared.
+    if is_done(out, cell) {
+        lease.release()?;
+        return Ok(None);
+    }
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir)
+            .with_context(|| format!("clearing the unfinished cell {}", dir.display()))?;
+    }
+    std::fs::create_dir_all(&dir)?;
+    let child = cell_command(program, file, out, cell, &dir)?
+        .spawn()
+        .with_context(|| format!("starting cell {}", cell.id))?;
+    Ok(Some(Running { cell: cell.clone(), dir, child, lease, beat: Instant::now() }))
 }

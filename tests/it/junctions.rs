@@ -510,9 +510,11 @@ fn a_networks_own_demand_that_crashes_is_refused_with_the_reason() {
         ],
     );
     assert_mentions(&stdout, &["calibration try 1", "calibration FAILED"]);
+    // The junction's geometry may be tried (its crashes leave standing wrecks), never a lower
+    // demand.
     assert!(
-        !stdout.contains("calibration try 2"),
-        "a network's own demand is measured, not changed: {stdout}"
+        !stdout.contains("density 0.6"),
+        "a network's own demand is measured, never lowered: {stdout}"
     );
     assert!(!out.exists(), "nothing written");
     // Asked to, it writes the scenario with the failed calibration at its head.

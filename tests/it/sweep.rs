@@ -383,3 +383,84 @@ fn a_sweep_sent_sigterm_stops_its_cell_starts_no_other_and_a_rerun_finishes_them
         assert_eq!(read_episodes(&cell.join("episodes.parquet")).unwrap().len(), 40, "seed {seed}");
     }
 }
+
+/// `cosim -q sweep FILE --out OUT` as a child, its output captured.
+fn sweep_process(file: &std::path::Path, out: &std::path::Path) -> std::process::Child {
+    Process::new(assert_cmd::cargo::cargo_bin("cosim"))
+        .arg("-q")
+        .arg("sweep")
+        .arg(file)
+        .arg("--out")
+        .arg(out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// How many cells a finished sweep says it ran ("N cells run now, ...").
+fn cells_ran(child: std::process::Child) -> usize {
+    let done = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&done.stdout).into_owned();
+    assert!(done.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&done.stderr));
+    assert!(stdout.contains("4 of 4 done"), "{stdout}");
+    stdout.split_whitespace().next().and_then(|n| n.parse().ok()).expect(&stdout)
+}
+
+#[test]
+fn two_sweeps_on_one_folder_run_each_cell_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sweep_file(dir.path());
+    let out = dir.path().join("out");
+    let (a, b) = (sweep_process(&file, &out), sweep_process(&file, &out));
+    let (ran_a, ran_b) = (cells_ran(a), cells_ran(b));
+    assert_eq!(ran_a + ran_b, 4, "every cell ran once: {ran_a} + {ran_b}");
+    for cell in std::fs::read_dir(out.join("cells")).unwrap().flatten() {
+        if cell.path().is_dir() {
+            assert!(cell.path().join("done").is_file(), "{}", cell.path().display());
+            let test = read_episodes(&cell.path().join("test/episodes.parquet")).unwrap();
+            assert_eq!(test.len(), 4, "{}", cell.path().display());
+        } else {
+            panic!("a lease outlived its sweep: {}", cell.path().display());
+        }
+    }
+}
+
+#[test]
+fn a_cell_whose_lease_is_held_is_left_alone_and_a_dead_holders_is_taken_over() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sweep_file(dir.path());
+    let out = dir.path().join("out");
+    let cells = out.join("cells");
+    std::fs::create_dir_all(&cells).unwrap();
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap().trim().to_owned();
+    let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs();
+    let lease = |pid: u32| format!("host = {host:?}\npid = {pid}\nheartbeat_s = {now}\n");
+    // One cell's lease left by a sweep that was SIGKILLed (its pid is dead), with the half
+    // run it left; another's held by a live process (this test).
+    let mut dead = Process::new("true").spawn().unwrap();
+    let dead_pid = dead.id();
+    dead.wait().unwrap();
+    let (killed, held) =
+        ("intersection-dqn-s1-traffic.density_1.0", "intersection-ppo-s2-traffic.density_1.0");
+    std::fs::write(cells.join(format!("{killed}.lease")), lease(dead_pid)).unwrap();
+    std::fs::create_dir_all(cells.join(killed)).unwrap();
+    std::fs::write(cells.join(killed).join("episodes.parquet"), b"half").unwrap();
+    std::fs::write(cells.join(format!("{held}.lease")), lease(std::process::id())).unwrap();
+    let sweep = sweep_process(&file, &out);
+    // The other three finish; the held one is neither cleared nor started.
+    let started = Instant::now();
+    while ["intersection-dqn-s1", "intersection-dqn-s2", "intersection-ppo-s1"]
+        .iter()
+        .any(|c| !cells.join(format!("{c}-traffic.density_1.0/done")).is_file())
+    {
+        assert!(started.elapsed() < Duration::from_secs(180), "the free cells never finished");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    std::thread::sleep(Duration::from_secs(2));
+    assert!(!cells.join(held).exists(), "a cell whose lease a live process holds was started");
+    // Its holder gives it up unfinished: the waiting sweep takes it and finishes.
+    std::fs::remove_file(cells.join(format!("{held}.lease"))).unwrap();
+    assert_eq!(cells_ran(sweep), 4);
+    assert!(read_episodes(&cells.join(killed).join("episodes.parquet")).is_ok(), "run afresh");
+}
