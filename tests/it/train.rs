@@ -222,7 +222,7 @@ fn ctrl_c_stops_training_after_the_episode_and_keeps_everything_finished() {
         Process::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success()
     );
     let status = child.wait().unwrap();
-    assert!(status.success(), "a clean exit after Ctrl-C: {status}");
+    assert_eq!(status.code(), Some(75), "stopped on request, what it finished written: {status}");
     let streamed = std::fs::read_to_string(&monitor).unwrap();
     let mut lines = streamed.lines();
     assert!(lines.next().unwrap().starts_with("#{\"t_start\": "));
