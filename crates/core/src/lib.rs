@@ -27,7 +27,8 @@
 //! - [`exec`]: where work runs: CPU placement, child processes that die with cosim, pools of
 //!   pinned threads.
 //! - [`atomic_file`]: output files written whole or not at all.
-//! - [`interrupt`]: Ctrl-C as a request to stop after the current episode.
+//! - [`interrupt`]: Ctrl-C, SIGTERM and SIGUSR1 as requests to stop after the current
+//!   episode.
 //! - [`progress`]: the progress of long work: a bar on a terminal, plain log lines elsewhere.
 //!
 //! # Data flow
