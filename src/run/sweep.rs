@@ -197,7 +197,7 @@ fn child_command(program: &Path) -> Command {
 }
 
 /// The child process that runs one cell, its output going to the cell's own log (not over the
-/// sweep's progress bar).
+/// sweep's progress bar): its progress lines, warnings, and for a cell that fails, the error.
 fn cell_command(
     program: &Path,
     file: &Path,
@@ -206,7 +206,7 @@ fn cell_command(
     dir: &Path,
 ) -> anyhow::Result<Command> {
     let mut command = child_command(program);
-    command.arg("-q").arg("sweep").arg(file).arg("--out").arg(out).arg("--cell").arg(&cell.id);
+    command.arg("sweep").arg(file).arg("--out").arg(out).arg("--cell").arg(&cell.id);
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)

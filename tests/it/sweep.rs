@@ -420,6 +420,9 @@ fn two_sweeps_on_one_folder_run_each_cell_once() {
             assert!(cell.path().join("done").is_file(), "{}", cell.path().display());
             let test = read_episodes(&cell.path().join("test/episodes.parquet")).unwrap();
             assert_eq!(test.len(), 4, "{}", cell.path().display());
+            // The cell's log says what it did.
+            let log = std::fs::read_to_string(cell.path().join("log.txt")).unwrap();
+            assert!(log.contains("finished") && log.contains("episodes"), "{log}");
         } else {
             panic!("a lease outlived its sweep: {}", cell.path().display());
         }
