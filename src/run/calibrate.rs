@@ -343,26 +343,23 @@ fn measure(
 fn traffic_alone(scenario: &LoadedScenario, seconds: f64) -> anyhow::Result<TrafficCheck> {
     let args = scenario.sumo_args(SEED);
     let start = scenario.scenario.traffic.warmup_s;
-    let half = headless::run(&args, start + seconds / 2.0)?;
+    // One run, its counts read at the half hour and at the end.
     let end = headless::run(&args, start + seconds)?;
-    let backlog = |r: &headless::HeadlessRun| {
-        let arrived: u64 = r.arrived_by_edge.values().sum();
-        r.waiting + r.inserted.saturating_sub(arrived)
-    };
-    let arrived: u64 = end.arrived_by_edge.values().sum();
+    let at = |t: f64| end.counts_at(t).unwrap_or_default();
+    let (half, last) = (at(start + seconds / 2.0), at(start + seconds));
+    let backlog = |c: headless::Counts| c.waiting + c.inserted.saturating_sub(c.arrived);
     Ok(TrafficCheck {
-        inserted: end.inserted,
-        arrived,
-        backlog_half: backlog(&half),
-        backlog_end: backlog(&end),
+        inserted: last.inserted,
+        arrived: last.arrived,
+        backlog_half: backlog(half),
+        backlog_end: backlog(last),
         collisions: end.collisions,
         standing_junction_contacts: end
             .collision_records
             .iter()
             .filter(|c| c.kind == "junction" && c.victim_speed_mps < STOPPED_MPS)
             .count() as u64,
-        per_minute: arrived.saturating_sub(half.arrived_by_edge.values().sum()) as f64
-            / (seconds / 2.0 / 60.0),
+        per_minute: last.arrived.saturating_sub(half.arrived) as f64 / (seconds / 2.0 / 60.0),
         seconds,
     })
 }

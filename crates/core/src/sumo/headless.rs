@@ -35,6 +35,8 @@ pub struct HeadlessRun {
     pub collisions: u64,
     /// Each collision from SUMO's collision output: its type and the victim's speed.
     pub collision_records: Vec<HeadlessCollision>,
+    /// The vehicle counts of every simulated second, from SUMO's summary output.
+    pub counts: Vec<Counts>,
     /// Inserted vehicles by the edge they departed from.
     pub departed_by_edge: BTreeMap<String, u64>,
     /// Arrived vehicles by the edge they arrived on.
@@ -55,12 +57,31 @@ pub struct HeadlessCollision {
     pub victim_speed_mps: f64,
 }
 
+/// The vehicle counts at one moment of a headless run (cumulative but `running`, `waiting`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Counts {
+    pub time_s: f64,
+    pub inserted: u64,
+    /// In the network.
+    pub running: u64,
+    /// Waiting for insertion.
+    pub waiting: u64,
+    pub arrived: u64,
+}
+
+impl HeadlessRun {
+    /// The counts of the last second at or before `time_s`.
+    pub fn counts_at(&self, time_s: f64) -> Option<Counts> {
+        self.counts.iter().take_while(|c| c.time_s <= time_s + 1e-6).last().copied()
+    }
+}
+
 /// Runs `sumo` with `args` until simulated time `end_s`.
 pub fn run(args: &SumoArgs, end_s: f64) -> Result<HeadlessRun, HeadlessError> {
     let program = binary::find("sumo")?;
     let dir = tempfile::tempdir().map_err(HeadlessError::TempDir)?;
     let (trips, stats) = (dir.path().join("tripinfo.xml"), dir.path().join("statistics.xml"));
-    let collisions = dir.path().join("collisions.xml");
+    let (collisions, summary) = (dir.path().join("collisions.xml"), dir.path().join("summary.xml"));
     let args = args.clone().with([
         "--end".to_owned(),
         end_s.to_string(),
@@ -72,6 +93,10 @@ pub fn run(args: &SumoArgs, end_s: f64) -> Result<HeadlessRun, HeadlessError> {
         stats.display().to_string(),
         "--collision-output".to_owned(),
         collisions.display().to_string(),
+        "--summary-output".to_owned(),
+        summary.display().to_string(),
+        "--summary-output.period".to_owned(),
+        "1".to_owned(),
     ]);
     let started = Instant::now();
     let output = Command::new(&program)
@@ -100,6 +125,18 @@ pub fn run(args: &SumoArgs, end_s: f64) -> Result<HeadlessRun, HeadlessError> {
                     .attr("victimSpeed")
                     .and_then(|v| v.parse().ok())
                     .unwrap_or(f64::NAN),
+            });
+        }
+    })?;
+    xml::read_elements(&summary, |el| {
+        if el.name == "step" {
+            let real = |key: &str| el.attr(key).and_then(|v| v.parse::<f64>().ok());
+            run.counts.push(Counts {
+                time_s: real("time").unwrap_or(f64::NAN),
+                inserted: count(el, "inserted"),
+                running: count(el, "running"),
+                waiting: count(el, "waiting"),
+                arrived: count(el, "arrived"),
             });
         }
     })?;
