@@ -9,17 +9,30 @@ use cosim::run::sweep::{Shard, load};
 
 use crate::support::root;
 
-fn sweep_file(dir: &std::path::Path) -> std::path::PathBuf {
-    let path = dir.join("tiny.toml");
+/// A sweep file `dir/<name>` over the intersection (TraCI, one test trial): the `[sweep]`
+/// keys given in `keys`, then the rest.
+fn intersection_sweep(
+    dir: &std::path::Path,
+    name: &str,
+    keys: &str,
+    rest: &str,
+) -> std::path::PathBuf {
+    let path = dir.join(name);
+    let scenario = root().join("scenarios/intersection.toml");
     std::fs::write(
         &path,
         format!(
-            "[sweep]\nscenarios = [\"{}\"]\nalgos = [\"dqn\", \"ppo\"]\nseeds = [1, 2]\nepisodes = 3\ntest_trials = 1\ntest_episodes = 4\nbackend = \"traci\"\n[sweep.grid]\n\"traffic.density\" = [1.0]\n",
-            root().join("scenarios/intersection.toml").display()
+            "[sweep]\nscenarios = [\"{}\"]\n{keys}test_trials = 1\nbackend = \"traci\"\n{rest}",
+            scenario.display()
         ),
     )
     .unwrap();
     path
+}
+
+fn sweep_file(dir: &std::path::Path) -> std::path::PathBuf {
+    let keys = "algos = [\"dqn\", \"ppo\"]\nseeds = [1, 2]\nepisodes = 3\ntest_episodes = 4\n";
+    intersection_sweep(dir, "tiny.toml", keys, "[sweep.grid]\n\"traffic.density\" = [1.0]\n")
 }
 
 #[test]
@@ -299,15 +312,8 @@ fn children_of(pid: u32) -> Vec<u32> {
 #[test]
 fn a_sweep_sent_sigterm_stops_its_cell_starts_no_other_and_a_rerun_finishes_them() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("two.toml");
-    std::fs::write(
-        &file,
-        format!(
-            "[sweep]\nscenarios = [\"{}\"]\nalgos = [\"dqn\"]\nseeds = [1, 2]\nepisodes = 40\ntest_trials = 1\ntest_episodes = 2\nbackend = \"traci\"\n",
-            root().join("scenarios/intersection.toml").display()
-        ),
-    )
-    .unwrap();
+    let keys = "algos = [\"dqn\"]\nseeds = [1, 2]\nepisodes = 40\ntest_episodes = 2\n";
+    let file = intersection_sweep(dir.path(), "two.toml", keys, "");
     let out = dir.path().join("out");
     let cosim = assert_cmd::cargo::cargo_bin("cosim");
     let mut sweep = Process::new(&cosim)
