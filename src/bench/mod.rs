@@ -181,66 +181,117 @@ pub fn run(
     progress: &dyn Fn(&str),
 ) -> anyhow::Result<BenchReport> {
     tch::set_num_threads(1);
-    let n = options.decisions;
-    let mut figures = Vec::new();
-    let name = scenario.scenario.name.clone();
-
-    if options.wants("raw") {
-        progress("raw SUMO");
-        // Long enough that the run-to-run noise of process start-up stays small beside it.
-        let raw_n = n.max(300);
-        figures.push(Figure::new(
-            "raw_sumo",
-            "µs/decision",
-            repeat(options, || Ok(per_decision_us(raw_sumo(scenario, raw_n)?, raw_n)))?,
-        ));
-    }
     // The decision figures' episodes: the environment's start without the challenger, which
     // the Python reference loop does not insert, so that every loop times the same decisions.
     let plain = decision_scenario(scenario);
-    if options.wants("backends") {
-        progress("traci backend");
+    let bench = Bench { scenario, plain: &plain, options, progress };
+    type Group<'b> = fn(&Bench<'b>, &mut Vec<Figure>) -> anyhow::Result<()>;
+    let groups: [(&str, Group<'_>); 8] = [
+        ("raw", Bench::raw),
+        ("backends", Bench::backends),
+        ("python", Bench::python),
+        ("resets", Bench::resets),
+        ("env", Bench::env),
+        ("vector", Bench::vector),
+        ("learners", |b, figures| {
+            (b.progress)("learners");
+            learners(b.scenario, b.options, figures)
+        }),
+        ("train", Bench::train),
+    ];
+    let mut figures = Vec::new();
+    for (group, measure) in groups {
+        if options.wants(group) {
+            measure(&bench, &mut figures)?;
+        }
+        if group == "python" {
+            compare_decisions(&mut figures);
+        }
+    }
+    let name = scenario.scenario.name.clone();
+    Ok(BenchReport { machine: machine(), scenario: name, figures })
+}
+
+/// What every group of figures measures on.
+struct Bench<'a> {
+    scenario: &'a LoadedScenario,
+    /// The scenario of the decision figures (see [`decision_scenario`]).
+    plain: &'a LoadedScenario,
+    options: &'a BenchOptions,
+    progress: &'a dyn Fn(&str),
+}
+
+impl Bench<'_> {
+    fn raw(&self, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+        (self.progress)("raw SUMO");
+        // Long enough that the run-to-run noise of process start-up stays small beside it.
+        let raw_n = self.options.decisions.max(300);
+        let per_decision =
+            repeat(self.options, || Ok(per_decision_us(raw_sumo(self.scenario, raw_n)?, raw_n)))?;
+        figures.push(Figure::new("raw_sumo", "µs/decision", per_decision));
+        Ok(())
+    }
+
+    fn backends(&self, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+        let (n, options, plain) = (self.options.decisions, self.options, self.plain);
+        (self.progress)("traci backend");
         // The client and the SUMO it starts share this thread's CPU.
         crate::exec::cpu::stay_on_current_cpu();
         let mut traci = TraciBackend::new(ConnectOptions::default())?;
         let timings = repeat(options, || {
-            backend_decisions(&mut traci, &plain, n, TraciBackend::sumo_cpu_time)
+            backend_decisions(&mut traci, plain, n, TraciBackend::sumo_cpu_time)
         })?;
         figures.extend(decision_figures("traci_backend", &timings, n));
         traci.close()?;
-        progress("libsumo backend");
+        (self.progress)("libsumo backend");
         let mut libsumo = LibsumoBackend::new()?;
-        let timings = repeat(options, || backend_decisions(&mut libsumo, &plain, n, |_| None))?;
+        let timings = repeat(options, || backend_decisions(&mut libsumo, plain, n, |_| None))?;
         figures.extend(decision_figures("libsumo_backend", &timings, n));
         libsumo.close()?;
-        progress("native backend");
+        (self.progress)("native backend");
         let mut native = NativeBackend::new()?;
-        let timings = repeat(options, || backend_decisions(&mut native, &plain, n, |_| None))?;
+        let timings = repeat(options, || backend_decisions(&mut native, plain, n, |_| None))?;
         figures.extend(decision_figures("native_backend", &timings, n));
         native.close()?;
-        progress("C++ reference loop");
+        (self.progress)("C++ reference loop");
         let build_dir = tempfile::tempdir()?;
         let cpp = CppReference::build(options, build_dir.path())?;
-        let timings = repeat(options, || cpp.decisions(&plain, n))?;
+        let timings = repeat(options, || cpp.decisions(plain, n))?;
         figures.extend(decision_figures("cpp_reference", &timings, n));
+        Ok(())
     }
-    if options.wants("python") {
+
+    fn python(&self, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+        let n = self.options.decisions;
         for (label, lib) in [("python_traci", false), ("python_libsumo", true)] {
-            progress(label);
-            let timings = repeat(options, || python_decisions(options, &plain, n, lib))?;
+            (self.progress)(label);
+            let timings =
+                repeat(self.options, || python_decisions(self.options, self.plain, n, lib))?;
             figures.extend(decision_figures(label, &timings, n));
         }
+        Ok(())
     }
-    compare_decisions(&mut figures);
-    for kind in BackendKind::ALL.into_iter().filter(|_| options.wants("resets")) {
-        progress(&format!("episode starts {kind:?}"));
-        let mut backend = kind.open()?;
-        figures.extend(resets::reset_figures(backend.as_mut(), kind, scenario, options)?);
-        backend.close()?;
+
+    fn resets(&self, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+        for kind in BackendKind::ALL {
+            (self.progress)(&format!("episode starts {kind:?}"));
+            let mut backend = kind.open()?;
+            figures.extend(resets::reset_figures(
+                backend.as_mut(),
+                kind,
+                self.scenario,
+                self.options,
+            )?);
+            backend.close()?;
+        }
+        Ok(())
     }
-    for kind in BackendKind::ALL.into_iter().filter(|_| options.wants("env")) {
-        for prefetch in [false, true] {
-            progress(&format!("env loop {kind:?}{}", if prefetch { " with prefetch" } else { "" }));
+
+    fn env(&self, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+        let (scenario, options) = (self.scenario, self.options);
+        for (kind, prefetch) in BackendKind::ALL.into_iter().flat_map(|k| [(k, false), (k, true)]) {
+            let with = if prefetch { " with prefetch" } else { "" };
+            (self.progress)(&format!("env loop {kind:?}{with}"));
             let name =
                 format!("env_loop_{}{}", kind.name(), if prefetch { "_prefetch" } else { "" });
             let mut env = match prefetch {
@@ -248,11 +299,8 @@ pub fn run(
                 false => JunctionEnv::new(scenario.clone(), kind.open()?),
             };
             let mut seed = 0;
-            let mut fig = Figure::new(
-                &name,
-                "decisions/s (resets included)",
-                repeat(options, || env_rate(&mut env, n, &mut seed))?,
-            );
+            let rates = repeat(options, || env_rate(&mut env, options.decisions, &mut seed))?;
+            let mut fig = Figure::new(&name, "decisions/s (resets included)", rates);
             fig.note = format!(
                 "{:.0} × highway-env's intersection (≈{HIGHWAY_ENV_DECISIONS_PER_S} decisions/s)",
                 fig.median / HIGHWAY_ENV_DECISIONS_PER_S
@@ -260,69 +308,65 @@ pub fn run(
             figures.push(fig);
             env.close()?;
         }
+        Ok(())
     }
 
-    if options.wants("vector") {
+    fn vector(&self, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+        let (scenario, options, n) = (self.scenario, self.options, self.options.decisions);
         for members in 2..=options_vector_sizes() {
-            progress(&format!("the machine's ceiling N={members}"));
-            let mut fig = Figure::new(
-                &format!("vector_ceiling_n{members}"),
-                "× one raw SUMO",
-                repeat(options, || parallel_ceiling(scenario, members, n))?,
-            );
+            (self.progress)(&format!("the machine's ceiling N={members}"));
+            let ratios = repeat(options, || parallel_ceiling(scenario, members, n))?;
+            let mut fig =
+                Figure::new(&format!("vector_ceiling_n{members}"), "× one raw SUMO", ratios);
             fig.note = format!(
                 "{members} raw SUMO runs at once, one a CPU: the most any vector of {members} can scale"
             );
             figures.push(fig);
         }
+        for kind in [BackendKind::Traci, BackendKind::Libsumo] {
+            figures.extend(scaling(
+                &format!("vector_steps_{}", kind.name()),
+                "decisions/s (in step, no resets)",
+                |members| {
+                    (self.progress)(&format!("vector of simulations {kind:?} N={members}"));
+                    let mut vec = VecBackend::new(kind, members, &options.program);
+                    repeat(options, || {
+                        Ok((n * members as u64) as f64
+                            / vector_decisions(&mut vec, scenario, n)?.as_secs_f64())
+                    })
+                },
+            )?);
+        }
+        for kind in [BackendKind::Traci, BackendKind::Libsumo] {
+            let actions = scenario.scenario.actions.set.len();
+            figures.extend(scaling(
+                &format!("vector_{}", kind.name()),
+                "decisions/s (in step, resets prefetched)",
+                |members| {
+                    (self.progress)(&format!("vector of environments {kind:?} N={members}"));
+                    let mut pool = VecEnv::new(scenario, kind, members, &options.program)?;
+                    let (mut rng, mut seed) =
+                        (rand_chacha::ChaCha8Rng::seed_from_u64(members as u64), 0);
+                    // Untimed: the processes start and the first starts are prepared.
+                    vector_rate(&mut pool, 30, actions, &mut rng, &mut seed)?;
+                    repeat(options, || vector_rate(&mut pool, n, actions, &mut rng, &mut seed))
+                },
+            )?);
+        }
+        Ok(())
     }
-    for kind in
-        [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector"))
-    {
-        figures.extend(scaling(
-            &format!("vector_steps_{}", kind.name()),
-            "decisions/s (in step, no resets)",
-            |members| {
-                progress(&format!("vector of simulations {kind:?} N={members}"));
-                let mut vec = VecBackend::new(kind, members, &options.program);
-                repeat(options, || {
-                    Ok((n * members as u64) as f64
-                        / vector_decisions(&mut vec, scenario, n)?.as_secs_f64())
-                })
-            },
-        )?);
+
+    fn train(&self, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+        for algo in [Algo::Dqn, Algo::AttnDqn] {
+            (self.progress)(&format!("training loop {}", algo.name()));
+            figures.push(Figure::new(
+                &format!("train_loop_{}", algo.name()),
+                "env steps/s (traci backend)",
+                repeat(self.options, || train_rate(self.scenario, self.options, algo))?,
+            ));
+        }
+        Ok(())
     }
-    for kind in
-        [BackendKind::Traci, BackendKind::Libsumo].into_iter().filter(|_| options.wants("vector"))
-    {
-        let actions = scenario.scenario.actions.set.len();
-        figures.extend(scaling(
-            &format!("vector_{}", kind.name()),
-            "decisions/s (in step, resets prefetched)",
-            |members| {
-                progress(&format!("vector of environments {kind:?} N={members}"));
-                let mut pool = VecEnv::new(scenario, kind, members, &options.program)?;
-                let (mut rng, mut seed) =
-                    (rand_chacha::ChaCha8Rng::seed_from_u64(members as u64), 0);
-                // Untimed: the processes start and the first starts are prepared.
-                vector_rate(&mut pool, 30, actions, &mut rng, &mut seed)?;
-                repeat(options, || vector_rate(&mut pool, n, actions, &mut rng, &mut seed))
-            },
-        )?);
-    }
-    if options.wants("learners") {
-        progress("learners");
-        learners(scenario, options, &mut figures)?;
-    }
-    for algo in [Algo::Dqn, Algo::AttnDqn].into_iter().filter(|_| options.wants("train")) {
-        progress(&format!("training loop {}", algo.name()));
-        figures.push(Figure::new(
-            &format!("train_loop_{}", algo.name()),
-            "env steps/s (traci backend)",
-            repeat(options, || train_rate(scenario, options, algo))?,
-        ));
-    }
-    Ok(BenchReport { machine: machine(), scenario: name, figures })
 }
 
 /// The decision figures' notes: each against raw SUMO; the Python clients' overhead above raw

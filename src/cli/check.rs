@@ -5,9 +5,8 @@ use std::path::{Path, PathBuf};
 use anyhow::bail;
 
 use crate::backend::python;
-use crate::scenario::Scenario;
+use crate::scenario::{LoadedScenario, Scenario};
 use crate::sumo::{binary, headless};
-use crate::traci::{Client, ConnectOptions};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -24,118 +23,74 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut problems: Vec<String> = Vec::new();
-    let mut report = |what: &str, result: Result<String, String>| match result {
-        Ok(text) => println!("{what:<10} {text}"),
-        Err(text) => {
-            println!("{what:<10} FAILED: {text}");
-            problems.push(format!("{what}: {text}"));
-        }
-    };
-
-    report("cosim", Ok(env!("CARGO_PKG_VERSION").to_owned()));
-    report(
-        "sumo",
-        binary::find("sumo")
-            .and_then(|path| Ok(format!("{}  {}", binary::version(&path)?, path.display())))
-            .map_err(|e| e.to_string()),
-    );
-    report(
-        "libsumo",
-        python::probe_libsumo()
-            .map(|i| {
-                format!(
-                    "{}  (embedded Python {}, {})",
-                    i.libsumo_version, i.python_version, i.module_path
-                )
-            })
-            .map_err(|e| e.to_string()),
-    );
-    report("native", crate::backend::native::probe().map_err(|e| e.to_string()));
-    report("libtorch", probe_libtorch());
+    let mut checks = Checks::default();
+    checks.report("cosim", Ok(env!("CARGO_PKG_VERSION").to_owned()));
+    let sumo = binary::find("sumo")
+        .and_then(|path| Ok(format!("{}  {}", binary::version(&path)?, path.display())));
+    checks.report("sumo", sumo.map_err(|e| e.to_string()));
+    let libsumo = python::probe_libsumo().map(|i| {
+        format!("{}  (embedded Python {}, {})", i.libsumo_version, i.python_version, i.module_path)
+    });
+    checks.report("libsumo", libsumo.map_err(|e| e.to_string()));
+    checks.report("native", crate::backend::native::probe().map_err(|e| e.to_string()));
+    checks.report("libtorch", probe_libtorch());
 
     let files = if args.scenarios.is_empty() {
         crate::scenario::discover::scenario_files(Path::new("scenarios"))?
     } else {
-        args.scenarios
+        args.scenarios.clone()
     };
-    let mut traci_probed = false;
     for file in &files {
         let loaded = match Scenario::load(file, &args.set.overrides) {
             Ok(loaded) => loaded,
             Err(e) => {
-                report("scenario", Err(e.to_string()));
+                checks.report("scenario", Err(e.to_string()));
                 continue;
             }
         };
-        let s = &loaded.scenario;
-        report(
-            "scenario",
-            Ok(format!(
-                "{} ok: {}, ego {} from lane position {:.1} m, {} actions, {}×{} observation",
-                file.display(),
-                s.name,
-                s.ego.route.join(" → "),
-                loaded.start_lane_pos_m,
-                s.actions.set.len(),
-                s.observation.vehicles,
-                s.observation.features.len(),
-            )),
-        );
-        report("ego path", Ok(ego_path(&loaded)));
-        if !traci_probed {
-            traci_probed = true;
-            report("traci", probe_traci(&loaded, args.seed));
+        checks.report("scenario", Ok(format!("{} ok: {}", file.display(), loaded.describe())));
+        checks.report("ego path", Ok(loaded.describe_ego_path()));
+        if !checks.probed_traci {
+            checks.probed_traci = true;
+            let traci = crate::backend::traci::probe(&loaded, args.seed);
+            checks.report("traci", traci.map_err(|e| e.to_string()));
         }
         if let Some(end) = args.simulate {
-            let result = headless::run(&loaded.sumo_args(args.seed), end)
-                .map_err(|e| e.to_string())
-                .and_then(|run| {
-                    let arrived: u64 = run.arrived_by_edge.values().sum();
-                    let text = format!(
-                        "{}: {end} s simulated in {:.2} s, {} vehicles inserted, {arrived} arrived, \
-                         {} teleports, {} collisions, {} warnings",
-                        s.name,
-                        run.wall_time.as_secs_f64(),
-                        run.inserted,
-                        run.teleports,
-                        run.collisions,
-                        run.warnings.len()
-                    );
-                    if run.inserted == 0 { Err(format!("{text}: no traffic")) } else { Ok(text) }
-                });
-            report("simulate", result);
+            checks.report("simulate", simulate(&loaded, args.seed, end));
         }
     }
-
+    let problems = checks.problems;
     if !problems.is_empty() {
         bail!("{} problem(s) found:\n  {}", problems.len(), problems.join("\n  "));
     }
     Ok(())
 }
 
-/// Starts SUMO on `scenario` over TraCI and reports the handshake.
-fn probe_traci(scenario: &crate::scenario::LoadedScenario, seed: u64) -> Result<String, String> {
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(|e| e.to_string())?;
-    runtime.block_on(async {
-        let sumo_args = scenario.sumo_args(seed);
-        let program = binary::find("sumo").map_err(|e| e.to_string())?;
-        let started = std::time::Instant::now();
-        let client = Client::launch(&program, &sumo_args, &ConnectOptions::default())
-            .await
-            .map_err(|e| e.to_string())?;
-        let text = format!(
-            "API {} ({}), connected in {} ms",
-            client.api_version(),
-            client.sumo_version(),
-            started.elapsed().as_millis()
-        );
-        client.close().await.map_err(|e| e.to_string())?;
-        Ok(text)
-    })
+/// The checks' lines as printed, and the failed ones.
+#[derive(Default)]
+struct Checks {
+    problems: Vec<String>,
+    probed_traci: bool,
+}
+
+impl Checks {
+    fn report(&mut self, what: &str, result: Result<String, String>) {
+        match result {
+            Ok(text) => println!("{what:<10} {text}"),
+            Err(text) => {
+                println!("{what:<10} FAILED: {text}");
+                self.problems.push(format!("{what}: {text}"));
+            }
+        }
+    }
+}
+
+/// The scenario's traffic alone, headless, to `end` simulated seconds: a failure without
+/// traffic.
+fn simulate(loaded: &LoadedScenario, seed: u64, end: f64) -> Result<String, String> {
+    let run = headless::run(&loaded.sumo_args(seed), end).map_err(|e| e.to_string())?;
+    let text = run.describe(&loaded.scenario.name, end);
+    if run.inserted == 0 { Err(format!("{text}: no traffic")) } else { Ok(text) }
 }
 
 fn probe_libtorch() -> Result<String, String> {
@@ -148,27 +103,4 @@ fn probe_libtorch() -> Result<String, String> {
         return Err(format!("libtorch {version} computed 1 + 2 + 3 = {sum}"));
     }
     Ok(format!("{version}  (CPU, {} threads)", tch::get_num_threads()))
-}
-
-/// The ego's task in figures: its path from start to goal, the way to its first junction, and
-/// the free-road time to the goal at each target speed.
-pub fn ego_path(loaded: &crate::scenario::LoadedScenario) -> String {
-    let times: Vec<String> = loaded
-        .scenario
-        .actions
-        .target_speeds_mps
-        .iter()
-        .map(|&v| match loaded.free_road_time_s(v) {
-            Some(t) => format!("{v} m/s {t:.1} s"),
-            None => format!("{v} m/s never"),
-        })
-        .collect();
-    format!(
-        "{}: {:.1} m from start to goal, {:.1} m to the first junction; free-road time to the goal (limit {} s): {}",
-        loaded.scenario.name,
-        loaded.ego_path.length_m,
-        loaded.ego_path.approach_m,
-        loaded.scenario.episode.time_limit_s,
-        times.join(", ")
-    )
 }

@@ -73,9 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         scenario.scenario.sumo.junction_centre_m,
         Some(view),
     );
-    let files = scene
-        .render(&frames, &Output::for_path(&args.out), args.frame_delay_ms)
-        .map_err(|e| anyhow::anyhow!("drawing {}: {e}", args.out.display()))?;
+    let files = scene.render(&frames, &Output::for_path(&args.out), args.frame_delay_ms)?;
     println!(
         "{} frames of {} on {} (seed {}, outcome {}) in {}",
         frames.len(),

@@ -5,15 +5,18 @@
 //! stable-baselines 2's) with the study's protocol (trials × 100 episodes on fixed test
 //! seeds), writes the report, and says where everything is.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
 use crate::agent::{Algo, TestedCheckpoint};
+use crate::metrics::report::report;
+use crate::protocol::STUDY_EPISODES_PER_TRIAL;
 use crate::scenario::Scenario;
 use crate::scenario::discover::{DiscoverError, scenario_for_net};
 use crate::scenario::generate::generate;
-use crate::study::eval::Protocol;
+use crate::study::eval::{Protocol, summary};
+use crate::study::folder::{default_run_folder, generated_scenario_of};
 use crate::study::job::{Job, train_and_test};
 
 #[derive(Debug, clap::Args)]
@@ -56,51 +59,10 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     crate::interrupt::install_stop_signals();
-    let shipped = if args.choices.any() {
-        None
-    } else {
-        match scenario_for_net(&args.scenarios, &args.net) {
-            Ok(path) => Some(path),
-            Err(DiscoverError::NoScenarioForNet { .. }) => None,
-            Err(e) => return Err(e.into()),
-        }
-    };
-    let run_folder = |name: &str| {
-        args.out.clone().unwrap_or_else(|| {
-            PathBuf::from(format!("results/{name}-{}-s{}", args.algo.name(), args.seed))
-        })
-    };
-    let (scenario, name, out) = match shipped {
-        Some(path) => {
-            let name = Scenario::load(&path, &[])?.scenario.name;
-            let out = run_folder(&name);
-            (path, name, out)
-        }
-        None => {
-            let generated = generate(&args.choices.request(&args.net))?;
-            let name = generated.scenario.name.clone();
-            let out = run_folder(&name);
-            let path = out.join("generated").join(format!("{name}.toml"));
-            if path.is_file() {
-                println!(
-                    "cosim run: the scenario made for {} earlier, {}",
-                    args.net.display(),
-                    path.display()
-                );
-            } else {
-                println!(
-                    "cosim run: no scenario in {} uses {}; made one:",
-                    args.scenarios.display(),
-                    args.net.display()
-                );
-                super::scenario::new_scenario(generated, &path, &args.calibrate)?;
-            }
-            (path, name, out)
-        }
-    };
+    let (scenario, name) = scenario_of(&args)?;
+    let out = run_folder(&args, &name);
     println!(
-        "cosim run: {} ({}), {} training episodes of {}, then {} test trials",
-        name,
+        "cosim run: {name} ({}), {} training episodes of {}, then {} test trials",
         scenario.display(),
         args.episodes,
         args.algo.name(),
@@ -117,35 +79,58 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         overrides: args.set.overrides,
         test_overrides: Vec::new(),
         checkpoint: args.checkpoint,
-        protocol: Protocol::new(args.trials, 100, args.seed).context("--trials")?,
+        protocol: Protocol::new(args.trials, STUDY_EPISODES_PER_TRIAL, args.seed)
+            .context("--trials")?,
         out: out.clone(),
     };
     let program =
         std::env::current_exe().context("locating the cosim binary for worker processes")?;
     let done = train_and_test(&job, &program)?;
-    println!(
-        "{}",
-        crate::study::eval::summary(
-            job.algo.name(),
-            &name,
-            &job.protocol,
-            job.backend,
-            &done.test.records
-        )
-    );
+    let records = &done.test.records;
+    println!("{}", summary(job.algo.name(), &name, &job.protocol, job.backend, records));
     // The report shows what a user looks at first: the run's training figure beside the test table.
-    super::report::print_report(&crate::metrics::report::report(
-        std::slice::from_ref(&out),
-        Some(&out.join("report")),
-    )?);
+    let report_dir = out.join("report");
+    super::report::print_report(&report(std::slice::from_ref(&out), Some(&report_dir))?);
+    print_folder(&out, &done.tested);
+    Ok(())
+}
+
+fn run_folder(args: &Args, scenario: &str) -> PathBuf {
+    args.out.clone().unwrap_or_else(|| default_run_folder(scenario, args.algo, args.seed))
+}
+
+/// The scenario file of the run and its name: the one in `--scenarios` that uses the network,
+/// else the one made for it earlier in the run folder, else one made now (and calibrated).
+fn scenario_of(args: &Args) -> anyhow::Result<(PathBuf, String)> {
+    if !args.choices.any() {
+        match scenario_for_net(&args.scenarios, &args.net) {
+            Ok(path) => {
+                let name = Scenario::load(&path, &[])?.scenario.name;
+                return Ok((path, name));
+            }
+            Err(DiscoverError::NoScenarioForNet { .. }) => {}
+            Err(e) => return Err(e.into()),
+        }
+    }
+    let generated = generate(&args.choices.request(&args.net))?;
+    let name = generated.scenario.name.clone();
+    let path = generated_scenario_of(&run_folder(args, &name), &name);
+    let (net, scenarios) = (args.net.display(), args.scenarios.display());
+    if path.is_file() {
+        println!("cosim run: the scenario made for {net} earlier, {}", path.display());
+    } else {
+        println!("cosim run: no scenario in {scenarios} uses {net}; made one:");
+        super::scenario::new_scenario(generated, &path, &args.calibrate)?;
+    }
+    Ok((path, name))
+}
+
+/// Where the run's files are.
+fn print_folder(out: &Path, tested: &Path) {
     println!("\nrun folder {}:", out.display());
     println!("  training episodes   {}", out.join("episodes.parquet").display());
-    println!(
-        "  checkpoints         {} (tested: {})",
-        out.join("checkpoints").display(),
-        done.tested.display()
-    );
+    let checkpoints = out.join("checkpoints");
+    println!("  checkpoints         {} (tested: {})", checkpoints.display(), tested.display());
     println!("  test episodes       {}", out.join("test/episodes.parquet").display());
     println!("  report              {}", out.join("report/summary.md").display());
-    Ok(())
 }

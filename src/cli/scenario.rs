@@ -140,7 +140,7 @@ pub fn new_scenario(
     for line in choices {
         println!("  {line}");
     }
-    println!("  ego path   {}", super::check::ego_path(&loaded));
+    println!("  ego path   {}", loaded.describe_ego_path());
     Ok(loaded)
 }
 

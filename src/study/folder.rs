@@ -166,6 +166,17 @@ impl RunFolder {
     }
 }
 
+/// The folder of a run of `algo` with `seed` on scenario `scenario` when none is named:
+/// `results/<scenario>-<algo>-s<seed>`.
+pub fn default_run_folder(scenario: &str, algo: crate::agent::Algo, seed: u64) -> PathBuf {
+    PathBuf::from(format!("results/{scenario}-{}-s{seed}", algo.name()))
+}
+
+/// Where a run on a network no scenario uses keeps the scenario made for it.
+pub fn generated_scenario_of(dir: &Path, scenario: &str) -> PathBuf {
+    dir.join("generated").join(format!("{scenario}.toml"))
+}
+
 /// The weights of checkpoint `name` in the run folder `dir`.
 pub fn checkpoint_of(dir: &Path, name: &str) -> PathBuf {
     dir.join("checkpoints").join(format!("{name}.safetensors"))

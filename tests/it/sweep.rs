@@ -327,14 +327,8 @@ fn a_sweep_of_four_cells_sent_sigterm_stops_its_cell_starts_no_other_and_a_rerun
         .unwrap();
     // SIGTERM (as Slurm and Kubernetes send it) once the first cell has trained a few episodes.
     let first = out.join("cells/intersection-dqn-s1");
-    let started = Instant::now();
-    while std::fs::read_to_string(first.join("monitor.csv")).unwrap_or_default().lines().count() < 4
-    {
-        assert!(started.elapsed() < Duration::from_secs(120), "the first cell never trained");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let mut descendants = children_of(sweep.id());
-    descendants.extend(descendants.clone().iter().flat_map(|&c| children_of(c)));
+    wait_for_lines(&first.join("monitor.csv"), 4);
+    let descendants = descendants_of(sweep.id());
     assert!(!descendants.is_empty(), "the sweep runs its cell in a process of its own");
     let signalled = Instant::now();
     assert!(
@@ -364,15 +358,7 @@ fn a_sweep_of_four_cells_sent_sigterm_stops_its_cell_starts_no_other_and_a_rerun
         trained.len()
     );
     assert!(!first.join("test/episodes.parquet").exists(), "a stopped training is not tested");
-    for pid in descendants {
-        let gone = (0..100).any(|_| {
-            std::thread::sleep(Duration::from_millis(20));
-            !std::path::Path::new(&format!("/proc/{pid}")).exists()
-                || std::fs::read_to_string(format!("/proc/{pid}/stat"))
-                    .is_ok_and(|s| s.contains(") Z "))
-        });
-        assert!(gone, "process {pid} outlived the stopped sweep");
-    }
+    assert_gone(&descendants, "the stopped sweep");
     // The same command again finishes both cells.
     let rerun = Process::new(&cosim)
         .arg("-q")
@@ -400,12 +386,43 @@ fn a_sweep_of_four_cells_sent_sigterm_stops_its_cell_starts_no_other_and_a_rerun
         .output()
         .unwrap();
     assert!(alone.status.success(), "{}", String::from_utf8_lossy(&alone.stderr));
-    let training = |cell: &std::path::Path| {
-        let mut records = read_episodes(&cell.join("episodes.parquet")).unwrap();
-        records.iter_mut().for_each(|r| r.wall_time_s = 0.0);
-        records
-    };
     assert_eq!(training(&first), training(&whole.join("cells/intersection-dqn-s1")));
+}
+
+/// A cell's training episodes, their wall times blanked.
+fn training(cell: &std::path::Path) -> Vec<cosim::metrics::EpisodeRecord> {
+    let mut records = read_episodes(&cell.join("episodes.parquet")).unwrap();
+    records.iter_mut().for_each(|r| r.wall_time_s = 0.0);
+    records
+}
+
+/// Waits (at most two minutes) until `file` has `lines` lines.
+fn wait_for_lines(file: &std::path::Path, lines: usize) {
+    let started = Instant::now();
+    while std::fs::read_to_string(file).unwrap_or_default().lines().count() < lines {
+        assert!(started.elapsed() < Duration::from_secs(120), "{} never grew", file.display());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// `pid`'s children and grandchildren.
+fn descendants_of(pid: u32) -> Vec<u32> {
+    let mut descendants = children_of(pid);
+    descendants.extend(descendants.clone().iter().flat_map(|&c| children_of(c)));
+    descendants
+}
+
+/// Asserts that every process of `pids` is gone (or a zombie) within two seconds.
+fn assert_gone(pids: &[u32], after: &str) {
+    for pid in pids {
+        let gone = (0..100).any(|_| {
+            std::thread::sleep(Duration::from_millis(20));
+            !std::path::Path::new(&format!("/proc/{pid}")).exists()
+                || std::fs::read_to_string(format!("/proc/{pid}/stat"))
+                    .is_ok_and(|s| s.contains(") Z "))
+        });
+        assert!(gone, "process {pid} outlived {after}");
+    }
 }
 
 /// `cosim -q sweep FILE --out OUT` as a child, its output captured.

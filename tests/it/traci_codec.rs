@@ -45,9 +45,13 @@ fn bytes_of(commands: &[Command]) -> String {
     commands.iter().map(|c| hex(&c.bytes)).collect()
 }
 
-#[test]
-fn commands_match_the_official_python_client_byte_for_byte() {
-    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+fn strings(v: &[&str]) -> Vec<String> {
+    v.iter().map(|x| x.to_string()).collect()
+}
+
+/// Every command the Python reference also encodes, by the reference's name.
+fn our_commands() -> Vec<(&'static str, Vec<Command>)> {
+    let s = strings;
     let long_route: Vec<String> = (0..40).map(|i| format!("edge_{i:03}")).collect();
     let add = vehicle::AddVehicle {
         route: "ego_route".into(),
@@ -58,7 +62,7 @@ fn commands_match_the_official_python_client_byte_for_byte() {
         depart_speed: "9".into(),
         ..Default::default()
     };
-    let ours: Vec<(&str, Vec<Command>)> = vec![
+    vec![
         ("get_version", vec![control::get_version()]),
         ("close", vec![control::close()]),
         ("simulation_step", vec![control::simulation_step(12.5)]),
@@ -113,7 +117,13 @@ fn commands_match_the_official_python_client_byte_for_byte() {
             )
             .commands(),
         ),
-    ];
+    ]
+}
+
+#[test]
+fn commands_match_the_official_python_client_byte_for_byte() {
+    let s = strings;
+    let ours = our_commands();
     let filters = [
         ("filter_lanes", Filter::Lanes(vec![0, 1, -1])),
         ("filter_downstream", Filter::Downstream(50.0)),

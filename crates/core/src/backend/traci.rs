@@ -370,3 +370,26 @@ fn vehicle_state(id: String, values: &[VarResult]) -> Result<VehicleState, Backe
     }
     Ok(v)
 }
+
+/// Starts SUMO on `scenario` over TraCI, says what answered (API and SUMO versions, the time
+/// to connect) and closes it: `cosim check`'s probe.
+pub fn probe(
+    scenario: &crate::scenario::LoadedScenario,
+    seed: u64,
+) -> Result<String, BackendError> {
+    let backend = TraciBackend::new(ConnectOptions::default())?;
+    let sumo_args = scenario.sumo_args(seed);
+    backend.runtime.block_on(async {
+        let started = std::time::Instant::now();
+        let client =
+            Client::launch(&backend.program, &sumo_args, &backend.options).await.map_err(lost)?;
+        let text = format!(
+            "API {} ({}), connected in {} ms",
+            client.api_version(),
+            client.sumo_version(),
+            started.elapsed().as_millis()
+        );
+        client.close().await.map_err(classify)?;
+        Ok(text)
+    })
+}

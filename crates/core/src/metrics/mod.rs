@@ -336,40 +336,153 @@ pub fn read_table(path: &Path) -> Result<EpisodesTable, MetricsError> {
 /// The records of an episodes table read from `source` (named in errors).
 pub fn records_of(df: &DataFrame, source: &Path) -> Result<EpisodesTable, MetricsError> {
     let mut t = Columns { df, path: source, missing: Vec::new() };
-    let (run_id, scenario, algo, phase) =
-        (t.text_req("run_id")?, t.text_req("scenario")?, t.text_req("algo")?, t.text_req("phase")?);
-    let (seed, sumo_seed) = (t.u64_req("seed")?, t.u64_req("sumo_seed")?);
-    let (trial, episode, global_step, steps) = (
-        t.u32_req("trial")?,
-        t.u64_req("episode")?,
-        t.u64_req("global_step")?,
-        t.u32_req("steps")?,
-    );
-    let outcome = t.text_req("outcome")?;
-    let reward = t.reals("reward", true)?;
-    let reward = t.need("reward", reward)?;
-    let (backend, collision_with) = (t.texts("backend", false)?, t.texts("collision_with", false)?);
-    let (cosim_version, sumo_version) =
-        (t.texts("cosim_version", false)?, t.texts("sumo_version", false)?);
-    let (sim_time, wall_time) = (t.reals("sim_time_s", false)?, t.reals("wall_time_s", false)?);
-    let (speed, distance) = (t.reals("mean_speed_mps", false)?, t.reals("distance_m", false)?);
-    let (ttc, pet, drac) = (
-        t.reals("min_ttc_s", false)?,
-        t.reals("min_pet_s", false)?,
-        t.reals("max_drac_mps2", false)?,
-    );
-    let other_collisions = t.reals("other_collisions", false)?;
-    let (kind, lane) = (t.texts("collision_kind", false)?, t.texts("collision_lane", false)?);
-    t.texts("collision_junction", false)?; // derived from the lane
-    let ego_collider = t.bools("ego_collider", false)?;
-    let (ego_speed, partner_speed) = (
-        t.reals("collision_ego_speed_mps", false)?,
-        t.reals("collision_partner_speed_mps", false)?,
-    );
-    let (blocked_by, blocked_after) =
-        (t.texts("blocked_by", false)?, t.reals("blocked_after_s", false)?);
+    let read = ReadColumns::read(&mut t)?;
+    let records = (0..df.height()).map(|i| read.record(i)).collect();
+    let columns = episodes_frame(&[])?;
+    t.missing.sort_by_key(|c| columns.get_column_names().iter().position(|o| o.as_str() == *c));
+    Ok(EpisodesTable { records, missing: t.missing })
+}
+
+/// An episodes table's columns as the records' field types (`None` where a row or an optional
+/// column has no value).
+struct ReadColumns {
+    run_id: Vec<String>,
+    scenario: Vec<String>,
+    algo: Vec<String>,
+    phase: Vec<String>,
+    seed: Vec<u64>,
+    sumo_seed: Vec<u64>,
+    trial: Vec<u32>,
+    episode: Vec<u64>,
+    global_step: Vec<u64>,
+    steps: Vec<u32>,
+    outcome: Vec<Outcome>,
+    reward: Vec<f64>,
+    backend: Vec<Option<String>>,
+    collision_with: Vec<Option<String>>,
+    cosim_version: Vec<Option<String>>,
+    sumo_version: Vec<Option<String>>,
+    sim_time: Vec<Option<f64>>,
+    wall_time: Vec<Option<f64>>,
+    speed: Vec<Option<f64>>,
+    distance: Vec<Option<f64>>,
+    ttc: Vec<Option<f64>>,
+    pet: Vec<Option<f64>>,
+    drac: Vec<Option<f64>>,
+    other_collisions: Vec<Option<f64>>,
+    kind: Vec<Option<String>>,
+    lane: Vec<Option<String>>,
+    ego_collider: Vec<Option<bool>>,
+    ego_speed: Vec<Option<f64>>,
+    partner_speed: Vec<Option<f64>>,
+    blocked_by: Vec<Option<String>>,
+    blocked_after: Vec<Option<f64>>,
+}
+
+impl ReadColumns {
+    fn read(t: &mut Columns<'_>) -> Result<ReadColumns, MetricsError> {
+        let (run_id, scenario, algo, phase) = (
+            t.text_req("run_id")?,
+            t.text_req("scenario")?,
+            t.text_req("algo")?,
+            t.text_req("phase")?,
+        );
+        let (seed, sumo_seed) = (t.u64_req("seed")?, t.u64_req("sumo_seed")?);
+        let (trial, episode) = (t.u32_req("trial")?, t.u64_req("episode")?);
+        let (global_step, steps) = (t.u64_req("global_step")?, t.u32_req("steps")?);
+        let outcome = outcomes_of(t.text_req("outcome")?, t.path)?;
+        let reward = t.reals("reward", true)?;
+        let reward = t.need("reward", reward)?;
+        Ok(ReadColumns {
+            run_id,
+            scenario,
+            algo,
+            phase,
+            seed,
+            sumo_seed,
+            trial,
+            episode,
+            global_step,
+            steps,
+            outcome,
+            reward,
+            backend: t.texts("backend", false)?,
+            collision_with: t.texts("collision_with", false)?,
+            cosim_version: t.texts("cosim_version", false)?,
+            sumo_version: t.texts("sumo_version", false)?,
+            sim_time: t.reals("sim_time_s", false)?,
+            wall_time: t.reals("wall_time_s", false)?,
+            speed: t.reals("mean_speed_mps", false)?,
+            distance: t.reals("distance_m", false)?,
+            ttc: t.reals("min_ttc_s", false)?,
+            pet: t.reals("min_pet_s", false)?,
+            drac: t.reals("max_drac_mps2", false)?,
+            other_collisions: t.reals("other_collisions", false)?,
+            kind: t.texts("collision_kind", false)?,
+            lane: t.texts("collision_lane", false)?,
+            ego_collider: {
+                t.texts("collision_junction", false)?; // derived from the lane
+                t.bools("ego_collider", false)?
+            },
+            ego_speed: t.reals("collision_ego_speed_mps", false)?,
+            partner_speed: t.reals("collision_partner_speed_mps", false)?,
+            blocked_by: t.texts("blocked_by", false)?,
+            blocked_after: t.reals("blocked_after_s", false)?,
+        })
+    }
+
+    /// Row `i` as a record.
+    fn record(&self, i: usize) -> EpisodeRecord {
+        let text = |v: &Option<String>| v.clone().unwrap_or_default();
+        let real = |v: Option<f64>| v.unwrap_or(f64::NAN);
+        EpisodeRecord {
+            run_id: self.run_id[i].clone(),
+            scenario: self.scenario[i].clone(),
+            algo: self.algo[i].clone(),
+            backend: text(&self.backend[i]),
+            phase: self.phase[i].clone(),
+            at: Place {
+                seed: self.seed[i],
+                sumo_seed: self.sumo_seed[i],
+                trial: self.trial[i],
+                episode: self.episode[i],
+                global_step: self.global_step[i],
+            },
+            wall_time_s: real(self.wall_time[i]),
+            outcome: self.outcome[i],
+            summary: EpisodeSummary {
+                steps: self.steps[i],
+                sim_time_s: real(self.sim_time[i]),
+                reward: self.reward[i],
+                outcome: Some(self.outcome[i]),
+                collision_with: self.collision_with[i].clone(),
+                mean_speed_mps: real(self.speed[i]),
+                distance_m: real(self.distance[i]),
+                min_ttc_s: self.ttc[i],
+                min_pet_s: self.pet[i],
+                max_drac_mps2: self.drac[i],
+                other_collisions: self.other_collisions[i].map_or(0, |n| n as u32),
+                cause: self.kind[i].clone().map(|kind| CollisionCause {
+                    kind,
+                    lane: text(&self.lane[i]),
+                    ego_collider: self.ego_collider[i].unwrap_or(false),
+                    ego_speed_mps: real(self.ego_speed[i]),
+                    partner_speed_mps: real(self.partner_speed[i]),
+                }),
+                blockage: self.blocked_by[i]
+                    .clone()
+                    .map(|by| Blockage { by, after_s: real(self.blocked_after[i]) }),
+            },
+            cosim_version: text(&self.cosim_version[i]),
+            sumo_version: text(&self.sumo_version[i]),
+        }
+    }
+}
+
+/// The outcome column's values as outcomes; an unknown name is an error naming its row.
+fn outcomes_of(values: Vec<String>, source: &Path) -> Result<Vec<Outcome>, MetricsError> {
     let unknown = |row, value| MetricsError::UnknownOutcome { path: source.to_owned(), row, value };
-    let outcome = outcome
+    values
         .into_iter()
         .enumerate()
         .map(|(row, value)| {
@@ -378,55 +491,7 @@ pub fn records_of(df: &DataFrame, source: &Path) -> Result<EpisodesTable, Metric
                 .find(|o| o.as_str() == value)
                 .ok_or_else(|| unknown(row, value))
         })
-        .collect::<Result<Vec<_>, _>>()?;
-    let text = |v: &Option<String>| v.clone().unwrap_or_default();
-    let real = |v: Option<f64>| v.unwrap_or(f64::NAN);
-    let records = (0..df.height())
-        .map(|i| EpisodeRecord {
-            run_id: run_id[i].clone(),
-            scenario: scenario[i].clone(),
-            algo: algo[i].clone(),
-            backend: text(&backend[i]),
-            phase: phase[i].clone(),
-            at: Place {
-                seed: seed[i],
-                sumo_seed: sumo_seed[i],
-                trial: trial[i],
-                episode: episode[i],
-                global_step: global_step[i],
-            },
-            wall_time_s: real(wall_time[i]),
-            outcome: outcome[i],
-            summary: EpisodeSummary {
-                steps: steps[i],
-                sim_time_s: real(sim_time[i]),
-                reward: reward[i],
-                outcome: Some(outcome[i]),
-                collision_with: collision_with[i].clone(),
-                mean_speed_mps: real(speed[i]),
-                distance_m: real(distance[i]),
-                min_ttc_s: ttc[i],
-                min_pet_s: pet[i],
-                max_drac_mps2: drac[i],
-                other_collisions: other_collisions[i].map_or(0, |n| n as u32),
-                cause: kind[i].clone().map(|kind| CollisionCause {
-                    kind,
-                    lane: text(&lane[i]),
-                    ego_collider: ego_collider[i].unwrap_or(false),
-                    ego_speed_mps: real(ego_speed[i]),
-                    partner_speed_mps: real(partner_speed[i]),
-                }),
-                blockage: blocked_by[i]
-                    .clone()
-                    .map(|by| Blockage { by, after_s: real(blocked_after[i]) }),
-            },
-            cosim_version: text(&cosim_version[i]),
-            sumo_version: text(&sumo_version[i]),
-        })
-        .collect();
-    let columns = episodes_frame(&[])?;
-    t.missing.sort_by_key(|c| columns.get_column_names().iter().position(|o| o.as_str() == *c));
-    Ok(EpisodesTable { records, missing: t.missing })
+        .collect()
 }
 
 /// The columns of a table being read, as the records' types; notes the missing ones.

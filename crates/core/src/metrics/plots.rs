@@ -23,6 +23,8 @@ pub enum PlotError {
     Font(String),
     #[error("drawing {}: {message}", path.display())]
     Draw { path: PathBuf, message: String },
+    #[error("drawing a frame in memory: {0}")]
+    InMemory(String),
     #[error(transparent)]
     Write(#[from] crate::atomic_file::WriteError),
 }

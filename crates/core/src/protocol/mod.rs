@@ -20,6 +20,9 @@ use seeds::test_seed;
 /// How often the table is rewritten during a long evaluation (a crash loses at most these).
 const FLUSH_EVERY: usize = 100;
 
+/// Episodes in a trial of the study's test protocol.
+pub const STUDY_EPISODES_PER_TRIAL: u64 = 100;
+
 /// A test protocol.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Protocol {

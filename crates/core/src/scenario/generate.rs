@@ -125,197 +125,243 @@ pub fn generate(request: &Request) -> Result<Generated, GenerateError> {
     let net = Net::load(&request.net)?;
     let refuse = |message: String| GenerateError::Refused { net: net.path.clone(), message };
     let mut choices = Vec::new();
-
-    if let Some(route) = &request.route {
-        check_route(&net, route).map_err(refuse)?;
-    }
-    let route_start = request.route.as_ref().and_then(|r| net.edge(&r[0])?.to.clone());
-    let site = match (&request.junction, &route_start) {
-        (Some(id), _) => site_named(&net, id).map_err(refuse)?,
-        (None, Some(id)) => site_named(&net, id).map_err(refuse)?,
-        (None, None) => busiest_site(&net).map_err(refuse)?,
-    };
-    choices.push(format!(
-        "junction   {} at ({:.1}, {:.1}): {}",
-        if site.roundabout {
-            format!(
-                "{} (nodes {})",
-                site.id,
-                site.nodes.iter().cloned().collect::<Vec<_>>().join(", ")
-            )
-        } else {
-            site.id.clone()
-        },
-        site.centre.0,
-        site.centre.1,
-        match (&request.junction, &route_start) {
-            (Some(_), _) => "given by --junction".to_owned(),
-            (None, Some(_)) => "where --route's first edge ends".to_owned(),
-            (None, None) if site.roundabout => "the network's roundabout".to_owned(),
-            (None, None) => format!(
-                "the one with the most incoming lanes ({}) among those with three or more arms",
-                incoming_lanes(&net, &site)
-            ),
-        }
-    ));
-
+    let site = choose_site(&net, request, &mut choices).map_err(refuse)?;
     let entries = entries(&net, &site);
-    let route = match &request.route {
-        Some(route) => {
-            let exits = exits(&net, &site);
-            let enters = entries.iter().any(|e| e.id == route[0]);
-            let leaves = route.iter().skip(1).any(|e| exits.contains(&e.as_str()));
-            if !enters || !leaves {
-                return Err(refuse(format!(
-                    "--route {} does not go through junction {}: it must start on an edge \
-                     entering it ({}) and leave it",
-                    route.join(","),
-                    site.id,
-                    entries.iter().map(|e| e.id.as_str()).collect::<Vec<_>>().join(", ")
-                )));
-            }
-            choices.push(format!("route      {}: given by --route", route.join(" → ")));
-            route.clone()
-        }
-        None => {
-            let (route, why) = choose_route(&net, &site, &entries, request.turn).map_err(refuse)?;
-            choices.push(format!("route      {}: {why}", route.join(" → ")));
-            route
-        }
-    };
-
-    // Start about 40 m before the stop line, on the first lane (the scenario's start lane).
-    let approach = net.edge(&route[0]).expect("checked: an edge of the net");
-    let lane =
-        approach.lanes.first().ok_or_else(|| refuse(format!("{} has no lane", approach.id)))?;
-    let before = shortened(START_BEFORE_M, lane.length, 5.0);
-    let start = lane.point_at(lane.length - before);
-    let start_distance_m = round2(distance(start, site.centre));
-    choices.push(if before < START_BEFORE_M {
-        format!(
-            "start      {before:.1} m before the junction on {} (its arm is {:.1} m long, shorter \
-             than {START_BEFORE_M} m + 5 m), {start_distance_m} m from the centre",
-            approach.id, lane.length
-        )
-    } else {
-        format!(
-            "start      {before:.0} m before the junction on {}, {start_distance_m} m from the centre",
-            approach.id
-        )
-    });
-    let goal_edge = route.last().expect("a route has edges").clone();
-    let exit = net.edge(&goal_edge).expect("checked: an edge of the net");
-    let exit_len = exit.lanes.iter().map(|l| l.length).fold(f64::INFINITY, f64::min);
-    let wanted_goal = if site.roundabout { ROUNDABOUT_GOAL_INTO_EXIT_M } else { GOAL_INTO_EXIT_M };
-    let goal_distance_m = round2(shortened(wanted_goal, exit_len, 1.0));
-    choices.push(format!(
-        "goal       {goal_distance_m} m into {goal_edge}{}",
-        if goal_distance_m < wanted_goal {
-            format!(" (the exit is {exit_len:.1} m long, shorter than {wanted_goal} m + 1 m)")
-        } else {
-            String::new()
-        }
-    ));
-
-    // Speeds from the approach's limit: the top target 0.9 of it (to 0.5 m/s), the middle half.
-    let limit = lane.speed;
-    let top = ((0.9 * limit * 2.0).floor() / 2.0).max(1.0);
-    let targets = vec![0.0, top / 2.0, top];
-    let route_limit = route
-        .iter()
-        .filter_map(|e| net.edge(e))
-        .flat_map(|e| e.lanes.iter().map(|l| l.speed))
-        .fold(limit, f64::max);
-    let multi_lane = route.iter().filter_map(|e| net.edge(e)).any(|e| e.lanes.len() > 1);
-    let position_range_m = (2.0 * start_distance_m / 10.0).ceil() * 10.0;
-    let busy_s = entries
-        .iter()
-        .map(|e| e.lanes.first().map_or(0.0, |l| l.length / l.speed.max(1.0)))
-        .fold(0.0, f64::max)
-        + 10.0;
+    let route = route_through(&net, &site, &entries, request, &mut choices).map_err(refuse)?;
+    let ends = Ends::of(&net, &site, &route, &mut choices).map_err(refuse)?;
+    let way = Way { net: &net, site: &site, entries: &entries, route: &route, ends };
     let own = match request.routes.as_slice() {
         [] => OwnDemand { earliest_s: 0.0, vtypes: Vec::new() },
         files => demand_near(&net, &site, &entries, files).map_err(refuse)?,
     };
-    let demand_start_s = own.earliest_s;
     // The network's own files may define the ids of cosim's drivers: theirs then stand.
     let clash = own.vtypes.iter().any(|t| TRAFFIC_TYPE_IDS.contains(&t.as_str()));
-    let challenger_vtype = if clash {
-        own.vtypes.iter().find(|t| *t == "car").unwrap_or(&own.vtypes[0]).clone()
-    } else {
-        "car".to_owned()
-    };
-    let (junction_model, roundabout_model) = (model(INTERSECTION), model(ROUNDABOUT));
-    let model = if site.roundabout { &roundabout_model } else { &junction_model };
-    let warmup_s = (demand_start_s + busy_s).max(model.traffic.warmup_s).ceil();
-    let observation = &model.observation;
-
-    let name = scenario_name(&net.path, &site.id);
-    let scenario = Scenario {
-        name: name.clone(),
-        sumo: SumoFiles {
-            net: net.path.clone(),
-            junction_centre_m: [site.centre.0, site.centre.1],
-            routes: request.routes.clone(),
-            additional: Vec::new(),
-            step_length_s: 0.1,
-            extra_args: Vec::new(),
-        },
-        traffic: Traffic {
-            density: 1.0,
-            anomalous_share: 0.0,
-            warmup_s,
-            warmup_jitter_s: net.cycle_s(&route[0], &route[1]).unwrap_or(0.0),
-            challenger: model.traffic.challenger && !net.crossing_entries(&route[0]).is_empty(),
-            challenger_probability: model.traffic.challenger_probability,
-            challenger_speed_mps: model.traffic.challenger_speed_mps.min(top),
-            challenger_vtype,
-        },
-        ego: Ego {
-            vtype: "ego".into(),
-            route: route.clone(),
-            start_distance_m,
-            start_speed_mps: top / 2.0,
-            goal_edge,
-            goal_distance_m,
-            obey_signals: true,
-        },
-        episode: Episode {
-            // Set once the path is measured (`Generated::write`).
-            time_limit_s: 1.0,
-            ..model.episode.clone()
-        },
-        actions: Actions {
-            set: if multi_lane {
-                roundabout_model.actions.set.clone()
-            } else {
-                junction_model.actions.set.clone()
-            },
-            target_speeds_mps: targets,
-        },
-        reward: model.reward.clone(),
-        observation: super::ObservationSpec {
-            position_range_m: position_range_m.max(observation.position_range_m),
-            velocity_range_mps: ((route_limit / 5.0).ceil() * 5.0)
-                .max(observation.velocity_range_mps),
-            ..observation.clone()
-        },
-    };
+    let scenario = way.scenario(request, &own, clash);
     let demand = request.routes.is_empty().then(|| flows(&net, &site, &entries));
-    if demand.is_some() {
-        choices.push(format!(
+    let red_s = net.longest_red_s(&route[0], &route[1]).unwrap_or(0.0);
+    choices.extend(traffic_choices(request, &scenario, &entries, own.earliest_s, red_s, clash));
+    let vtypes = (!clash).then(traffic_types);
+    let arms = if demand.is_some() { entries.len() } else { 0 };
+    Ok(Generated { scenario, choices, demand, vtypes, red_s, arms })
+}
+
+/// The junction: `--junction`, else where `--route`'s first edge ends, else the network's
+/// roundabout or its busiest junction; notes the choice and why.
+fn choose_site(net: &Net, request: &Request, choices: &mut Vec<String>) -> Result<Site, String> {
+    if let Some(route) = &request.route {
+        check_route(net, route)?;
+    }
+    let route_start = request.route.as_ref().and_then(|r| net.edge(&r[0])?.to.clone());
+    let site = match (&request.junction, &route_start) {
+        (Some(id), _) | (None, Some(id)) => site_named(net, id)?,
+        (None, None) => busiest_site(net)?,
+    };
+    let named = if site.roundabout {
+        let nodes = site.nodes.iter().cloned().collect::<Vec<_>>().join(", ");
+        format!("{} (nodes {nodes})", site.id)
+    } else {
+        site.id.clone()
+    };
+    let why = match (&request.junction, &route_start) {
+        (Some(_), _) => "given by --junction".to_owned(),
+        (None, Some(_)) => "where --route's first edge ends".to_owned(),
+        (None, None) if site.roundabout => "the network's roundabout".to_owned(),
+        (None, None) => format!(
+            "the one with the most incoming lanes ({}) among those with three or more arms",
+            incoming_lanes(net, &site)
+        ),
+    };
+    let (x, y) = site.centre;
+    choices.push(format!("junction   {named} at ({x:.1}, {y:.1}): {why}"));
+    Ok(site)
+}
+
+/// The ego's route: `--route` (checked to go through the site), else the rules' choice.
+fn route_through(
+    net: &Net,
+    site: &Site,
+    entries: &[&Edge],
+    request: &Request,
+    choices: &mut Vec<String>,
+) -> Result<Vec<String>, String> {
+    let Some(route) = &request.route else {
+        let (route, why) = choose_route(net, site, entries, request.turn)?;
+        choices.push(format!("route      {}: {why}", route.join(" → ")));
+        return Ok(route);
+    };
+    let exits = exits(net, site);
+    let enters = entries.iter().any(|e| e.id == route[0]);
+    let leaves = route.iter().skip(1).any(|e| exits.contains(&e.as_str()));
+    if !enters || !leaves {
+        return Err(format!(
+            "--route {} does not go through junction {}: it must start on an edge entering it \
+             ({}) and leave it",
+            route.join(","),
+            site.id,
+            entries.iter().map(|e| e.id.as_str()).collect::<Vec<_>>().join(", ")
+        ));
+    }
+    choices.push(format!("route      {}: given by --route", route.join(" → ")));
+    Ok(route.clone())
+}
+
+/// Where the ego starts and where its goal is, and the approach's speed limit.
+struct Ends {
+    start_distance_m: f64,
+    goal_edge: String,
+    goal_distance_m: f64,
+    /// The speed limit of the start lane, m/s.
+    limit_mps: f64,
+}
+
+impl Ends {
+    /// About 40 m before the stop line on the route's first lane (the scenario's start lane),
+    /// and the study's distance into the exit; shortened where an arm is shorter.
+    fn of(
+        net: &Net,
+        site: &Site,
+        route: &[String],
+        choices: &mut Vec<String>,
+    ) -> Result<Ends, String> {
+        let approach = net.edge(&route[0]).expect("checked: an edge of the net");
+        let lane = approach.lanes.first().ok_or_else(|| format!("{} has no lane", approach.id))?;
+        let before = shortened(START_BEFORE_M, lane.length, 5.0);
+        let start_distance_m = round2(distance(lane.point_at(lane.length - before), site.centre));
+        choices.push(if before < START_BEFORE_M {
+            format!(
+                "start      {before:.1} m before the junction on {} (its arm is {:.1} m long, \
+                 shorter than {START_BEFORE_M} m + 5 m), {start_distance_m} m from the centre",
+                approach.id, lane.length
+            )
+        } else {
+            format!(
+                "start      {before:.0} m before the junction on {}, {start_distance_m} m from \
+                 the centre",
+                approach.id
+            )
+        });
+        let goal_edge = route.last().expect("a route has edges").clone();
+        let exit = net.edge(&goal_edge).expect("checked: an edge of the net");
+        let exit_len = exit.lanes.iter().map(|l| l.length).fold(f64::INFINITY, f64::min);
+        let wanted = if site.roundabout { ROUNDABOUT_GOAL_INTO_EXIT_M } else { GOAL_INTO_EXIT_M };
+        let goal_distance_m = round2(shortened(wanted, exit_len, 1.0));
+        let shorter = if goal_distance_m < wanted {
+            format!(" (the exit is {exit_len:.1} m long, shorter than {wanted} m + 1 m)")
+        } else {
+            String::new()
+        };
+        choices.push(format!("goal       {goal_distance_m} m into {goal_edge}{shorter}"));
+        Ok(Ends { start_distance_m, goal_edge, goal_distance_m, limit_mps: lane.speed })
+    }
+}
+
+/// What the rules chose: the junction, its entries, the ego's route and its ends.
+struct Way<'a> {
+    net: &'a Net,
+    site: &'a Site,
+    entries: &'a [&'a Edge],
+    route: &'a [String],
+    ends: Ends,
+}
+
+impl Way<'_> {
+    /// The scenario itself: the shipped model's rules with this way's route, ends, speeds,
+    /// warm-up, challenger and observation ranges.
+    fn scenario(&self, request: &Request, own: &OwnDemand, clash: bool) -> Scenario {
+        let Way { net, site, entries, route, ref ends } = *self;
+        // Speeds from the approach's limit: the top target 0.9 of it (to 0.5 m/s), the middle half.
+        let top = ((0.9 * ends.limit_mps * 2.0).floor() / 2.0).max(1.0);
+        let route_edges = || route.iter().filter_map(|e| net.edge(e));
+        let route_limit = route_edges()
+            .flat_map(|e| e.lanes.iter().map(|l| l.speed))
+            .fold(ends.limit_mps, f64::max);
+        let multi_lane = route_edges().any(|e| e.lanes.len() > 1);
+        let busy_s = entries
+            .iter()
+            .map(|e| e.lanes.first().map_or(0.0, |l| l.length / l.speed.max(1.0)))
+            .fold(0.0, f64::max)
+            + 10.0;
+        let challenger_vtype = if clash {
+            own.vtypes.iter().find(|t| *t == "car").unwrap_or(&own.vtypes[0]).clone()
+        } else {
+            "car".to_owned()
+        };
+        let (junction_model, roundabout_model) = (model(INTERSECTION), model(ROUNDABOUT));
+        let model = if site.roundabout { &roundabout_model } else { &junction_model };
+        let observation = &model.observation;
+        Scenario {
+            name: scenario_name(&net.path, &site.id),
+            sumo: SumoFiles {
+                net: net.path.clone(),
+                junction_centre_m: [site.centre.0, site.centre.1],
+                routes: request.routes.clone(),
+                additional: Vec::new(),
+                step_length_s: 0.1,
+                extra_args: Vec::new(),
+            },
+            traffic: Traffic {
+                density: 1.0,
+                anomalous_share: 0.0,
+                warmup_s: (own.earliest_s + busy_s).max(model.traffic.warmup_s).ceil(),
+                warmup_jitter_s: net.cycle_s(&route[0], &route[1]).unwrap_or(0.0),
+                challenger: model.traffic.challenger && !net.crossing_entries(&route[0]).is_empty(),
+                challenger_probability: model.traffic.challenger_probability,
+                challenger_speed_mps: model.traffic.challenger_speed_mps.min(top),
+                challenger_vtype,
+            },
+            ego: Ego {
+                vtype: "ego".into(),
+                route: route.to_vec(),
+                start_distance_m: ends.start_distance_m,
+                start_speed_mps: top / 2.0,
+                goal_edge: ends.goal_edge.clone(),
+                goal_distance_m: ends.goal_distance_m,
+                obey_signals: true,
+            },
+            // The time limit is set once the path is measured (`Generated::write`).
+            episode: Episode { time_limit_s: 1.0, ..model.episode.clone() },
+            actions: Actions {
+                set: if multi_lane { &roundabout_model } else { &junction_model }
+                    .actions
+                    .set
+                    .clone(),
+                target_speeds_mps: vec![0.0, top / 2.0, top],
+            },
+            reward: model.reward.clone(),
+            observation: super::ObservationSpec {
+                position_range_m: ((2.0 * ends.start_distance_m / 10.0).ceil() * 10.0)
+                    .max(observation.position_range_m),
+                velocity_range_mps: ((route_limit / 5.0).ceil() * 5.0)
+                    .max(observation.velocity_range_mps),
+                ..observation.clone()
+            },
+        }
+    }
+}
+
+/// The lines on the demand, the ego's signal and the drivers' types.
+fn traffic_choices(
+    request: &Request,
+    scenario: &Scenario,
+    entries: &[&Edge],
+    demand_start_s: f64,
+    red_s: f64,
+    clash: bool,
+) -> Vec<String> {
+    let warmup_s = scenario.traffic.warmup_s;
+    let mut choices = vec![if request.routes.is_empty() {
+        format!(
             "demand     random flows of {} veh/s on each of the {} arms, each vehicle to a \
              random exit; warm-up {warmup_s} s",
             arm_flow_per_s(entries.len()),
             entries.len()
-        ));
+        )
     } else {
-        choices.push(format!(
+        format!(
             "demand     {} (first departure at {demand_start_s} s); warm-up {warmup_s} s",
             request.routes.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
-        ));
-    }
-    let red_s = net.longest_red_s(&route[0], &route[1]).unwrap_or(0.0);
+        )
+    }];
     if red_s > 0.0 {
         choices.push(format!(
             "signals    the ego obeys red (ego.obey_signals); its light can stay red {red_s} s, \
@@ -332,9 +378,7 @@ pub fn generate(request: &Request) -> Result<Generated, GenerateError> {
             scenario.traffic.challenger_vtype
         ));
     }
-    let vtypes = (!clash).then(traffic_types);
-    let arms = if demand.is_some() { entries.len() } else { 0 };
-    Ok(Generated { scenario, choices, demand, vtypes, red_s, arms })
+    choices
 }
 
 impl Generated {

@@ -6,17 +6,14 @@
 pub mod discover;
 pub mod generate;
 mod sumo_args;
+mod validate;
 
-use std::collections::{BTreeMap, BTreeSet, HashSet};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
 use crate::config::{self, ConfigError, Loaded, Override};
-use crate::sumo::args::MANAGED_OPTIONS;
-use crate::sumo::demand;
 use crate::sumo::net::{Net, RoutePath};
-use crate::sumo::xml;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -341,6 +338,40 @@ pub struct LoadedScenario {
 }
 
 impl LoadedScenario {
+    /// One line on what the scenario asks: its route, start, actions and observation.
+    pub fn describe(&self) -> String {
+        let s = &self.scenario;
+        format!(
+            "{}: ego {} from lane position {:.1} m, {} actions, {}×{} observation",
+            s.name,
+            s.ego.route.join(" → "),
+            self.start_lane_pos_m,
+            s.actions.set.len(),
+            s.observation.vehicles,
+            s.observation.features.len(),
+        )
+    }
+
+    /// The ego's task in figures: its path from start to goal, the way to its first junction,
+    /// and the free-road time to the goal at each target speed.
+    pub fn describe_ego_path(&self) -> String {
+        let times: Vec<String> = (self.scenario.actions.target_speeds_mps.iter())
+            .map(|&v| match self.free_road_time_s(v) {
+                Some(t) => format!("{v} m/s {t:.1} s"),
+                None => format!("{v} m/s never"),
+            })
+            .collect();
+        format!(
+            "{}: {:.1} m from start to goal, {:.1} m to the first junction; free-road time to \
+             the goal (limit {} s): {}",
+            self.scenario.name,
+            self.ego_path.length_m,
+            self.ego_path.approach_m,
+            self.scenario.episode.time_limit_s,
+            times.join(", ")
+        )
+    }
+
     /// Seconds from the start to the goal on a free road holding target speed `target_mps`
     /// from the first decision on: from the start speed to the target within the ego's
     /// acceleration limits, then at the target. `None` for a target of 0 (never there).
@@ -361,10 +392,6 @@ impl LoadedScenario {
     }
 }
 
-/// SUMO's default acceleration and deceleration of a passenger car, m/s².
-const SUMO_DEFAULT_ACCEL_MPS2: f64 = 2.6;
-const SUMO_DEFAULT_DECEL_MPS2: f64 = 4.5;
-
 impl Scenario {
     /// Reads, overrides and validates a scenario file.
     pub fn load(path: &Path, overrides: &[Override]) -> Result<LoadedScenario, ConfigError> {
@@ -375,343 +402,11 @@ impl Scenario {
         for f in files.routes.iter_mut().chain(files.additional.iter_mut()) {
             *f = dir.join(&*f);
         }
-        validate(&loaded)
+        validate::validate(&loaded)
     }
 
     /// Seconds of the decision period as a whole number of SUMO steps.
     pub fn steps_per_decision(&self) -> usize {
         (self.episode.decision_period_s / self.sumo.step_length_s).round() as usize
     }
-}
-
-fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, ConfigError> {
-    let s = &loaded.value;
-    let bad = |key: &str, message: String| Err(loaded.invalid(key, message));
-    let positive = |key: &str, v: f64| -> Result<(), ConfigError> {
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            bad(key, format!("{v} must be a number > 0"))
-        }
-    };
-    let non_negative = |key: &str, v: f64| -> Result<(), ConfigError> {
-        if v.is_finite() && v >= 0.0 {
-            Ok(())
-        } else {
-            bad(key, format!("{v} must be a number >= 0"))
-        }
-    };
-    let finite = |key: &str, v: f64| -> Result<(), ConfigError> {
-        if v.is_finite() { Ok(()) } else { bad(key, format!("{v} must be a finite number")) }
-    };
-
-    if s.name.trim().is_empty() || s.name.contains(['/', ' ']) {
-        bad("name", format!("{:?} must be a non-empty name without spaces or slashes", s.name))?;
-    }
-
-    // [sumo]
-    let f = &s.sumo;
-    if !(f.step_length_s.is_finite() && f.step_length_s > 0.0 && f.step_length_s <= 1.0) {
-        bad("sumo.step_length_s", format!("{} must be in (0, 1] seconds", f.step_length_s))?;
-    }
-    for (key, files) in [("sumo.routes", &f.routes), ("sumo.additional", &f.additional)] {
-        for file in files {
-            if !file.is_file() {
-                bad(key, format!("file {} does not exist", file.display()))?;
-            }
-        }
-    }
-    if let Some(opt) = f
-        .extra_args
-        .iter()
-        .find(|a| MANAGED_OPTIONS.contains(&a.split('=').next().unwrap_or_default()))
-    {
-        bad(
-            "sumo.extra_args",
-            format!(
-                "{opt} is set by cosim itself (from the scenario and the run's seed); remove it"
-            ),
-        )?;
-    }
-    if f.routes.is_empty() {
-        bad("sumo.routes", "needs at least one route file (the demand)".into())?;
-    }
-    if !f.net.is_file() {
-        bad("sumo.net", format!("file {} does not exist", f.net.display()))?;
-    }
-    let net = Net::load(&f.net).map_err(|e| loaded.invalid("sumo.net", e.to_string()))?;
-
-    // [traffic]
-    let t = &s.traffic;
-    non_negative("traffic.density", t.density)?;
-    if !(0.0..=1.0).contains(&t.challenger_probability) {
-        bad(
-            "traffic.challenger_probability",
-            format!("{} must be a probability from 0 to 1", t.challenger_probability),
-        )?;
-    }
-    if !(0.0..=1.0).contains(&t.anomalous_share) {
-        bad(
-            "traffic.anomalous_share",
-            format!("{} must be a share from 0 to 1", t.anomalous_share),
-        )?;
-    }
-    let sumo_additional = demand::with_anomalous_share(&f.additional, t.anomalous_share)
-        .map_err(|e| loaded.invalid("traffic.anomalous_share", e.to_string()))?;
-    non_negative("traffic.warmup_s", t.warmup_s)?;
-    non_negative("traffic.warmup_jitter_s", t.warmup_jitter_s)?;
-    positive("traffic.challenger_speed_mps", t.challenger_speed_mps)?;
-
-    // [episode]
-    let e = &s.episode;
-    positive("episode.time_limit_s", e.time_limit_s)?;
-    positive("episode.decision_period_s", e.decision_period_s)?;
-    let steps = e.decision_period_s / f.step_length_s;
-    if (steps - steps.round()).abs() > 1e-6 || steps.round() < 1.0 {
-        bad(
-            "episode.decision_period_s",
-            format!(
-                "{} s is not a whole number of SUMO steps of {} s (sumo.step_length_s)",
-                e.decision_period_s, f.step_length_s
-            ),
-        )?;
-    }
-
-    // [ego]
-    let ego = &s.ego;
-    if ego.route.is_empty() {
-        bad("ego.route", "needs at least one edge".into())?;
-    }
-    for edge in &ego.route {
-        if net.edge(edge).is_none() {
-            let known: Vec<&str> = net.normal_edge_ids().collect();
-            bad(
-                "ego.route",
-                format!(
-                    "edge {edge:?} is not in {}; its edges are: {}",
-                    net.path.display(),
-                    known.join(", ")
-                ),
-            )?;
-        }
-    }
-    for pair in ego.route.windows(2) {
-        if !net.connected(&pair[0], &pair[1]) {
-            bad(
-                "ego.route",
-                format!(
-                    "edge {:?} has no connection to {:?} in {}",
-                    pair[0],
-                    pair[1],
-                    net.path.display()
-                ),
-            )?;
-        }
-    }
-    if !ego.route.contains(&ego.goal_edge) {
-        bad("ego.goal_edge", format!("{:?} is not on ego.route {:?}", ego.goal_edge, ego.route))?;
-    }
-    let goal = net.edge(&ego.goal_edge).expect("checked: on the route, so in the net");
-    let goal_len = goal.lanes.iter().map(|l| l.length).fold(f64::INFINITY, f64::min);
-    if !(ego.goal_distance_m.is_finite()
-        && ego.goal_distance_m >= 0.0
-        && ego.goal_distance_m <= goal_len)
-    {
-        bad(
-            "ego.goal_distance_m",
-            format!(
-                "{} m must be from 0 to the length of {:?} ({goal_len:.2} m)",
-                ego.goal_distance_m, ego.goal_edge
-            ),
-        )?;
-    }
-    non_negative("ego.start_speed_mps", ego.start_speed_mps)?;
-    positive("ego.start_distance_m", ego.start_distance_m)?;
-    let first = net.edge(&ego.route[0]).expect("checked: in the net");
-    let [cx, cy] = f.junction_centre_m;
-    finite("sumo.junction_centre_m", cx)?;
-    finite("sumo.junction_centre_m", cy)?;
-    let start_lane_pos_m = first
-        .lanes
-        .first()
-        .and_then(|lane| lane.position_at_distance_from((cx, cy), ego.start_distance_m))
-        .ok_or_else(|| {
-            loaded.invalid(
-                "ego.start_distance_m",
-                format!(
-                    "no point of edge {:?} (the route's first) is {} m from the junction centre ({cx}, {cy})",
-                    first.id, ego.start_distance_m
-                ),
-            )
-        })?;
-    let vtypes = vtypes(f.additional.iter().chain(&f.routes))
-        .map_err(|e| loaded.invalid("sumo.additional", e.to_string()))?;
-    let Some(ego_type) = vtypes.get(&ego.vtype) else {
-        let listed: Vec<&str> = vtypes.keys().map(String::as_str).collect();
-        return Err(loaded.invalid(
-            "ego.vtype",
-            format!(
-                "{:?} is not defined in sumo.additional or sumo.routes; they define: {}",
-                ego.vtype,
-                listed.join(", ")
-            ),
-        ));
-    };
-    if t.challenger {
-        if !vtypes.contains_key(&t.challenger_vtype) {
-            let listed: Vec<&str> = vtypes.keys().map(String::as_str).collect();
-            bad(
-                "traffic.challenger_vtype",
-                format!(
-                    "{:?} is not defined; the files define: {}",
-                    t.challenger_vtype,
-                    listed.join(", ")
-                ),
-            )?;
-        }
-        if net.crossing_entries(&ego.route[0]).is_empty() {
-            bad(
-                "traffic.challenger",
-                format!(
-                    "no other edge with a way straight on enters the junction at the end of {:?}: set it to false",
-                    ego.route[0]
-                ),
-            )?;
-        }
-    }
-    let limit = |key: &str, default: f64| {
-        ego_type
-            .get(key)
-            .and_then(|v| v.parse::<f64>().ok())
-            .filter(|v| *v > 0.0)
-            .unwrap_or(default)
-    };
-    let (ego_accel_mps2, ego_decel_mps2) =
-        (limit("accel", SUMO_DEFAULT_ACCEL_MPS2), limit("decel", SUMO_DEFAULT_DECEL_MPS2));
-    let ego_path =
-        net.route_path(&ego.route, start_lane_pos_m, ego.goal_distance_m).ok_or_else(|| {
-            loaded.invalid(
-                "ego.route",
-                format!(
-                    "its edges are connected, but no lane of one leads to the next in {}",
-                    net.path.display()
-                ),
-            )
-        })?;
-
-    // [actions]
-    let a = &s.actions;
-    if a.set.is_empty() {
-        bad(
-            "actions.set",
-            "needs at least one action (LANE_LEFT, IDLE, LANE_RIGHT, FASTER, SLOWER)".into(),
-        )?;
-    }
-    let mut seen = HashSet::new();
-    if let Some(dup) = a.set.iter().find(|x| !seen.insert(**x)) {
-        bad("actions.set", format!("{dup:?} is listed twice"))?;
-    }
-    if a.target_speeds_mps.is_empty() {
-        bad("actions.target_speeds_mps", "needs at least one speed".into())?;
-    }
-    for &v in &a.target_speeds_mps {
-        non_negative("actions.target_speeds_mps", v)?;
-    }
-    if a.target_speeds_mps.windows(2).any(|w| w[0] >= w[1]) {
-        bad(
-            "actions.target_speeds_mps",
-            format!("{:?} must be strictly ascending", a.target_speeds_mps),
-        )?;
-    }
-
-    // [reward]
-    let r = &s.reward;
-    for (key, v) in [
-        ("reward.collision", r.collision),
-        ("reward.high_speed", r.high_speed),
-        ("reward.lane_change", r.lane_change),
-        ("reward.arrived", r.arrived),
-    ] {
-        finite(key, v)?;
-    }
-    match (r.high_speed_by, r.high_speed_range_mps) {
-        (SpeedMeasure::Speed, None) => bad(
-            "reward.high_speed_range_mps",
-            "is required when reward.high_speed_by = \"speed\" (for example [7.0, 9.0])".into(),
-        )?,
-        (_, Some([lo, hi])) if !(lo.is_finite() && hi.is_finite() && lo < hi) => bad(
-            "reward.high_speed_range_mps",
-            format!("[{lo}, {hi}] must be [low, high] with low < high"),
-        )?,
-        _ => {}
-    }
-    if let Some([lo, hi]) = r.normalize_from
-        && !(lo.is_finite() && hi.is_finite() && lo < hi)
-    {
-        bad("reward.normalize_from", format!("[{lo}, {hi}] must be [low, high] with low < high"))?;
-    }
-
-    // [observation]
-    let o = &s.observation;
-    if !(1..=1024).contains(&o.vehicles) {
-        bad("observation.vehicles", format!("{} must be from 1 to 1024 rows", o.vehicles))?;
-    }
-    let mut seen = BTreeSet::new();
-    if o.features.is_empty() {
-        bad("observation.features", "needs at least one feature".into())?;
-    }
-    if let Some(dup) = o.features.iter().find(|x| !seen.insert(format!("{x:?}"))) {
-        bad("observation.features", format!("{dup:?} is listed twice"))?;
-    }
-    if o.features.iter().any(|f| f.is_signal()) {
-        for pair in ego.route.windows(2) {
-            let lane = net.edge(&pair[0]).and_then(|e| e.lanes.first()).map(|l| l.id.as_str());
-            let light = lane.and_then(|lane| net.signal_on_way(lane, &pair[1]));
-            if let Some(kind) = light
-                .and_then(|(tl, _)| net.signals.get(tl))
-                .map(|p| p.kind.as_str())
-                .filter(|kind| *kind != "static")
-            {
-                bad(
-                    "observation.features",
-                    format!(
-                        "signal and signal_distance come from the network's fixed-time programmes, \
-                         but light {:?} on the ego's way is {kind:?}; leave them out",
-                        light.map_or("", |(tl, _)| tl)
-                    ),
-                )?;
-            }
-        }
-    }
-    positive("observation.perception_radius_m", o.perception_radius_m)?;
-    positive("observation.position_range_m", o.position_range_m)?;
-    positive("observation.velocity_range_mps", o.velocity_range_mps)?;
-
-    Ok(LoadedScenario {
-        scenario: s.clone(),
-        path: loaded.path.clone(),
-        net,
-        start_lane_pos_m,
-        ego_path,
-        ego_accel_mps2,
-        ego_decel_mps2,
-        sumo_additional,
-    })
-}
-
-/// Every vType (and vTypeDistribution) defined in `files`, by id, with its attributes.
-fn vtypes<'a>(
-    files: impl Iterator<Item = &'a PathBuf>,
-) -> Result<BTreeMap<String, BTreeMap<String, String>>, xml::XmlError> {
-    let mut types = BTreeMap::new();
-    for file in files {
-        xml::read_elements(file, |el| {
-            if (el.name == "vType" || el.name == "vTypeDistribution")
-                && let Some(id) = el.attr("id")
-            {
-                types.insert(id.to_owned(), el.attrs.clone().into_iter().collect());
-            }
-        })?;
-    }
-    Ok(types)
 }

@@ -48,6 +48,22 @@ pub struct HeadlessRun {
     pub wall_time: Duration,
 }
 
+impl HeadlessRun {
+    /// One line on the run of `name` to `end_s` simulated seconds (`cosim check --simulate`).
+    pub fn describe(&self, name: &str, end_s: f64) -> String {
+        let arrived: u64 = self.arrived_by_edge.values().sum();
+        format!(
+            "{name}: {end_s} s simulated in {:.2} s, {} vehicles inserted, {arrived} arrived, {} \
+             teleports, {} collisions, {} warnings",
+            self.wall_time.as_secs_f64(),
+            self.inserted,
+            self.teleports,
+            self.collisions,
+            self.warnings.len()
+        )
+    }
+}
+
 /// One collision of a headless run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeadlessCollision {

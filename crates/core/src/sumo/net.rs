@@ -144,136 +144,39 @@ pub struct RoutePath {
 
 impl Net {
     pub fn load(path: &Path) -> Result<Net, NetError> {
-        let mut edges = BTreeMap::new();
-        let mut connections = BTreeSet::new();
-        let mut lane_links: BTreeMap<String, Vec<LaneLink>> = BTreeMap::new();
-        let mut junctions = BTreeMap::new();
-        let mut roundabouts = Vec::new();
-        let mut signals: BTreeMap<String, Programme> = BTreeMap::new();
-        let mut current_signal: Option<String> = None;
-        let mut current: Option<Edge> = None;
-        let mut bad: Option<String> = None;
-        let mut saw_net = false;
-        xml::read_nodes(path, |node| match node {
-            Node::Element(el) => match el.name.as_str() {
-                "net" => saw_net = true,
-                "edge" => {
-                    let id = el.attr("id").unwrap_or_default().to_owned();
-                    let function =
-                        el.attr("function").filter(|f| *f != "normal").map(str::to_owned);
-                    let (from, to) =
-                        (el.attr("from").map(str::to_owned), el.attr("to").map(str::to_owned));
-                    let edge = Edge { id, function, from, to, lanes: Vec::new() };
-                    if el.has_children {
-                        current = Some(edge);
-                    } else {
-                        edges.insert(edge.id.clone(), edge);
-                    }
-                }
-                "lane" => match (current.as_mut(), lane(el)) {
-                    (Some(edge), Ok(lane)) => edge.lanes.push(lane),
-                    (_, Err(message)) => {
-                        bad.get_or_insert(message);
-                    }
-                    (None, Ok(_)) => {}
-                },
-                "connection" => {
-                    if let (Some(from), Some(to)) = (el.attr("from"), el.attr("to")) {
-                        if !from.starts_with(':') {
-                            connections.insert((from.to_owned(), to.to_owned()));
-                        }
-                        if let (Some(from_lane), Some(to_lane)) =
-                            (el.attr("fromLane"), el.attr("toLane"))
-                        {
-                            lane_links.entry(format!("{from}_{from_lane}")).or_default().push(
-                                LaneLink {
-                                    to_lane: format!("{to}_{to_lane}"),
-                                    via: el.attr("via").map(str::to_owned),
-                                    dir: el.attr("dir").map(str::to_owned),
-                                    signal: el.attr("tl").zip(el.attr("linkIndex")).and_then(
-                                        |(tl, index)| Some((tl.to_owned(), index.parse().ok()?)),
-                                    ),
-                                },
-                            );
-                        }
-                    }
-                }
-                "junction" => {
-                    let kind = el.attr("type").unwrap_or_default();
-                    let coordinate = |key| el.attr(key).and_then(|v| v.parse::<f64>().ok());
-                    if kind != "internal"
-                        && let (Some(id), Some(x), Some(y)) =
-                            (el.attr("id"), coordinate("x"), coordinate("y"))
-                    {
-                        let incoming_lanes = el
-                            .attr("incLanes")
-                            .unwrap_or_default()
-                            .split_whitespace()
-                            .filter(|l| !l.starts_with(':'))
-                            .map(str::to_owned)
-                            .collect();
-                        let (id, kind) = (id.to_owned(), kind.to_owned());
-                        junctions.insert(id.clone(), Junction { id, kind, x, y, incoming_lanes });
-                    }
-                }
-                "roundabout" => {
-                    let list = |key| {
-                        el.attr(key)
-                            .unwrap_or_default()
-                            .split_whitespace()
-                            .map(str::to_owned)
-                            .collect()
-                    };
-                    roundabouts.push(Roundabout { nodes: list("nodes"), edges: list("edges") });
-                }
-                "tlLogic" => {
-                    let id = el.attr("id").unwrap_or_default().to_owned();
-                    // A light's first programme is the one SUMO runs unless told otherwise.
-                    current_signal = (!signals.contains_key(&id)).then(|| {
-                        let programme = Programme {
-                            kind: el.attr("type").unwrap_or("static").to_owned(),
-                            offset_s: el.attr("offset").and_then(|o| o.parse().ok()).unwrap_or(0.0),
-                            phases: Vec::new(),
-                        };
-                        signals.insert(id.clone(), programme);
-                        id
-                    });
-                }
-                "phase" => {
-                    if let Some(programme) =
-                        current_signal.as_ref().and_then(|id| signals.get_mut(id))
-                        && let (Some(duration_s), Some(state)) =
-                            (el.attr("duration").and_then(|d| d.parse().ok()), el.attr("state"))
-                    {
-                        programme.phases.push(Phase { duration_s, state: state.to_owned() });
-                    }
-                }
-                _ => {}
+        let mut reader = NetReader {
+            net: Net {
+                path: path.to_owned(),
+                edges: BTreeMap::new(),
+                connections: BTreeSet::new(),
+                lane_links: BTreeMap::new(),
+                junctions: BTreeMap::new(),
+                roundabouts: Vec::new(),
+                signals: BTreeMap::new(),
             },
+            current_edge: None,
+            current_signal: None,
+            bad: None,
+            saw_net: false,
+        };
+        xml::read_nodes(path, |node| match node {
+            Node::Element(el) => reader.element(el),
             Node::End("edge") => {
-                if let Some(edge) = current.take() {
-                    edges.insert(edge.id.clone(), edge);
+                if let Some(edge) = reader.current_edge.take() {
+                    reader.net.edges.insert(edge.id.clone(), edge);
                 }
             }
-            Node::End("tlLogic") => current_signal = None,
+            Node::End("tlLogic") => reader.current_signal = None,
             Node::End(_) => {}
         })?;
         let invalid = |message: String| NetError::Invalid { path: path.to_owned(), message };
-        if let Some(message) = bad {
+        if let Some(message) = reader.bad {
             return Err(invalid(message));
         }
-        if !saw_net {
+        if !reader.saw_net {
             return Err(invalid("no <net> element: not a SUMO network file".into()));
         }
-        Ok(Net {
-            path: path.to_owned(),
-            edges,
-            connections,
-            lane_links,
-            junctions,
-            roundabouts,
-            signals,
-        })
+        Ok(reader.net)
     }
 
     /// A normal (non-internal) edge by id.
@@ -406,6 +309,123 @@ pub fn edge_of(lane: &str) -> &str {
 /// a normal edge.
 pub fn junction_of(lane: &str) -> Option<&str> {
     edge_of(lane).strip_prefix(':')?.rsplit_once('_').map(|(junction, _)| junction)
+}
+
+/// A network being read, element by element, and where the reader is in it.
+struct NetReader {
+    net: Net,
+    /// The `<edge>` whose lanes are being read.
+    current_edge: Option<Edge>,
+    /// The `<tlLogic>` whose phases are being read (none for a light's later programmes).
+    current_signal: Option<String>,
+    /// The first bad value found.
+    bad: Option<String>,
+    saw_net: bool,
+}
+
+impl NetReader {
+    fn element(&mut self, el: &xml::Element) {
+        match el.name.as_str() {
+            "net" => self.saw_net = true,
+            "edge" => self.edge(el),
+            "lane" => match (self.current_edge.as_mut(), lane(el)) {
+                (Some(edge), Ok(lane)) => edge.lanes.push(lane),
+                (_, Err(message)) => {
+                    self.bad.get_or_insert(message);
+                }
+                (None, Ok(_)) => {}
+            },
+            "connection" => self.connection(el),
+            "junction" => self.junction(el),
+            "roundabout" => {
+                let list = |key| {
+                    el.attr(key).unwrap_or_default().split_whitespace().map(str::to_owned).collect()
+                };
+                self.net
+                    .roundabouts
+                    .push(Roundabout { nodes: list("nodes"), edges: list("edges") });
+            }
+            "tlLogic" => self.signal(el),
+            "phase" => {
+                if let Some(programme) =
+                    self.current_signal.as_ref().and_then(|id| self.net.signals.get_mut(id))
+                    && let (Some(duration_s), Some(state)) =
+                        (el.attr("duration").and_then(|d| d.parse().ok()), el.attr("state"))
+                {
+                    programme.phases.push(Phase { duration_s, state: state.to_owned() });
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn edge(&mut self, el: &xml::Element) {
+        let id = el.attr("id").unwrap_or_default().to_owned();
+        let function = el.attr("function").filter(|f| *f != "normal").map(str::to_owned);
+        let (from, to) = (el.attr("from").map(str::to_owned), el.attr("to").map(str::to_owned));
+        let edge = Edge { id, function, from, to, lanes: Vec::new() };
+        if el.has_children {
+            self.current_edge = Some(edge);
+        } else {
+            self.net.edges.insert(edge.id.clone(), edge);
+        }
+    }
+
+    fn connection(&mut self, el: &xml::Element) {
+        let (Some(from), Some(to)) = (el.attr("from"), el.attr("to")) else { return };
+        if !from.starts_with(':') {
+            self.net.connections.insert((from.to_owned(), to.to_owned()));
+        }
+        let (Some(from_lane), Some(to_lane)) = (el.attr("fromLane"), el.attr("toLane")) else {
+            return;
+        };
+        let signal = el
+            .attr("tl")
+            .zip(el.attr("linkIndex"))
+            .and_then(|(tl, index)| Some((tl.to_owned(), index.parse().ok()?)));
+        let link = LaneLink {
+            to_lane: format!("{to}_{to_lane}"),
+            via: el.attr("via").map(str::to_owned),
+            dir: el.attr("dir").map(str::to_owned),
+            signal,
+        };
+        self.net.lane_links.entry(format!("{from}_{from_lane}")).or_default().push(link);
+    }
+
+    fn junction(&mut self, el: &xml::Element) {
+        let kind = el.attr("type").unwrap_or_default();
+        let coordinate = |key| el.attr(key).and_then(|v| v.parse::<f64>().ok());
+        let (Some(id), Some(x), Some(y)) = (el.attr("id"), coordinate("x"), coordinate("y")) else {
+            return;
+        };
+        if kind == "internal" {
+            return;
+        }
+        let incoming_lanes = el
+            .attr("incLanes")
+            .unwrap_or_default()
+            .split_whitespace()
+            .filter(|l| !l.starts_with(':'))
+            .map(str::to_owned)
+            .collect();
+        let (id, kind) = (id.to_owned(), kind.to_owned());
+        self.net.junctions.insert(id.clone(), Junction { id, kind, x, y, incoming_lanes });
+    }
+
+    /// A light's first programme is the one SUMO runs unless told otherwise: later ones are
+    /// skipped.
+    fn signal(&mut self, el: &xml::Element) {
+        let id = el.attr("id").unwrap_or_default().to_owned();
+        self.current_signal = (!self.net.signals.contains_key(&id)).then(|| {
+            let programme = Programme {
+                kind: el.attr("type").unwrap_or("static").to_owned(),
+                offset_s: el.attr("offset").and_then(|o| o.parse().ok()).unwrap_or(0.0),
+                phases: Vec::new(),
+            };
+            self.net.signals.insert(id.clone(), programme);
+            id
+        });
+    }
 }
 
 fn lane(el: &xml::Element) -> Result<Lane, String> {

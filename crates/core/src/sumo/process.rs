@@ -45,6 +45,8 @@ pub struct SumoProcess {
     sumo: PathBuf,
     port: u16,
     tail: Arc<Mutex<VecDeque<String>>>,
+    /// The threads forwarding SUMO's stderr and stdout (each ends when its pipe closes).
+    forwarders: Vec<std::thread::JoinHandle<()>>,
 }
 
 impl SumoProcess {
@@ -65,14 +67,15 @@ impl SumoProcess {
             .map_err(|source| ProcessError::Spawn { sumo: sumo.to_owned(), source })?;
         let tail = Arc::new(Mutex::new(VecDeque::with_capacity(TAIL_LINES)));
         let pid = child.id();
+        let mut forwarders = Vec::new();
         if let Some(stderr) = child.stderr.take() {
-            forward(stderr, pid, Arc::clone(&tail));
+            forwarders.push(forward(stderr, pid, Arc::clone(&tail)));
         }
         if let Some(stdout) = child.stdout.take() {
-            forward(stdout, pid, Arc::clone(&tail));
+            forwarders.push(forward(stdout, pid, Arc::clone(&tail)));
         }
         tracing::debug!(pid, port, sumo = %sumo.display(), "started SUMO");
-        Ok(SumoProcess { child, sumo: sumo.to_owned(), port, tail })
+        Ok(SumoProcess { child, sumo: sumo.to_owned(), port, tail, forwarders })
     }
 
     pub fn port(&self) -> u16 {
@@ -97,8 +100,14 @@ impl SumoProcess {
     pub fn exited(&mut self) -> Option<ProcessError> {
         match self.child.try_wait() {
             Ok(Some(status)) => {
-                // Give the forwarding threads a moment to catch SUMO's last words.
-                std::thread::sleep(std::time::Duration::from_millis(20));
+                // SUMO's last words: its pipes close with it, unless a process it started
+                // holds them, so the forwarders are waited for at most a second.
+                let deadline = std::time::Instant::now() + std::time::Duration::from_secs(1);
+                while self.forwarders.iter().any(|f| !f.is_finished())
+                    && std::time::Instant::now() < deadline
+                {
+                    std::thread::sleep(std::time::Duration::from_millis(5));
+                }
                 Some(ProcessError::Exited {
                     sumo: self.sumo.clone(),
                     status,
@@ -141,7 +150,11 @@ impl Drop for SumoProcess {
 /// keeping the last few for error messages. A TraCI command SUMO refused is logged at debug:
 /// the client has the same error in the reply and deals with it (the subscription to a
 /// watched vehicle sent with the advance in which it arrives is refused so, as expected).
-fn forward(stream: impl Read + Send + 'static, pid: u32, tail: Arc<Mutex<VecDeque<String>>>) {
+fn forward(
+    stream: impl Read + Send + 'static,
+    pid: u32,
+    tail: Arc<Mutex<VecDeque<String>>>,
+) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         for line in BufReader::new(stream).lines() {
             let Ok(line) = line else { break };
@@ -159,5 +172,5 @@ fn forward(stream: impl Read + Send + 'static, pid: u32, tail: Arc<Mutex<VecDequ
                 t.push_back(line);
             }
         }
-    });
+    })
 }
