@@ -26,7 +26,7 @@ fn main() -> ExitCode {
         .init();
     match cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) if e.is::<cosim::interrupt::Interrupted>() => {
+        Err(e) if e.chain().any(|cause| cause.is::<cosim::interrupt::Interrupted>()) => {
             eprintln!("{e}; run the same command again to continue");
             ExitCode::from(cosim::interrupt::EXIT_INTERRUPTED)
         }

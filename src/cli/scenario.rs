@@ -156,5 +156,5 @@ fn calibrated(generated: &Generated, args: &CalibrateArgs) -> anyhow::Result<Cal
         "calibrating {}: the traffic alone for an hour, then {} episodes of each scripted policy",
         generated.scenario.name, criteria.episodes
     );
-    calibrate(&draft, &criteria, generated.arms > 0, &program)
+    Ok(calibrate(&draft, &criteria, generated.arms > 0, &program)?)
 }

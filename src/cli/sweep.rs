@@ -41,7 +41,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .iter()
             .find(|c| &c.id == id)
             .with_context(|| format!("{}: no cell {id}", args.file.display()))?;
-        return sweep::run_cell(&spec, cell, &args.out.join("cells").join(id), &program);
+        return Ok(sweep::run_cell(&spec, cell, &args.out.join("cells").join(id), &program)?);
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

@@ -3,6 +3,7 @@
 //! the checkpoint rule: `last` with the episodes table every K episodes and at the end,
 //! `episode-N` every K, `best` whenever the run's [`BestRule`](crate::agent::best::BestRule) says.
 
+use super::error::StudyError;
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
@@ -76,7 +77,7 @@ impl Book {
         sumo_seed: u64,
         clock: Instant,
         first_env: bool,
-    ) -> anyhow::Result<()> {
+    ) -> Result<(), StudyError> {
         self.first_env_episodes += u64::from(first_env);
         let episode = self.records.len() as u64;
         let at = Place { seed, sumo_seed, trial: 0, episode, global_step: learner.env_steps() };
@@ -134,7 +135,7 @@ impl Book {
         self.budget_used() < self.config.run.episodes
     }
 
-    pub(super) fn save(&self, learner: &dyn Checkpointable, name: &str) -> anyhow::Result<()> {
+    pub(super) fn save(&self, learner: &dyn Checkpointable, name: &str) -> Result<(), StudyError> {
         let meta = CheckpointMeta {
             episodes: self.records.len() as u64,
             env_steps: learner.env_steps(),
@@ -151,7 +152,7 @@ impl Book {
         &mut self,
         learner: &dyn Checkpointable,
         underway: &[Underway],
-    ) -> anyhow::Result<bool> {
+    ) -> Result<bool, StudyError> {
         let stop = crate::interrupt::requested();
         if stop || self.last_state.elapsed() >= Duration::from_secs(self.config.run.state_every_s) {
             // The table first: a state never counts more episodes than the table holds.
@@ -174,7 +175,7 @@ impl Book {
     /// The episodes table and `last`, together: the table first, so that whatever fails
     /// (a checkpoint that cannot be written) the finished episodes are on disk. A resumed run
     /// keeps only the episodes `last` has learned from.
-    pub(super) fn checkpoint(&self, learner: &dyn Checkpointable) -> anyhow::Result<()> {
+    pub(super) fn checkpoint(&self, learner: &dyn Checkpointable) -> Result<(), StudyError> {
         let table = self.folder.write_episodes(&self.records);
         let last = self.save(learner, "last");
         table.and(last)

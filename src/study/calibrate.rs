@@ -8,6 +8,7 @@
 //! in the oncoming lane) get a tolerance; where SUMO's driver hits the challenger, the
 //! challenger is removed; otherwise the demand is lowered (`traffic.density`).
 
+use super::error::StudyError;
 use std::path::Path;
 use std::time::Instant;
 
@@ -203,7 +204,7 @@ pub fn calibrate(
     criteria: &Criteria,
     adjust: bool,
     program: &Path,
-) -> anyhow::Result<Calibration> {
+) -> Result<Calibration, StudyError> {
     let started = Instant::now();
     let base = Scenario::load(path, &[])?.scenario;
     let (mut density, mut challenger, mut tolerance) =
@@ -221,8 +222,8 @@ pub fn calibrate(
             format!("sumo.extra_args={extra}"),
         ]
         .iter()
-        .map(|o| o.parse().map_err(anyhow::Error::msg))
-        .collect::<anyhow::Result<_>>()?;
+        .map(|o| o.parse().map_err(StudyError::Invalid))
+        .collect::<Result<_, StudyError>>()?;
         let scenario = Scenario::load(path, &overrides)?;
         let mut t = measure(&scenario, criteria, density, challenger, program)?;
         t.junction_tolerance = tolerance;
@@ -262,7 +263,7 @@ fn measure(
     density: f64,
     challenger: bool,
     program: &Path,
-) -> anyhow::Result<Try> {
+) -> Result<Try, StudyError> {
     let traffic = traffic_alone(scenario, criteria.traffic_s)?;
     let mut failed = Vec::new();
     let slack = criteria.backlog_slack.max(traffic.backlog_half / 4);
@@ -340,7 +341,7 @@ fn measure(
 }
 
 /// The scenario's traffic alone for `seconds` after its warm-up, measured at the half way.
-fn traffic_alone(scenario: &LoadedScenario, seconds: f64) -> anyhow::Result<TrafficCheck> {
+fn traffic_alone(scenario: &LoadedScenario, seconds: f64) -> Result<TrafficCheck, StudyError> {
     let args = scenario.sumo_args(SEED);
     let start = scenario.scenario.traffic.warmup_s;
     // One run, its counts read at the half hour and at the end.
@@ -370,7 +371,7 @@ fn play(
     baseline: Baseline,
     episodes: u64,
     program: &Path,
-) -> anyhow::Result<Vec<EpisodeRecord>> {
+) -> Result<Vec<EpisodeRecord>, StudyError> {
     let dir = tempfile::tempdir()?;
     let protocol = Protocol::new(1, episodes, SEED)?;
     let mut policy = Policy::Baseline(baseline);

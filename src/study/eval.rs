@@ -1,6 +1,7 @@
 //! `cosim eval`'s side of the study's test protocol ([`cosim_core::protocol`]): the policy it
 //! names, played on the protocol's seeds.
 
+use super::error::StudyError;
 use std::path::Path;
 
 use crate::agent::baseline::Baseline;
@@ -19,7 +20,7 @@ pub fn evaluate(
     backend: BackendKind,
     out: &Path,
     program: &Path,
-) -> anyhow::Result<Evaluation> {
+) -> Result<Evaluation, StudyError> {
     let actions = scenario.scenario.actions.set.clone();
     let tested = Tested { name: policy.name().to_owned(), sumo_drives: policy.is_sumo_driver() };
     let setting =
@@ -35,7 +36,7 @@ pub fn policy(
     checkpoint: Option<&Path>,
     greedy: bool,
     scenario: &LoadedScenario,
-) -> anyhow::Result<Policy> {
+) -> Result<Policy, StudyError> {
     Ok(match (checkpoint, baseline) {
         (Some(weights), _) => {
             let policy =
@@ -43,6 +44,10 @@ pub fn policy(
             if greedy { policy.greedy() } else { policy }
         }
         (None, Some(baseline)) => Policy::Baseline(baseline),
-        (None, None) => anyhow::bail!("name a policy (--policy) or a checkpoint (--checkpoint)"),
+        (None, None) => {
+            return Err(StudyError::Invalid(
+                "name a policy (--policy) or a checkpoint (--checkpoint)".into(),
+            ));
+        }
     })
 }

@@ -8,9 +8,9 @@
 //! - `state.safetensors` while the training is unfinished: everything it needs to resume
 //!   exactly ([`crate::agent::snapshot`]).
 
+use super::error::{Doing, StudyError};
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
 use crate::agent::{AgentConfig, Algo};
@@ -87,12 +87,12 @@ impl RunFolder {
         dir: &Path,
         scenario: &LoadedScenario,
         config: &TrainConfig,
-    ) -> anyhow::Result<RunFolder> {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    ) -> Result<RunFolder, StudyError> {
+        std::fs::create_dir_all(dir).doing(|| format!("creating {}", dir.display()))?;
         write_atomically(&dir.join("scenario.toml"), |w| {
             w.write_all(absolute_scenario(scenario)?.as_bytes())
         })?;
-        let text = toml::to_string(config).context("serialising the run configuration")?;
+        let text = toml::to_string(config)?;
         write_atomically(&dir.join("config.toml"), |w| w.write_all(text.as_bytes()))?;
         super::manifest::write(dir)?;
         // What a run this one replaces left that would be taken as this one's.
@@ -105,9 +105,12 @@ impl RunFolder {
     /// An existing run folder: its configuration, its scenario and its episodes so far.
     pub fn open(
         dir: &Path,
-    ) -> anyhow::Result<(RunFolder, TrainConfig, LoadedScenario, Vec<EpisodeRecord>)> {
-        let config = read_config(dir)?.with_context(|| {
-            format!("{} is not a training run folder (no config.toml)", dir.display())
+    ) -> Result<(RunFolder, TrainConfig, LoadedScenario, Vec<EpisodeRecord>), StudyError> {
+        let config = read_config(dir)?.ok_or_else(|| {
+            StudyError::Invalid(format!(
+                "{} is not a training run folder (no config.toml)",
+                dir.display()
+            ))
         })?;
         let scenario = Scenario::load(&dir.join("scenario.toml"), &[])?;
         let table = dir.join("episodes.parquet");
@@ -129,13 +132,13 @@ impl RunFolder {
         checkpoint_of(&self.dir, name)
     }
 
-    pub fn write_episodes(&self, records: &[EpisodeRecord]) -> anyhow::Result<()> {
+    pub fn write_episodes(&self, records: &[EpisodeRecord]) -> Result<(), StudyError> {
         Ok(write_episodes(&self.dir.join("episodes.parquet"), records)?)
     }
 
     /// Appends the episode to `monitor.csv` (stable-baselines3's monitor format, plus the
     /// outcome), line by line, so that a crash loses nothing already finished.
-    pub fn monitor(&self, r: &EpisodeRecord) -> anyhow::Result<()> {
+    pub fn monitor(&self, r: &EpisodeRecord) -> Result<(), StudyError> {
         use std::io::Write as _;
         let path = self.dir.join(MONITOR);
         let new = !path.exists();
@@ -143,7 +146,7 @@ impl RunFolder {
             .create(true)
             .append(true)
             .open(&path)
-            .with_context(|| format!("cannot append to {}", path.display()))?;
+            .doing(|| format!("cannot append to {}", path.display()))?;
         if new {
             writeln!(
                 file,
@@ -188,19 +191,19 @@ pub fn state_of(dir: &Path) -> PathBuf {
 }
 
 /// The configuration of the run folder `dir`, if it is one.
-pub fn read_config(dir: &Path) -> anyhow::Result<Option<TrainConfig>> {
+pub fn read_config(dir: &Path) -> Result<Option<TrainConfig>, StudyError> {
     let path = dir.join("config.toml");
     if !path.is_file() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    Ok(Some(toml::from_str(&text).with_context(|| format!("reading {}", path.display()))?))
+    let text =
+        std::fs::read_to_string(&path).doing(|| format!("cannot read {}", path.display()))?;
+    Ok(Some(toml::from_str(&text).map_err(|source| StudyError::Toml { path, source })?))
 }
 
 /// The agent settings a checkpoint was trained with: those of its run folder
 /// (`RUN/checkpoints/NAME.safetensors`), else the defaults.
-pub fn agent_config_of(weights: &Path) -> anyhow::Result<AgentConfig> {
+pub fn agent_config_of(weights: &Path) -> Result<AgentConfig, StudyError> {
     let run = weights.parent().and_then(Path::parent);
     Ok(match run.map(read_config).transpose()?.flatten() {
         Some(config) => config.agent,

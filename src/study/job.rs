@@ -2,6 +2,7 @@
 //! checkpoint the study tested for it (`best` for rl-agents' learners, the final network for
 //! stable-baselines 2's), `cosim run` and every sweep cell.
 
+use super::error::{StudyError, ensure};
 use std::path::{Path, PathBuf};
 
 use super::eval::{Evaluation, Protocol, evaluate};
@@ -44,7 +45,7 @@ pub fn checkpoint_every(episodes: u64) -> u64 {
 }
 
 /// The study's agent settings with `agent.…` overrides applied (unknown keys refused).
-pub fn agent_config(overrides: &[Override]) -> anyhow::Result<AgentConfig> {
+pub fn agent_config(overrides: &[Override]) -> Result<AgentConfig, StudyError> {
     let (agent, _) = split_agent(overrides);
     Ok(with_overrides(&AgentConfig::default(), &agent, "the agent settings")?)
 }
@@ -55,8 +56,8 @@ fn new_run(
     scenario: &Path,
     run: RunConfig,
     overrides: &[Override],
-) -> anyhow::Result<(LoadedScenario, TrainConfig)> {
-    anyhow::ensure!(
+) -> Result<(LoadedScenario, TrainConfig), StudyError> {
+    ensure!(
         run.episodes > 0,
         "{} training episodes: a training run needs at least one",
         run.episodes
@@ -73,7 +74,7 @@ pub fn new_trainer(
     overrides: &[Override],
     out: &Path,
     program: &Path,
-) -> anyhow::Result<Trainer> {
+) -> Result<Trainer, StudyError> {
     let (scenario, config) = new_run(scenario, run, overrides)?;
     Trainer::create(scenario, config, out, program)
 }
@@ -87,7 +88,7 @@ pub struct Done {
 /// Trains the job's learner, then tests its checkpoint (`best`, or the last where none
 /// qualified as best; or `last`) with the job's protocol on the same scenario, with the test's
 /// own overrides on top.
-pub fn train_and_test(job: &Job, program: &Path) -> anyhow::Result<Done> {
+pub fn train_and_test(job: &Job, program: &Path) -> Result<Done, StudyError> {
     let run = RunConfig {
         algo: job.algo,
         episodes: job.episodes,
@@ -135,7 +136,7 @@ fn write_test_setting(
     scenario: &LoadedScenario,
     tested: &Path,
     test_overrides: &[Override],
-) -> anyhow::Result<()> {
+) -> Result<(), StudyError> {
     use crate::atomic_file::write_atomically;
     std::fs::create_dir_all(dir)?;
     let mut setting = toml::Table::new();

@@ -13,6 +13,8 @@
 //! take.
 
 mod book;
+mod error;
+pub use error::StudyError;
 pub mod calibrate;
 pub mod eval;
 pub mod folder;

@@ -9,13 +9,13 @@
 //! or duplicated.
 //! `--shard I/N` (or Slurm's and Kubernetes' array indices) runs a deterministic share.
 
+use super::error::{Doing, StudyError, ensure};
 pub use super::shard::Shard;
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
-use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
 use super::eval::Protocol;
@@ -96,14 +96,14 @@ pub struct Cell {
 }
 
 /// Reads a sweep file and expands its grid, cells sorted by id.
-pub fn load(path: &Path) -> anyhow::Result<(SweepSpec, Vec<Cell>)> {
+pub fn load(path: &Path) -> Result<(SweepSpec, Vec<Cell>), StudyError> {
     let spec = read_spec(path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let points = grid_points(&spec, path)?;
     let mut cells = Vec::new();
     for named in &spec.scenarios {
         let scenario = dir.join(named);
-        anyhow::ensure!(
+        ensure!(
             scenario.is_file(),
             "{}: sweep.scenarios: {} does not exist",
             path.display(),
@@ -126,28 +126,26 @@ pub fn load(path: &Path) -> anyhow::Result<(SweepSpec, Vec<Cell>)> {
 
 /// The `[sweep]` table of the file at `path`, its lists and protocol checked, and its
 /// `[[sweep.override]]` tables naming only its scenarios and valid keys.
-fn read_spec(path: &Path) -> anyhow::Result<SweepSpec> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let file: SweepFile =
-        toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+fn read_spec(path: &Path) -> Result<SweepSpec, StudyError> {
+    let text = std::fs::read_to_string(path).doing(|| format!("cannot read {}", path.display()))?;
+    let file: SweepFile = toml::from_str(&text)
+        .map_err(|source| StudyError::Toml { path: path.to_owned(), source })?;
     let spec = file.sweep;
-    anyhow::ensure!(
+    ensure!(
         !spec.scenarios.is_empty() && !spec.algos.is_empty() && !spec.seeds.is_empty(),
         "{}: sweep.scenarios, sweep.algos and sweep.seeds each need at least one entry",
         path.display()
     );
-    anyhow::ensure!(
+    ensure!(
         spec.episodes > 0,
         "{}: sweep.episodes is 0: every cell needs at least one training episode",
         path.display()
     );
-    Protocol::new(spec.test_trials, spec.test_episodes, 0).with_context(|| {
-        format!("{}: sweep.test_trials and sweep.test_episodes", path.display())
-    })?;
+    Protocol::new(spec.test_trials, spec.test_episodes, 0)
+        .doing(|| format!("{}: sweep.test_trials and sweep.test_episodes", path.display()))?;
     for o in &spec.overrides {
         for named in &o.scenarios {
-            anyhow::ensure!(
+            ensure!(
                 spec.scenarios.contains(named),
                 "{}: sweep.override.scenarios: {} is not one of sweep.scenarios",
                 path.display(),
@@ -155,8 +153,9 @@ fn read_spec(path: &Path) -> anyhow::Result<SweepSpec> {
             );
         }
         for key in o.set.iter().chain(&o.test_set) {
-            key.parse::<Override>()
-                .map_err(|e| anyhow::anyhow!("{}: sweep.override: {key:?}: {e}", path.display()))?;
+            key.parse::<Override>().map_err(|e| {
+                StudyError::Invalid(format!("{}: sweep.override: {key:?}: {e}", path.display()))
+            })?;
         }
     }
     Ok(spec)
@@ -164,11 +163,14 @@ fn read_spec(path: &Path) -> anyhow::Result<SweepSpec> {
 
 /// Every point of the `[sweep.grid]` axes, as `key=value` overrides (one empty point without
 /// axes).
-fn grid_points(spec: &SweepSpec, path: &Path) -> anyhow::Result<Vec<Vec<String>>> {
+fn grid_points(spec: &SweepSpec, path: &Path) -> Result<Vec<Vec<String>>, StudyError> {
     let mut points: Vec<Vec<String>> = vec![Vec::new()];
     for (key, values) in &spec.grid {
-        let values = values.as_array().with_context(|| {
-            format!("{}: sweep.grid.{key} must be a list of values", path.display())
+        let values = values.as_array().ok_or_else(|| {
+            StudyError::Invalid(format!(
+                "{}: sweep.grid.{key} must be a list of values",
+                path.display()
+            ))
         })?;
         points = points
             .into_iter()
@@ -228,24 +230,24 @@ fn cell_command(
     out: &Path,
     cell: &Cell,
     dir: &Path,
-) -> anyhow::Result<Command> {
+) -> Result<Command, StudyError> {
     let mut command = child_command(program);
     command.arg("sweep").arg(file).arg("--out").arg(out).arg("--cell").arg(&cell.id);
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(dir.join("log.txt"))
-        .with_context(|| format!("cannot open {}", dir.join("log.txt").display()))?;
+        .doing(|| format!("cannot open {}", dir.join("log.txt").display()))?;
     command.stdout(log.try_clone()?).stderr(log);
     Ok(command)
 }
 
 /// The job of a cell, its run folder `dir`.
-pub fn cell_job(spec: &SweepSpec, cell: &Cell, dir: &Path) -> anyhow::Result<Job> {
+pub fn cell_job(spec: &SweepSpec, cell: &Cell, dir: &Path) -> Result<Job, StudyError> {
     let parse = |list: &[String]| {
         list.iter()
-            .map(|o| o.parse::<Override>().map_err(anyhow::Error::msg))
-            .collect::<anyhow::Result<Vec<_>>>()
+            .map(|o| o.parse::<Override>().map_err(StudyError::Invalid))
+            .collect::<Result<Vec<_>, StudyError>>()
     };
     Ok(Job {
         scenario: cell.scenario.clone(),
@@ -264,7 +266,12 @@ pub fn cell_job(spec: &SweepSpec, cell: &Cell, dir: &Path) -> anyhow::Result<Job
 }
 
 /// Runs one cell in this process (the body of a sweep's child): train, then test.
-pub fn run_cell(spec: &SweepSpec, cell: &Cell, dir: &Path, program: &Path) -> anyhow::Result<()> {
+pub fn run_cell(
+    spec: &SweepSpec,
+    cell: &Cell,
+    dir: &Path,
+    program: &Path,
+) -> Result<(), StudyError> {
     train_and_test(&cell_job(spec, cell, dir)?, program)?;
     Ok(())
 }
@@ -291,7 +298,7 @@ pub fn run(
     jobs: usize,
     shard: Option<Shard>,
     bar: &crate::progress::Progress,
-) -> anyhow::Result<usize> {
+) -> Result<usize, StudyError> {
     let mine: Vec<&Cell> = cells
         .iter()
         .enumerate()
@@ -361,7 +368,7 @@ pub fn run(
                 stopping = true;
                 continue;
             }
-            anyhow::ensure!(
+            ensure!(
                 status.success(),
                 "cell {} failed ({status}); see {}; the cell is redone by the next run",
                 r.cell.id,
@@ -376,11 +383,14 @@ pub fn run(
 /// Starts `cell` where this sweep can take its lease: its folder cleared of whatever an
 /// unfinished run left, its process spawned. `None` where another live sweep holds the lease,
 /// or the cell turned out done.
-fn start(program: &Path, file: &Path, out: &Path, cell: &Cell) -> anyhow::Result<Option<Running>> {
+fn start(
+    program: &Path,
+    file: &Path,
+    out: &Path,
+    cell: &Cell,
+) -> Result<Option<Running>, StudyError> {
     let dir = out.join("cells").join(&cell.id);
-    let lease = match lease::take(&dir)
-        .with_context(|| format!("the lease of {}", dir.display()))?
-    {
+    let lease = match lease::take(&dir).doing(|| format!("the lease of {}", dir.display()))? {
         Taken::Mine(lease) => lease,
         Taken::Held(holder) => {
             tracing::info!("cell {} is run by {}:{}; left to it", cell.id, holder.host, holder.pid);
@@ -396,11 +406,11 @@ fn start(program: &Path, file: &Path, out: &Path, cell: &Cell) -> anyhow::Result
         tracing::info!("cell {} goes on from where it stopped", cell.id);
     } else if dir.exists() {
         std::fs::remove_dir_all(&dir)
-            .with_context(|| format!("clearing the unfinished cell {}", dir.display()))?;
+            .doing(|| format!("clearing the unfinished cell {}", dir.display()))?;
     }
     std::fs::create_dir_all(&dir)?;
     let child = cell_command(program, file, out, cell, &dir)?
         .spawn()
-        .with_context(|| format!("starting cell {}", cell.id))?;
+        .doing(|| format!("starting cell {}", cell.id))?;
     Ok(Some(Running { cell: cell.clone(), dir, child, lease, beat: Instant::now() }))
 }

@@ -10,10 +10,10 @@
 //! episodes and the same weights as a run never stopped. A state is also written every
 //! `state_every_s` seconds, so a SIGKILL loses at most that.
 
+use super::error::{Doing, StudyError, ensure};
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::Context;
 use tch::Tensor;
 
 pub use super::book::ROLLING;
@@ -113,7 +113,7 @@ impl Trainer {
         config: TrainConfig,
         out: &Path,
         program: &Path,
-    ) -> anyhow::Result<Trainer> {
+    ) -> Result<Trainer, StudyError> {
         let folder = RunFolder::create(out, &scenario, &config)?;
         let learner = new_learner(&scenario, &config)?;
         Trainer::open(folder, scenario, config, learner, Vec::new(), None, program)
@@ -126,7 +126,7 @@ impl Trainer {
         config: TrainConfig,
         out: &Path,
         program: &Path,
-    ) -> anyhow::Result<Trainer> {
+    ) -> Result<Trainer, StudyError> {
         let same_scenario = || -> Option<bool> {
             let written = std::fs::read_to_string(out.join("scenario.toml")).ok()?;
             Some(written == super::folder::absolute_scenario(&scenario).ok()?)
@@ -145,7 +145,7 @@ impl Trainer {
     /// (a folder without one, or one of another configuration) from its last checkpoint and
     /// its episodes table, which is not exact: the replay buffer, the optimiser's moments and
     /// the generators start afresh.
-    pub fn resume(out: &Path, program: &Path) -> anyhow::Result<Trainer> {
+    pub fn resume(out: &Path, program: &Path) -> Result<Trainer, StudyError> {
         let (folder, config, scenario, mut records) = RunFolder::open(out)?;
         let mut learner = new_learner(&scenario, &config)?;
         let exact = restore_state(&folder, &config, &mut learner, &mut records)?;
@@ -163,7 +163,7 @@ impl Trainer {
         records: Vec<EpisodeRecord>,
         resumed: Option<RunState>,
         program: &Path,
-    ) -> anyhow::Result<Trainer> {
+    ) -> Result<Trainer, StudyError> {
         let run = &config.run;
         let learning = match learner {
             // One environment prefetches its next episode on a standby simulation.
@@ -258,7 +258,7 @@ impl Trainer {
     }
 
     /// Trains until the run has its configured number of episodes.
-    pub fn run(&mut self) -> anyhow::Result<()> {
+    pub fn run(&mut self) -> Result<(), StudyError> {
         let book = &mut self.book;
         book.progress.set_position(book.records.len() as u64);
         book.started = Instant::now();
@@ -305,12 +305,12 @@ impl Trainer {
         let state = book.folder.state();
         if state.is_file() {
             std::fs::remove_file(&state)
-                .with_context(|| format!("removing the finished run's {}", state.display()))?;
+                .doing(|| format!("removing the finished run's {}", state.display()))?;
         }
         self.close()
     }
 
-    fn close(&mut self) -> anyhow::Result<()> {
+    fn close(&mut self) -> Result<(), StudyError> {
         match &mut self.learning {
             LearnerAndEnvs::Dqn { env, .. } => env.close()?,
             LearnerAndEnvs::OnPolicy { envs, .. } => envs.close()?,
@@ -326,16 +326,14 @@ fn restore_state(
     config: &TrainConfig,
     learner: &mut Learner,
     records: &mut Vec<EpisodeRecord>,
-) -> anyhow::Result<Option<RunState>> {
+) -> Result<Option<RunState>, StudyError> {
     let state = folder.state();
     if !state.is_file() {
         return Ok(None);
     }
     match read_state(&state, config, records.len()) {
         Ok((snapshot, run)) => {
-            learner
-                .restore(&snapshot)
-                .with_context(|| format!("resuming from {}", state.display()))?;
+            learner.restore(&snapshot).doing(|| format!("resuming from {}", state.display()))?;
             records.truncate(run.records as usize);
             Ok(Some(run))
         }
@@ -354,7 +352,7 @@ fn restore_last(
     config: &TrainConfig,
     learner: &mut Learner,
     records: &mut Vec<EpisodeRecord>,
-) -> anyhow::Result<()> {
+) -> Result<(), StudyError> {
     let last = folder.checkpoint("last");
     if !last.is_file() {
         records.clear();
@@ -397,7 +395,7 @@ fn read_state(
 
 /// A fresh learner for the run's algorithm on the scenario's shapes. PPO's decay runs over
 /// the planned steps: at most one per decision of every episode.
-fn new_learner(scenario: &LoadedScenario, config: &TrainConfig) -> anyhow::Result<Learner> {
+fn new_learner(scenario: &LoadedScenario, config: &TrainConfig) -> Result<Learner, StudyError> {
     let (shape, actions) = shape_of(scenario);
     let e = &scenario.scenario.episode;
     let per_episode = (e.time_limit_s / e.decision_period_s).ceil() as u64;
@@ -411,7 +409,7 @@ fn new_learner(scenario: &LoadedScenario, config: &TrainConfig) -> anyhow::Resul
     )?)
 }
 
-fn train_dqn(dqn: &mut Dqn, env: &mut JunctionEnv, book: &mut Book) -> anyhow::Result<()> {
+fn train_dqn(dqn: &mut Dqn, env: &mut JunctionEnv, book: &mut Book) -> Result<(), StudyError> {
     let run = book.config.run.clone();
     while (book.records.len() as u64) < run.episodes {
         if book.safe_point(&*dqn, &[])? {
@@ -423,7 +421,7 @@ fn train_dqn(dqn: &mut Dqn, env: &mut JunctionEnv, book: &mut Book) -> anyhow::R
         let next = (episode + 1 < run.episodes).then(|| train_seed(run.seed, episode + 1));
         let played = env
             .play_then(seed, next, &mut Exploring(dqn, &book.config.agent))
-            .with_context(|| format!("training episode {episode} (seed {seed})"))?;
+            .doing(|| format!("training episode {episode} (seed {seed})"))?;
         book.finish_episode(&*dqn, &played.summary, seed, played.sumo_seed, clock, true)?;
     }
     Ok(())
@@ -434,7 +432,7 @@ fn train_on_policy(
     envs: &mut VecEnv,
     book: &mut Book,
     underway: Vec<Underway>,
-) -> anyhow::Result<()> {
+) -> Result<(), StudyError> {
     let n = envs.len();
     let first = book.records.len() as u64;
     let mut slots: Vec<Option<Slot>> = (0..n).map(|_| None).collect();
@@ -512,7 +510,7 @@ fn start_episodes(
     book: &mut Book,
     slots: &mut [Option<Slot>],
     mut starts: Vec<Option<u64>>,
-) -> anyhow::Result<()> {
+) -> Result<(), StudyError> {
     let n = slots.len() as u64;
     let run_seed = book.config.run.seed;
     while starts.iter().any(Option::is_some) && book.budget_left() {
@@ -524,7 +522,7 @@ fn start_episodes(
         for (i, reset) in resets.into_iter().enumerate() {
             let (Some(reset), Some(episode)) = (reset, starts[i].take()) else { continue };
             let seed = train_seed(run_seed, episode);
-            match reset.with_context(|| format!("training episode {episode}"))? {
+            match reset.doing(|| format!("training episode {episode}"))? {
                 Reset::Started(obs, info) => {
                     slots[i] = Some(Slot {
                         episode,
@@ -562,8 +560,8 @@ fn continue_episodes(
     book: &Book,
     slots: &mut [Option<Slot>],
     underway: Vec<Underway>,
-) -> anyhow::Result<()> {
-    anyhow::ensure!(
+) -> Result<(), StudyError> {
+    ensure!(
         underway.len() == slots.len(),
         "the resumable state has {} episodes under way for {} environments",
         underway.len(),
@@ -574,8 +572,8 @@ fn continue_episodes(
         underway.iter().map(|u| Some((u.seed, train_seed(run_seed, u.episode + n)))).collect();
     for (i, reset) in envs.reset_some(&seeds).into_iter().enumerate() {
         let u = &underway[i];
-        let reset = reset.context("a reset for every environment")?;
-        match reset.with_context(|| format!("resuming training episode {}", u.episode))? {
+        let reset = reset.expect("reset_some answers every environment it was given a seed for");
+        match reset.doing(|| format!("resuming training episode {}", u.episode))? {
             Reset::Started(obs, info) => {
                 slots[i] = Some(Slot {
                     episode: u.episode,
@@ -587,11 +585,10 @@ fn continue_episodes(
                 })
             }
             Reset::Unstarted(_) => {
-                anyhow::bail!(
+                return Err(StudyError::NotRepeated(format!(
                     "training episode {} (seed {}) did not start again",
-                    u.episode,
-                    u.seed
-                )
+                    u.episode, u.seed
+                )));
             }
         }
     }
@@ -603,19 +600,21 @@ fn continue_episodes(
             let Some(done) = done else { continue };
             let u = &underway[i];
             let slot = slots[i].as_mut().expect("started above");
-            match done.with_context(|| format!("replaying training episode {}", u.episode))? {
+            match done.doing(|| format!("replaying training episode {}", u.episode))? {
                 Done::Step((step, None)) => {
                     slot.obs = step.obs;
                     slot.actions.push(u.actions[k]);
                 }
-                _ => anyhow::bail!(
-                    "training episode {} (seed {}) ended after {} of its {} replayed actions: \
-                     the simulation did not repeat itself",
-                    u.episode,
-                    u.seed,
-                    k + 1,
-                    u.actions.len()
-                ),
+                _ => {
+                    return Err(StudyError::NotRepeated(format!(
+                        "training episode {} (seed {}) ended after {} of its {} replayed \
+                         actions: the simulation did not repeat itself",
+                        u.episode,
+                        u.seed,
+                        k + 1,
+                        u.actions.len()
+                    )));
+                }
             }
         }
     }

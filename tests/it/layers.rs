@@ -89,6 +89,29 @@ fn every_module_uses_only_the_layers_below_it() {
     }
 }
 
+#[test]
+fn anyhow_is_used_at_the_command_line_edge_only_and_the_library_layers_have_typed_errors() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for dir in ["src", "crates/core/src", "python/src"] {
+        sources(&root.join(dir), &mut files);
+    }
+    let edge = |path: &Path| {
+        let path = path.strip_prefix(root).unwrap();
+        path.starts_with("src/cli")
+            || path.starts_with("src/bench")
+            || path == Path::new("src/main.rs")
+    };
+    let outside: Vec<String> = files
+        .iter()
+        .filter(|path| !edge(path))
+        .filter(|path| std::fs::read_to_string(path).unwrap().contains("anyhow"))
+        .map(|path| path.display().to_string())
+        .collect();
+    assert!(outside.is_empty(), "anyhow outside src/cli, src/bench and main.rs: {outside:?}");
+    assert!(files.iter().any(|path| edge(path)), "the edge's files are among those searched");
+}
+
 /// The dependencies a crate's manifest names.
 fn dependencies(manifest: &str) -> toml::Table {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(manifest);
