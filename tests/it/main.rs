@@ -21,6 +21,7 @@ mod output_files;
 mod policy_file;
 mod render;
 mod report;
+mod report_figure;
 mod scenarios;
 mod study_learners;
 mod support;

@@ -10,7 +10,7 @@ use cosim::metrics::{EpisodeRecord, Place, RunLabels, write_episodes};
 
 use crate::support::root;
 
-fn record(
+pub(crate) fn record(
     run: &str,
     algo: &str,
     trial: u32,

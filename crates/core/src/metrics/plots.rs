@@ -1,16 +1,18 @@
 //! The report's pictures, as PNG and SVG: the study's 4-panel training figure per scenario
 //! (collision, success and freezing rate and total reward against training episode, each a
-//! rolling 100-episode window, mean over runs with a 95% Student-t band, one colour per
-//! algorithm), the same with cumulative rates since the start of training (as the study's
+//! rolling 100-episode window, mean over runs with a 95% Student-t band from three runs on,
+//! one colour per algorithm), the same with cumulative rates since the start of training (as the study's
 //! experiment-1 figures plot them), and a bar chart of the test rates (mean with the std over
 //! trials).
 //!
 //! Text is drawn with the Roboto font that SUMO ships in its data folder.
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
+use plotters::coord::types::{RangedCoordf64, RangedCoordusize};
 use plotters::prelude::*;
 
 use super::stats::mean_ci95;
@@ -30,10 +32,11 @@ pub enum PlotError {
 const FONT: &str = "sans-serif";
 
 /// A figure of the rates of a window of episodes, for a training panel.
-type OfRates = fn(&Rates) -> f64;
+pub type OfRates = fn(&Rates) -> f64;
 /// A rate (mean, std) of a summary row, for a bar.
 type RateOf = fn(&SummaryRow) -> (f64, f64);
-const WINDOW: usize = 100;
+/// Episodes in a rolling window.
+pub const WINDOW: usize = 100;
 const COLOURS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -70,18 +73,30 @@ pub fn load_font() -> Result<(), PlotError> {
         .map_err(PlotError::Font)
 }
 
-/// A curve over episodes: mean and the 95% band over runs.
-struct Curve {
-    algo: String,
-    runs: usize,
-    mean: Vec<f64>,
-    low: Vec<f64>,
-    high: Vec<f64>,
+/// Runs a 95% band needs: the t-interval of two runs is 12.7 standard errors either side of
+/// the mean, which swings between nothing (where the runs agree) and the whole axis.
+pub const BAND_MIN_RUNS: usize = 3;
+
+/// A training curve of one algorithm: per episode, the mean over its runs and, from
+/// [`BAND_MIN_RUNS`] runs on, the 95% band.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    pub algo: String,
+    pub runs: usize,
+    pub mean: Vec<f64>,
+    pub band: Option<Band>,
+}
+
+/// The edges of a 95% band: per episode, the mean ∓ the half-width of its Student-t interval.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Band {
+    pub low: Vec<f64>,
+    pub high: Vec<f64>,
 }
 
 /// Which episodes each point of a training curve is the rates of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Window {
+pub enum Window {
     /// The last [`WINDOW`] episodes.
     Rolling,
     /// Every episode since the start of training.
@@ -116,9 +131,9 @@ impl Window {
     }
 }
 
-/// Per run, `f` of the rates of `window` at every episode; across runs, mean and band up to
-/// the shortest run.
-fn curves(records: &[&EpisodeRecord], f: OfRates, window: Window) -> Vec<Curve> {
+/// Per algorithm of `records`, `f` of the rates of `window` at every episode of each run;
+/// across its runs, the mean and band up to the shortest run.
+pub fn curves(records: &[&EpisodeRecord], f: OfRates, window: Window) -> Vec<Curve> {
     let mut by_algo: BTreeMap<&str, BTreeMap<&str, Vec<&EpisodeRecord>>> = BTreeMap::new();
     for r in records {
         by_algo.entry(r.algo.as_str()).or_default().entry(r.run_id.as_str()).or_default().push(r);
@@ -126,28 +141,83 @@ fn curves(records: &[&EpisodeRecord], f: OfRates, window: Window) -> Vec<Curve> 
     by_algo
         .into_iter()
         .map(|(algo, runs)| {
-            let rolled: Vec<Vec<f64>> = runs
+            let per_run: Vec<Vec<f64>> = runs
                 .into_values()
                 .map(|mut episodes| {
                     episodes.sort_by_key(|r| r.at.episode);
                     window.over(&episodes, f)
                 })
                 .collect();
-            let len = rolled.iter().map(Vec::len).min().unwrap_or(0);
-            let n = rolled.len();
-            let (mut m, mut lo, mut hi) =
-                (Vec::with_capacity(len), Vec::with_capacity(len), Vec::with_capacity(len));
-            for i in 0..len {
-                let at: Vec<f64> = rolled.iter().map(|r| r[i]).collect();
-                let (mu, half) = mean_ci95(&at);
-                let half = if n > 1 { half } else { 0.0 };
-                m.push(mu);
-                lo.push(mu - half);
-                hi.push(mu + half);
-            }
-            Curve { algo: algo.to_owned(), runs: n, mean: m, low: lo, high: hi }
+            across_runs(algo, &per_run)
         })
         .collect()
+}
+
+/// The mean of `per_run` at each episode up to the shortest run, and its band when there are
+/// runs enough.
+fn across_runs(algo: &str, per_run: &[Vec<f64>]) -> Curve {
+    let len = per_run.iter().map(Vec::len).min().unwrap_or(0);
+    let stats: Vec<(f64, f64)> =
+        (0..len).map(|i| mean_ci95(&per_run.iter().map(|r| r[i]).collect::<Vec<_>>())).collect();
+    let band = (per_run.len() >= BAND_MIN_RUNS).then(|| Band {
+        low: stats.iter().map(|(m, half)| m - half).collect(),
+        high: stats.iter().map(|(m, half)| m + half).collect(),
+    });
+    Curve {
+        algo: algo.to_owned(),
+        runs: per_run.len(),
+        mean: stats.iter().map(|(m, _)| *m).collect(),
+        band,
+    }
+}
+
+/// Episodes `0..len` grouped by the pixel column they fall in, with `px` columns across
+/// `0..span` episodes.
+fn columns(len: usize, span: usize, px: usize) -> Vec<Range<usize>> {
+    let column = |i: usize| i * px / span.max(1);
+    let mut out: Vec<Range<usize>> = Vec::new();
+    for i in 0..len {
+        match out.last_mut() {
+            Some(r) if column(r.start) == column(i) => r.end = i + 1,
+            _ => out.push(i..i + 1),
+        }
+    }
+    out
+}
+
+/// The points of a curve to draw its line through, `px` pixel columns across `span` episodes:
+/// per column its first, lowest, highest and last point, in order: at most four a column,
+/// and the line through them spans each column as the line through every point does.
+pub fn line_points(values: &[f64], span: usize, px: usize) -> Vec<(usize, f64)> {
+    let by_value = |a: &usize, b: &usize| values[*a].total_cmp(&values[*b]);
+    columns(values.len(), span, px)
+        .into_iter()
+        .flat_map(|r| {
+            let lowest = r.clone().min_by(by_value).unwrap_or(r.start);
+            let highest = r.clone().max_by(by_value).unwrap_or(r.start);
+            let mut keep = vec![r.start, lowest, highest, r.end - 1];
+            keep.sort_unstable();
+            keep.dedup();
+            keep
+        })
+        .map(|i| (i, values[i]))
+        .collect()
+}
+
+/// A band as one polygon, `px` pixel columns across `span` episodes: along the top the
+/// highest upper edge of each column, back along the bottom the lowest lower edge, each at
+/// the column's middle episode, so that the filled area has one top and one bottom a column.
+pub fn band_polygon(band: &Band, span: usize, px: usize) -> Vec<(usize, f64)> {
+    let cols = columns(band.low.len().min(band.high.len()), span, px);
+    let middle = |r: &Range<usize>| (r.start + r.end - 1) / 2;
+    let top = cols
+        .iter()
+        .map(|r| (middle(r), band.high[r.clone()].iter().copied().fold(f64::MIN, f64::max)));
+    let bottom = cols
+        .iter()
+        .rev()
+        .map(|r| (middle(r), band.low[r.clone()].iter().copied().fold(f64::MAX, f64::min)));
+    top.chain(bottom).collect()
 }
 
 fn draw_err(path: &Path) -> impl Fn(String) -> PlotError + '_ {
@@ -161,12 +231,11 @@ fn training_panels<DB: DrawingBackend>(
     window: Window,
 ) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let root = root
-        .titled(
-            &format!("{scenario}: training ({}, mean over runs, 95% band)", window.title()),
-            (FONT, 22),
-        )
-        .map_err(|e| e.to_string())?;
+    let title = format!(
+        "{scenario}: training ({}; mean over runs, 95% band from {BAND_MIN_RUNS} runs on)",
+        window.title()
+    );
+    let root = root.titled(&title, (FONT, 22)).map_err(|e| e.to_string())?;
     let panels: [(&str, OfRates); 4] = [
         ("collision rate (%)", |r| r.collision),
         ("success rate (%)", |r| r.success),
@@ -177,62 +246,120 @@ fn training_panels<DB: DrawingBackend>(
     let valid: Vec<&EpisodeRecord> =
         records.iter().copied().filter(|r| r.outcome.counts_in_rates()).collect();
     for (area, (label, f)) in root.split_evenly((2, 2)).into_iter().zip(panels) {
-        let cs = curves(&valid, f, window);
-        let episodes = cs.iter().map(|c| c.mean.len()).max().unwrap_or(1).max(2);
-        // The axis follows the means (bands over few runs are wide: they are cut at its ends).
-        let (lo, hi) = cs
-            .iter()
-            .flat_map(|c| c.mean.iter())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
-        let margin = 0.15 * (hi - lo).max(1e-3);
-        let (lo, hi) = if label.ends_with("(%)") {
-            (0.0, 100.0)
-        } else if lo.is_finite() {
-            (lo - margin, hi + margin)
-        } else {
-            (-1.0, 1.0)
-        };
-        let mut chart = ChartBuilder::on(&area)
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(52)
-            .build_cartesian_2d(0..episodes, lo..hi)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("training episode")
-            .y_desc(label)
-            .label_style((FONT, 14))
-            .axis_desc_style((FONT, 16))
-            .draw()
-            .map_err(|e| e.to_string())?;
-        for (i, c) in cs.iter().enumerate() {
-            let colour = COLOURS[i % COLOURS.len()];
-            let clamp = |v: f64| v.clamp(lo, hi);
-            let band: Vec<(usize, f64)> = c
-                .high
-                .iter()
-                .map(|v| clamp(*v))
-                .enumerate()
-                .chain(c.low.iter().map(|v| clamp(*v)).enumerate().rev())
-                .collect();
-            chart
-                .draw_series(std::iter::once(Polygon::new(band, colour.mix(0.12))))
-                .map_err(|e| e.to_string())?;
-            chart
-                .draw_series(LineSeries::new(
-                    c.mean.iter().copied().enumerate(),
-                    colour.stroke_width(2),
-                ))
-                .map_err(|e| e.to_string())?
-                .label(format!("{} (n = {})", c.algo, c.runs))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
-                });
-        }
-        draw_legend(&mut chart)?;
+        training_panel(&area, label, &curves(&valid, f, window))?;
     }
     root.present().map_err(|e| e.to_string())
+}
+
+/// The y range of a panel: 0–100 for a rate, else the means' with a margin (bands over few
+/// runs are wide: they are cut at its ends).
+fn y_range(label: &str, cs: &[Curve]) -> Range<f64> {
+    let (lo, hi) = cs
+        .iter()
+        .flat_map(|c| c.mean.iter())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+    let margin = 0.15 * (hi - lo).max(1e-3);
+    if label.ends_with("(%)") {
+        0.0..100.0
+    } else if lo.is_finite() {
+        lo - margin..hi + margin
+    } else {
+        -1.0..1.0
+    }
+}
+
+/// One panel of the training figure: the curves `cs` of the value `label`, on a light grid.
+fn training_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    label: &str,
+    cs: &[Curve],
+) -> Result<(), String> {
+    let episodes = cs.iter().map(|c| c.mean.len()).max().unwrap_or(1).max(2);
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(52)
+        .build_cartesian_2d(0..episodes, y_range(label, cs))
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_labels(8)
+        .y_labels(6)
+        .bold_line_style(BLACK.mix(0.1))
+        .light_line_style(TRANSPARENT)
+        .x_desc("training episode")
+        .y_desc(label)
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 16))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let px = chart.plotting_area().dim_in_pixel().0 as usize;
+    for (i, c) in cs.iter().enumerate() {
+        draw_curve(&mut chart, c, COLOURS[i % COLOURS.len()], (episodes, px))?;
+    }
+    let corner = legend_corner(cs, &chart.y_range());
+    draw_legend(&mut chart, corner)
+}
+
+/// The corner of a panel for its legend: the first of upper right, upper left, lower right
+/// and lower left that the fewest points of the means fall in (a corner as wide as a third
+/// of the panel, and as tall as the legend's lines).
+fn legend_corner(cs: &[Curve], y: &Range<f64>) -> SeriesLabelPosition {
+    use SeriesLabelPosition::{LowerLeft, LowerRight, UpperLeft, UpperRight};
+    let span = cs.iter().map(|c| c.mean.len()).max().unwrap_or(0).max(1) as f64;
+    let tall = 0.05 + 0.07 * cs.len() as f64;
+    let inside = |right: bool, upper: bool| {
+        let points = cs.iter().flat_map(|c| c.mean.iter().enumerate());
+        points
+            .filter(|(i, v)| {
+                let (fx, fy) = (*i as f64 / span, (*v - y.start) / (y.end - y.start));
+                (if right { fx > 2.0 / 3.0 } else { fx < 1.0 / 3.0 })
+                    && (if upper { fy > 1.0 - tall } else { fy < tall })
+            })
+            .count()
+    };
+    let corners = [
+        (UpperRight, true, true),
+        (UpperLeft, false, true),
+        (LowerRight, true, false),
+        (LowerLeft, false, false),
+    ];
+    corners
+        .into_iter()
+        .min_by_key(|(_, right, upper)| inside(*right, *upper))
+        .map_or(UpperRight, |(corner, ..)| corner)
+}
+
+/// A curve's band (cut at the axis' ends) and its line, `px` pixel columns across `span`
+/// episodes, in `colour`, with its legend entry.
+fn draw_curve<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordusize, RangedCoordf64>>,
+    c: &Curve,
+    colour: RGBColor,
+    (span, px): (usize, usize),
+) -> Result<(), String> {
+    let y = chart.y_range();
+    let clamp = |(x, v): (usize, f64)| (x, v.clamp(y.start, y.end));
+    if let Some(band) = &c.band {
+        let polygon = band_polygon(band, span, px).into_iter().map(clamp).collect::<Vec<_>>();
+        chart
+            .draw_series(std::iter::once(Polygon::new(polygon, colour.mix(0.2).filled())))
+            .map_err(|e| e.to_string())?;
+    }
+    // A thick path is filled as one polygon of its outline, which holes wherever a jagged
+    // line crosses itself: each segment is drawn on its own.
+    let points = line_points(&c.mean, span, px);
+    let style = colour.stroke_width(2);
+    let label = match c.band {
+        Some(_) => format!("{} (n = {})", c.algo, c.runs),
+        None => format!("{} (n = {}: no band)", c.algo, c.runs),
+    };
+    chart
+        .draw_series(points.windows(2).map(|w| PathElement::new(w.to_vec(), style)))
+        .map_err(|e| e.to_string())?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3)));
+    Ok(())
 }
 
 fn test_bars<DB: DrawingBackend>(
@@ -307,7 +434,7 @@ fn test_bars<DB: DrawingBackend>(
             });
             chart.draw_series(errors).map_err(|e| e.to_string())?;
         }
-        draw_legend(&mut chart)?;
+        draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
     }
     root.present().map_err(|e| e.to_string())
 }
@@ -376,12 +503,14 @@ pub fn save_svg(
     Ok(crate::atomic_file::write_atomically(path, |w| w.write_all(text.as_bytes()))?)
 }
 
-/// The legend of a chart's labelled series, in the plots' one style.
+/// The legend of a chart's labelled series at `position`, in the plots' one style.
 fn draw_legend<'a, DB: DrawingBackend + 'a, X: Ranged, Y: Ranged>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    position: SeriesLabelPosition,
 ) -> Result<(), String> {
     chart
         .configure_series_labels()
+        .position(position)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font((FONT, 14))
