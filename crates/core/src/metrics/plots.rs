@@ -224,11 +224,21 @@ fn draw_err(path: &Path) -> impl Fn(String) -> PlotError + '_ {
     move |message| PlotError::Draw { path: path.to_owned(), message }
 }
 
+/// How a line wider than a pixel is drawn. SVG viewers stroke a path whole; plotters' bitmap
+/// fills it as one polygon of its outline, which holes wherever a jagged line crosses that
+/// outline, so there each segment is drawn on its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stroke {
+    Whole,
+    BySegment,
+}
+
+/// The training figure of a scenario's `records`: four panels, their lines drawn by `stroke`.
 fn training_panels<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     scenario: &str,
     records: &[&EpisodeRecord],
-    window: Window,
+    (window, stroke): (Window, Stroke),
 ) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let title = format!(
@@ -246,7 +256,7 @@ fn training_panels<DB: DrawingBackend>(
     let valid: Vec<&EpisodeRecord> =
         records.iter().copied().filter(|r| r.outcome.counts_in_rates()).collect();
     for (area, (label, f)) in root.split_evenly((2, 2)).into_iter().zip(panels) {
-        training_panel(&area, label, &curves(&valid, f, window))?;
+        training_panel(&area, label, &curves(&valid, f, window), stroke)?;
     }
     root.present().map_err(|e| e.to_string())
 }
@@ -273,6 +283,7 @@ fn training_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     label: &str,
     cs: &[Curve],
+    stroke: Stroke,
 ) -> Result<(), String> {
     let episodes = cs.iter().map(|c| c.mean.len()).max().unwrap_or(1).max(2);
     let mut chart = ChartBuilder::on(area)
@@ -293,9 +304,16 @@ fn training_panel<DB: DrawingBackend>(
         .axis_desc_style((FONT, 16))
         .draw()
         .map_err(|e| e.to_string())?;
-    let px = chart.plotting_area().dim_in_pixel().0 as usize;
+    let columns = (episodes, chart.plotting_area().dim_in_pixel().0 as usize);
+    let colour = |i: usize| COLOURS[i % COLOURS.len()];
+    // Every band under every line.
     for (i, c) in cs.iter().enumerate() {
-        draw_curve(&mut chart, c, COLOURS[i % COLOURS.len()], (episodes, px))?;
+        if let Some(band) = &c.band {
+            draw_band(&mut chart, band, colour(i), columns)?;
+        }
+    }
+    for (i, c) in cs.iter().enumerate() {
+        draw_line(&mut chart, c, colour(i), columns, stroke)?;
     }
     let corner = legend_corner(cs, &chart.y_range());
     draw_legend(&mut chart, corner)
@@ -330,32 +348,48 @@ fn legend_corner(cs: &[Curve], y: &Range<f64>) -> SeriesLabelPosition {
         .map_or(UpperRight, |(corner, ..)| corner)
 }
 
-/// A curve's band (cut at the axis' ends) and its line, `px` pixel columns across `span`
-/// episodes, in `colour`, with its legend entry.
-fn draw_curve<DB: DrawingBackend>(
+/// A curve's band in `colour`, cut at the axis' ends, `px` pixel columns across `span`
+/// episodes.
+fn draw_band<DB: DrawingBackend>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordusize, RangedCoordf64>>,
-    c: &Curve,
+    band: &Band,
     colour: RGBColor,
     (span, px): (usize, usize),
 ) -> Result<(), String> {
     let y = chart.y_range();
-    let clamp = |(x, v): (usize, f64)| (x, v.clamp(y.start, y.end));
-    if let Some(band) = &c.band {
-        let polygon = band_polygon(band, span, px).into_iter().map(clamp).collect::<Vec<_>>();
-        chart
-            .draw_series(std::iter::once(Polygon::new(polygon, colour.mix(0.2).filled())))
-            .map_err(|e| e.to_string())?;
-    }
-    // A thick path is filled as one polygon of its outline, which holes wherever a jagged
-    // line crosses itself: each segment is drawn on its own.
+    let polygon: Vec<(usize, f64)> = band_polygon(band, span, px)
+        .into_iter()
+        .map(|(x, v)| (x, v.clamp(y.start, y.end)))
+        .collect();
+    chart
+        .draw_series(std::iter::once(Polygon::new(polygon, colour.mix(0.2).filled())))
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// A curve's line in `colour`, `px` pixel columns across `span` episodes, with its legend
+/// entry.
+fn draw_line<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordusize, RangedCoordf64>>,
+    c: &Curve,
+    colour: RGBColor,
+    (span, px): (usize, usize),
+    stroke: Stroke,
+) -> Result<(), String> {
     let points = line_points(&c.mean, span, px);
     let style = colour.stroke_width(2);
+    let paths: Vec<PathElement<(usize, f64)>> = match stroke {
+        Stroke::Whole => vec![PathElement::new(points, style)],
+        Stroke::BySegment => {
+            points.windows(2).map(|w| PathElement::new(w.to_vec(), style)).collect()
+        }
+    };
     let label = match c.band {
         Some(_) => format!("{} (n = {})", c.algo, c.runs),
         None => format!("{} (n = {}: no band)", c.algo, c.runs),
     };
     chart
-        .draw_series(points.windows(2).map(|w| PathElement::new(w.to_vec(), style)))
+        .draw_series(paths)
         .map_err(|e| e.to_string())?
         .label(label)
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3)));
@@ -459,8 +493,12 @@ pub fn draw_all(
                 dir.join(format!("training-{scenario}{suffix}.png")),
                 dir.join(format!("training-{scenario}{suffix}.svg")),
             );
-            save_png(&png, (1400, 1000), |area| training_panels(area, scenario, &here, window))?;
-            save_svg(&svg, (1400, 1000), |area| training_panels(area, scenario, &here, window))?;
+            save_png(&png, (1400, 1000), |area| {
+                training_panels(area, scenario, &here, (window, Stroke::BySegment))
+            })?;
+            save_svg(&svg, (1400, 1000), |area| {
+                training_panels(area, scenario, &here, (window, Stroke::Whole))
+            })?;
             files.extend([png, svg]);
         }
     }
