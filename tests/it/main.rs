@@ -30,3 +30,4 @@ mod traci_codec;
 mod traci_fake;
 mod traci_sumo;
 mod train;
+mod view;

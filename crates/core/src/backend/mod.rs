@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::sumo::SumoArgs;
 use crate::traci::constants::*;
 
+pub mod gui;
 pub mod libsumo;
 pub mod native;
 pub mod python;

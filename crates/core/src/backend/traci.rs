@@ -10,15 +10,22 @@
 //! subscription cost ten (measured on 1.28: ≈ 25 µs of SUMO's CPU a decision), and the context
 //! one where subscribing ahead for the target time cost two (≈ 12 µs each for ~10 vehicles).
 //! The event getters report what happened over all internal steps of the advance.
+//!
+//! On sumo-gui ([`TraciBackend::gui`]) a watched vehicle's advances go one step at a time at
+//! the GUI's pace ([`super::gui`]), each step's events read after it; the view follows the
+//! vehicle, zoomed in on it.
 
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
+use super::gui::{AtEnd, Gui, GuiOptions};
 use super::{Backend, BackendError, Collision, Control, StepReport, VEHICLE_VARS, VehicleState};
 use crate::sumo::{SumoArgs, binary};
 use crate::traci::codec::{SubscriptionResult, Value, VarResult};
 use crate::traci::constants::*;
-use crate::traci::domain::{Domain, Subscription, route, simulation, vehicle};
-use crate::traci::{Batch, Client, ConnectOptions, Error};
+use crate::traci::domain::gui::DEFAULT_VIEW;
+use crate::traci::domain::{Domain, Subscription, gui, route, simulation, vehicle};
+use crate::traci::{Batch, Client, ConnectOptions, Error, Replies, Slot};
 
 pub struct TraciBackend {
     runtime: tokio::runtime::Runtime,
@@ -27,8 +34,8 @@ pub struct TraciBackend {
     client: Option<Client>,
     watched: Option<(String, f64)>,
     pending: Batch,
-    /// With sumo-gui: the delay between steps (ms); the view follows the watched vehicle.
-    gui_delay_ms: Option<f64>,
+    /// With sumo-gui: its options and pace; the view follows the watched vehicle.
+    gui: Option<Gui>,
     /// The simulation's step length, seconds.
     step_length_s: f64,
 }
@@ -58,18 +65,20 @@ impl TraciBackend {
             client: None,
             watched: None,
             pending: Batch::new(),
-            gui_delay_ms: None,
+            gui: None,
             step_length_s: crate::sumo::args::DEFAULT_STEP_LENGTH_S,
         })
     }
 
-    /// A backend on sumo-gui (for a person to watch): it starts running at once, waits
-    /// `delay_ms` between steps, quits at the end, and its view follows the watched vehicle.
-    pub fn gui(delay_ms: f64) -> Result<TraciBackend, BackendError> {
-        let mut backend = TraciBackend::new(ConnectOptions::default())?;
+    /// A backend on sumo-gui (for a person to watch): it starts running at once, at full
+    /// speed until a vehicle is watched, then at the options' pace with the view zoomed in on
+    /// the vehicle and following it. A person may pause sumo-gui: no reply is given up on.
+    pub fn gui(options: GuiOptions) -> Result<TraciBackend, BackendError> {
+        let connect = ConnectOptions { reply_timeout: Duration::MAX, ..ConnectOptions::default() };
+        let mut backend = TraciBackend::new(connect)?;
         backend.program =
             binary::find("sumo-gui").map_err(|e| BackendError::Unavailable(e.to_string()))?;
-        backend.gui_delay_ms = Some(delay_ms);
+        backend.gui = Some(Gui::new(options));
         Ok(backend)
     }
 
@@ -94,19 +103,86 @@ impl TraciBackend {
     }
 }
 
-const NOT_LOADED: &str = "the simulation is not loaded";
+/// The client of the loaded simulation.
+fn loaded(client: &mut Option<Client>) -> Result<&mut Client, BackendError> {
+    client.as_mut().ok_or_else(|| BackendError::Unavailable("the simulation is not loaded".into()))
+}
+
+impl TraciBackend {
+    /// Sends the controls applied since the last advance.
+    fn send_pending(&mut self) -> Result<(), BackendError> {
+        let controls = std::mem::take(&mut self.pending);
+        if controls.is_empty() {
+            return Ok(());
+        }
+        let runtime = &self.runtime;
+        let client = loaded(&mut self.client)?;
+        let replies = runtime.block_on(client.execute(controls)).map_err(lost)?;
+        // Every command's status: the first refusal is reported (the rest still ran).
+        replies.all_ok().map_err(classify)
+    }
+
+    /// sumo-gui's view on `vehicle` from the next advance: centred on it (tracking alone
+    /// would centre it only once the view is next drawn), zoomed to frame it, following it.
+    fn frame(&mut self, vehicle: &str) -> Result<(), BackendError> {
+        let runtime = &self.runtime;
+        let client = loaded(&mut self.client)?;
+        let Some(gui) = self.gui.as_mut() else { return Ok(()) };
+        gui.restart_pace();
+        let mut batch = Batch::new();
+        let (zoom, boundary, position) = (
+            batch.get(gui::zoom(DEFAULT_VIEW)),
+            batch.get(gui::boundary(DEFAULT_VIEW)),
+            batch.get(vehicle::position(vehicle)),
+        );
+        let replies = runtime.block_on(client.execute(batch)).map_err(lost)?;
+        let boundary = replies.take(&boundary).map_err(classify)?;
+        if let Some(zoom) = gui.zoom_to_frame(replies.take(&zoom).map_err(classify)?, &boundary) {
+            self.pending.set(gui::set_zoom(DEFAULT_VIEW, zoom));
+        }
+        let position = replies.take(&position).map_err(classify)?;
+        let _ = position;
+        self.pending.set(gui::track_vehicle(DEFAULT_VIEW, vehicle));
+        Ok(())
+    }
+
+    /// On sumo-gui with a watched vehicle: the advance's steps but its last, one at a time at
+    /// the GUI's pace, and their events; then the pace of the last step, and the screenshot
+    /// that sumo-gui takes as it ends. Otherwise nothing.
+    fn paced_steps(&mut self, target_time: f64) -> Result<StepReport, BackendError> {
+        let mut events = StepReport::default();
+        let (Some(gui), Some(_)) = (self.gui.as_mut(), self.watched.as_ref()) else {
+            return Ok(events);
+        };
+        let runtime = &self.runtime;
+        let client = loaded(&mut self.client)?;
+        let now = runtime.block_on(client.get(simulation::time())).map_err(classify)?;
+        let steps = ((target_time - now) / self.step_length_s).round().max(1.0) as u64;
+        for before_target in (1..steps).rev() {
+            gui.pace();
+            let time = target_time - before_target as f64 * self.step_length_s;
+            runtime.block_on(client.step(time)).map_err(classify)?;
+            let mut batch = Batch::new();
+            let slots = EventSlots::add(&mut batch);
+            let replies = runtime.block_on(client.execute(batch)).map_err(lost)?;
+            events = merge_events(events, slots.take(&replies)?);
+        }
+        gui.pace();
+        if let Some(screenshot) = gui.next_screenshot() {
+            runtime.block_on(client.set(screenshot)).map_err(classify)?;
+        }
+        Ok(events)
+    }
+}
 
 impl Backend for TraciBackend {
     fn load(&mut self, args: &SumoArgs) -> Result<(), BackendError> {
         self.watched = None;
         self.pending = Batch::new();
         let gui_args;
-        let args = match self.gui_delay_ms {
-            Some(delay) => {
-                gui_args = args.clone().with(
-                    ["--start", "true", "--quit-on-end", "true", "--delay", &delay.to_string()]
-                        .map(String::from),
-                );
+        let args = match &self.gui {
+            Some(gui) => {
+                gui_args = args.clone().with(gui.options.args());
                 &gui_args
             }
             None => args,
@@ -135,11 +211,8 @@ impl Backend for TraciBackend {
 
     fn watch(&mut self, vehicle: &str, radius_m: f64) -> Result<(), BackendError> {
         self.watched = Some((vehicle.to_owned(), radius_m));
-        if self.gui_delay_ms.is_some() {
-            self.pending.set(crate::traci::domain::gui::track_vehicle(
-                crate::traci::domain::gui::DEFAULT_VIEW,
-                vehicle,
-            ));
+        if self.gui.is_some() {
+            self.frame(vehicle)?;
         }
         Ok(())
     }
@@ -188,97 +261,16 @@ impl Backend for TraciBackend {
     }
 
     fn step(&mut self, target_time: f64) -> Result<StepReport, BackendError> {
-        let controls = std::mem::take(&mut self.pending);
-        let runtime = &self.runtime;
-        let client =
-            self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
-        if !controls.is_empty() {
-            let replies = runtime.block_on(client.execute(controls)).map_err(lost)?;
-            // Every command's status: the first refusal is reported (the rest still ran).
-            replies.all_ok().map_err(classify)?;
-        }
-        runtime.block_on(client.step(target_time)).map_err(classify)?;
-        let mut after = Batch::new();
-        let (time, departed, arrived) = (
-            after.get(simulation::time()),
-            after.get(simulation::departed_ids()),
-            after.get(simulation::arrived_ids()),
-        );
-        let (colliding, teleporting) = (
-            after.get(simulation::colliding_ids()),
-            after.get(simulation::teleport_starting_ids()),
-        );
-        let collisions = after.get(simulation::collisions());
-        // For this moment alone: half a step on, so that rounding cannot end it before it began.
-        let moment = target_time + self.step_length_s / 2.0;
-        let context = self.watched.as_ref().map(|(id, radius)| {
-            after.subscribe(
-                &Subscription::context(
-                    Domain::VEHICLE,
-                    id,
-                    Domain::VEHICLE,
-                    *radius,
-                    &VEHICLE_VARS,
-                )
-                .between(moment, moment),
-            )
-        });
-        let replies = runtime.block_on(client.execute(after)).map_err(lost)?;
-        let mut report = StepReport {
-            time: replies.take(&time).map_err(classify)?,
-            departed: replies.take(&departed).map_err(classify)?,
-            arrived: replies.take(&arrived).map_err(classify)?,
-            colliding: replies.take(&colliding).map_err(classify)?,
-            teleporting: replies.take(&teleporting).map_err(classify)?,
-            ..StepReport::default()
-        };
-        if !report.colliding.is_empty() {
-            report.collisions = replies
-                .take(&collisions)
-                .map_err(classify)?
-                .into_iter()
-                .map(|c| Collision {
-                    collider: c.collider,
-                    victim: c.victim,
-                    kind: c.kind,
-                    lane: c.lane,
-                    collider_speed: c.collider_speed,
-                    victim_speed: c.victim_speed,
-                })
-                .collect();
-        }
-        let (Some(slots), Some((id, _))) = (context, self.watched.as_ref()) else {
-            return Ok(report);
-        };
-        // A watched vehicle that arrived during the advance has no surroundings any more (and
-        // SUMO would refuse the subscription at every later advance: it is watched no more).
-        if report.arrived.contains(id) {
-            self.watched = None;
-            return Ok(report);
-        }
-        for slot in &slots {
-            replies.take(slot).map_err(classify)?;
-        }
-        for result in replies.into_subscriptions() {
-            if let SubscriptionResult::Context(c) = result
-                && c.object == *id
-            {
-                report.watched = c
-                    .objects
-                    .into_iter()
-                    .map(|(id, values)| vehicle_state(id, &values))
-                    .collect::<Result<_, _>>()?;
-                // The watched vehicle first, the others in SUMO's order.
-                super::watched_first(&mut report.watched, id);
-            }
-        }
-        Ok(report)
+        self.send_pending()?;
+        let earlier = self.paced_steps(target_time)?;
+        let client = loaded(&mut self.client)?;
+        self.runtime.block_on(client.step(target_time)).map_err(classify)?;
+        self.read_after(target_time, earlier)
     }
 
     fn vehicles(&mut self) -> Result<Vec<VehicleState>, BackendError> {
         let runtime = &self.runtime;
-        let client =
-            self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        let client = loaded(&mut self.client)?;
         let mut ids = runtime.block_on(client.get(vehicle::id_list())).map_err(classify)?;
         ids.sort();
         if ids.is_empty() {
@@ -314,15 +306,13 @@ impl Backend for TraciBackend {
 
     fn vehicle_parameter(&mut self, id: &str, key: &str) -> Result<String, BackendError> {
         let runtime = &self.runtime;
-        let client =
-            self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        let client = loaded(&mut self.client)?;
         runtime.block_on(client.get(vehicle::parameter(id, key))).map_err(classify)
     }
 
     fn save_state(&mut self, path: &Path) -> Result<(), BackendError> {
         let runtime = &self.runtime;
-        let client =
-            self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        let client = loaded(&mut self.client)?;
         runtime
             .block_on(client.set(simulation::save_state(&path.to_string_lossy())))
             .map_err(classify)
@@ -332,21 +322,152 @@ impl Backend for TraciBackend {
         self.watched = None;
         self.pending = Batch::new();
         let runtime = &self.runtime;
-        let client =
-            self.client.as_mut().ok_or_else(|| BackendError::Unavailable(NOT_LOADED.into()))?;
+        let client = loaded(&mut self.client)?;
         runtime
             .block_on(client.set(simulation::load_state(&path.to_string_lossy())))
             .map_err(classify)?;
         runtime.block_on(client.get(simulation::time())).map_err(classify)
     }
 
+    /// Ends the simulation; a sumo-gui that holds its final state is waited for until a
+    /// person closes its window.
     fn close(&mut self) -> Result<(), BackendError> {
         self.watched = None;
-        match self.client.take() {
-            Some(client) => self.runtime.block_on(client.close()).map_err(classify),
-            None => Ok(()),
+        let Some(client) = self.client.take() else { return Ok(()) };
+        let hold = self.gui.as_ref().is_some_and(|gui| gui.options.at_end == AtEnd::Hold);
+        let closed = match hold {
+            true => self.runtime.block_on(client.close_and_await_exit()),
+            false => self.runtime.block_on(client.close()),
+        };
+        closed.map_err(classify)
+    }
+}
+
+impl TraciBackend {
+    /// What an advance to `target_time` did (after the `earlier` steps' events): its events
+    /// and collisions, and the watched vehicle's surroundings.
+    fn read_after(
+        &mut self,
+        target_time: f64,
+        earlier: StepReport,
+    ) -> Result<StepReport, BackendError> {
+        let mut after = Batch::new();
+        let events = EventSlots::add(&mut after);
+        let collisions = after.get(simulation::collisions());
+        // For this moment alone: half a step on, so that rounding cannot end it before it began.
+        let moment = target_time + self.step_length_s / 2.0;
+        let context = self.watched.as_ref().map(|(id, radius)| {
+            after.subscribe(
+                &Subscription::context(
+                    Domain::VEHICLE,
+                    id,
+                    Domain::VEHICLE,
+                    *radius,
+                    &VEHICLE_VARS,
+                )
+                .between(moment, moment),
+            )
+        });
+        let client = loaded(&mut self.client)?;
+        let replies = self.runtime.block_on(client.execute(after)).map_err(lost)?;
+        let mut report = merge_events(earlier, events.take(&replies)?);
+        if !report.colliding.is_empty() {
+            report.collisions =
+                replies.take(&collisions).map_err(classify)?.into_iter().map(collision).collect();
+        }
+        let (Some(slots), Some((id, _))) = (context, self.watched.as_ref()) else {
+            return Ok(report);
+        };
+        // A watched vehicle that arrived during the advance has no surroundings any more (and
+        // SUMO would refuse the subscription at every later advance: it is watched no more).
+        if report.arrived.contains(id) {
+            self.watched = None;
+            return Ok(report);
+        }
+        for slot in &slots {
+            replies.take(slot).map_err(classify)?;
+        }
+        report.watched = surroundings(replies, id)?;
+        Ok(report)
+    }
+}
+
+/// The slots of a step's events in a batch.
+struct EventSlots {
+    time: Slot<f64>,
+    departed: Slot<Vec<String>>,
+    arrived: Slot<Vec<String>>,
+    colliding: Slot<Vec<String>>,
+    teleporting: Slot<Vec<String>>,
+}
+
+impl EventSlots {
+    fn add(batch: &mut Batch) -> EventSlots {
+        EventSlots {
+            time: batch.get(simulation::time()),
+            departed: batch.get(simulation::departed_ids()),
+            arrived: batch.get(simulation::arrived_ids()),
+            colliding: batch.get(simulation::colliding_ids()),
+            teleporting: batch.get(simulation::teleport_starting_ids()),
         }
     }
+
+    fn take(&self, replies: &Replies) -> Result<StepReport, BackendError> {
+        Ok(StepReport {
+            time: replies.take(&self.time).map_err(classify)?,
+            departed: replies.take(&self.departed).map_err(classify)?,
+            arrived: replies.take(&self.arrived).map_err(classify)?,
+            colliding: replies.take(&self.colliding).map_err(classify)?,
+            teleporting: replies.take(&self.teleporting).map_err(classify)?,
+            ..StepReport::default()
+        })
+    }
+}
+
+/// The events of `earlier` steps, then `later`'s, as one advance reports them; the rest is
+/// `later`'s.
+fn merge_events(earlier: StepReport, later: StepReport) -> StepReport {
+    let join = |mut a: Vec<String>, b: Vec<String>| {
+        a.extend(b);
+        a
+    };
+    StepReport {
+        departed: join(earlier.departed, later.departed),
+        arrived: join(earlier.arrived, later.arrived),
+        colliding: join(earlier.colliding, later.colliding),
+        teleporting: join(earlier.teleporting, later.teleporting),
+        ..later
+    }
+}
+
+fn collision(c: simulation::Collision) -> Collision {
+    Collision {
+        collider: c.collider,
+        victim: c.victim,
+        kind: c.kind,
+        lane: c.lane,
+        collider_speed: c.collider_speed,
+        victim_speed: c.victim_speed,
+    }
+}
+
+/// The watched vehicle `id` and its surroundings from the context subscription's result, it
+/// first, the others in SUMO's order.
+fn surroundings(replies: Replies, id: &str) -> Result<Vec<VehicleState>, BackendError> {
+    let mut watched = Vec::new();
+    for result in replies.into_subscriptions() {
+        if let SubscriptionResult::Context(c) = result
+            && c.object == id
+        {
+            watched = c
+                .objects
+                .into_iter()
+                .map(|(id, values)| vehicle_state(id, &values))
+                .collect::<Result<_, _>>()?;
+            super::watched_first(&mut watched, id);
+        }
+    }
+    Ok(watched)
 }
 
 /// A vehicle's state from its [`VEHICLE_VARS`] results.

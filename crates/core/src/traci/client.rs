@@ -38,7 +38,8 @@ pub struct ConnectOptions {
     pub launch_within: Duration,
     /// Pause between connection attempts.
     pub retry_every: Duration,
-    /// How long to wait for any one reply after the handshake (a step may take long).
+    /// How long to wait for any one reply after the handshake (a step may take long);
+    /// `Duration::MAX` waits for ever (sumo-gui, which a person may pause).
     pub reply_timeout: Duration,
     /// How long to wait for the answer to the version handshake. A SUMO that accepted a client
     /// answers it at once; a peer that accepts and stays silent is not serving TraCI to us.
@@ -256,17 +257,34 @@ impl Client {
 
     /// Ends the simulation and the connection; a SUMO this client started then exits.
     pub async fn close(mut self) -> Result<(), Error> {
+        let result = self.send_close().await;
+        // SUMO exits by itself after a close; give it a moment before the kill on drop.
+        self.await_exit(Some(Duration::from_secs(2))).await;
+        result
+    }
+
+    /// Ends the simulation and the connection, then waits as long as it takes for the SUMO
+    /// this client started to exit by itself: a sumo-gui without `--quit-on-end` keeps its
+    /// final state on screen until a person closes its window.
+    pub async fn close_and_await_exit(mut self) -> Result<(), Error> {
+        let result = self.send_close().await;
+        self.await_exit(None).await;
+        result
+    }
+
+    async fn send_close(&mut self) -> Result<(), Error> {
         let mut batch = Batch::new();
         let slot = batch.push(control::close());
-        let result = self.execute(batch).await.map_err(Error::from).and_then(|r| r.take(&slot));
-        if let Some(process) = self.process.as_mut() {
-            // SUMO exits by itself after a close; give it a moment before the kill on drop.
-            let deadline = Instant::now() + Duration::from_secs(2);
-            while process.exited().is_none() && Instant::now() < deadline {
-                tokio::time::sleep(Duration::from_millis(5)).await;
-            }
+        self.execute(batch).await.map_err(Error::from).and_then(|r| r.take(&slot))
+    }
+
+    /// Waits until the SUMO this client started has exited, at most `within` (if given).
+    async fn await_exit(&mut self, within: Option<Duration>) {
+        let Some(process) = self.process.as_mut() else { return };
+        let deadline = within.map(|d| Instant::now() + d);
+        while process.exited().is_none() && deadline.is_none_or(|d| Instant::now() < d) {
+            tokio::time::sleep(Duration::from_millis(5)).await;
         }
-        result
     }
 }
 
