@@ -96,8 +96,9 @@ fn gui_options(args: &Args) -> anyhow::Result<GuiOptions> {
     );
     let screenshots = match &args.screenshots {
         Some(dir) => {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("cannot make the screenshots' folder {}", dir.display()))?;
+            std::fs::create_dir_all(dir).with_context(|| {
+                format!("cannot make the screenshots' folder {}", dir.display())
+            })?;
             Some(std::path::absolute(dir)?)
         }
         None => None,

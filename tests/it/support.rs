@@ -48,8 +48,13 @@ pub fn assert_mentions(text: &str, parts: &[&str]) {
 
 /// The direct children of this process whose command name is `name`.
 pub fn children_named(name: &str) -> Vec<u32> {
+    children_of_named(std::process::id(), name)
+}
+
+/// The direct children of process `pid` (of any of its threads) whose command name is `name`.
+pub fn children_of_named(pid: u32, name: &str) -> Vec<u32> {
     let mut pids = Vec::new();
-    for task in std::fs::read_dir("/proc/self/task").unwrap().flatten() {
+    for task in std::fs::read_dir(format!("/proc/{pid}/task")).unwrap().flatten() {
         let children = std::fs::read_to_string(task.path().join("children")).unwrap_or_default();
         for pid in children.split_whitespace().filter_map(|p| p.parse::<u32>().ok()) {
             let comm = std::fs::read_to_string(format!("/proc/{pid}/comm")).unwrap_or_default();

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::support::scenario_path;
+use crate::support::{children_of_named, scenario_path};
 
 /// An X server of this test's own on a display Xvfb picks free; killed on drop.
 struct VirtualDisplay {
@@ -62,8 +62,20 @@ fn ego_pixels(path: &Path) -> (usize, f64, f64) {
             sy += (i / width) as f64;
         }
     }
-    let centre = |s: f64, side: usize| if n == 0 { f64::NAN } else { s / n as f64 / side as f64 - 0.5 };
+    let centre =
+        |s: f64, side: usize| if n == 0 { f64::NAN } else { s / n as f64 / side as f64 - 0.5 };
     (n, centre(sx, width), centre(sy, height))
+}
+
+/// `cosim view` of the roundabout's episode of seed 0 under `policy`, on `display`.
+fn view_on(display: &VirtualDisplay, policy: &str) -> Command {
+    let mut command = Command::new(assert_cmd::cargo::cargo_bin("cosim"));
+    command
+        .args(["view", "--seed", "0", "--policy", policy])
+        .arg("--scenario")
+        .arg(scenario_path("roundabout"))
+        .env("DISPLAY", &display.display);
+    command
 }
 
 #[test]
@@ -73,15 +85,12 @@ fn cosim_view_follows_the_ego_zoomed_in_at_the_pace_asked_and_screenshots_each_d
     let shots = dir.path().join("shots");
     let delay = Duration::from_millis(100);
     let started = Instant::now();
-    let out = Command::new(assert_cmd::cargo::cargo_bin("cosim"))
-        .args(["view", "--policy", "idle", "--seed", "0", "--exit", "--window-size", "1000,800"])
-        .arg("--scenario")
-        .arg(scenario_path("roundabout"))
+    let out = view_on(&display, "idle")
+        .args(["--exit", "--window-size", "1000,800"])
         .arg("--delay-ms")
         .arg(delay.as_millis().to_string())
         .arg("--screenshots")
         .arg(&shots)
-        .env("DISPLAY", &display.display)
         .output()
         .unwrap();
     let elapsed = started.elapsed();
@@ -119,4 +128,37 @@ fn cosim_view_follows_the_ego_zoomed_in_at_the_pace_asked_and_screenshots_each_d
             path.display()
         );
     }
+}
+
+#[test]
+fn cosim_view_keeps_the_final_state_on_screen_until_the_window_is_closed() {
+    let display = VirtualDisplay::start();
+    let mut view = view_on(&display, "faster")
+        .args(["--delay-ms", "0"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = BufReader::new(view.stdout.take().unwrap());
+    let mut said = String::new();
+    while !said.contains("close its window to finish") {
+        let read = stdout.read_line(&mut said).unwrap();
+        assert!(read > 0, "cosim view ended without holding the final state: {said:?}");
+    }
+    // Still open a second later: the episode is over, sumo-gui holds its final state.
+    std::thread::sleep(Duration::from_secs(1));
+    assert!(view.try_wait().unwrap().is_none(), "cosim view exited while the window was open");
+    let guis = children_of_named(view.id(), "sumo-gui");
+    assert_eq!(guis.len(), 1, "cosim view's sumo-gui processes: {guis:?}");
+    // The person closes the window (sumo-gui exits): cosim view finishes, successfully.
+    unsafe { libc::kill(guis[0] as i32, libc::SIGKILL) };
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let status = loop {
+        if let Some(status) = view.try_wait().unwrap() {
+            break status;
+        }
+        assert!(Instant::now() < deadline, "cosim view outlived its closed window");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "cosim view failed after the window closed: {status}");
 }

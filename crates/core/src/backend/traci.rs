@@ -141,7 +141,7 @@ impl TraciBackend {
             self.pending.set(gui::set_zoom(DEFAULT_VIEW, zoom));
         }
         let position = replies.take(&position).map_err(classify)?;
-        let _ = position;
+        self.pending.set(gui::set_offset(DEFAULT_VIEW, position));
         self.pending.set(gui::track_vehicle(DEFAULT_VIEW, vehicle));
         Ok(())
     }
@@ -353,7 +353,6 @@ impl TraciBackend {
     ) -> Result<StepReport, BackendError> {
         let mut after = Batch::new();
         let events = EventSlots::add(&mut after);
-        let collisions = after.get(simulation::collisions());
         // For this moment alone: half a step on, so that rounding cannot end it before it began.
         let moment = target_time + self.step_length_s / 2.0;
         let context = self.watched.as_ref().map(|(id, radius)| {
@@ -371,10 +370,6 @@ impl TraciBackend {
         let client = loaded(&mut self.client)?;
         let replies = self.runtime.block_on(client.execute(after)).map_err(lost)?;
         let mut report = merge_events(earlier, events.take(&replies)?);
-        if !report.colliding.is_empty() {
-            report.collisions =
-                replies.take(&collisions).map_err(classify)?.into_iter().map(collision).collect();
-        }
         let (Some(slots), Some((id, _))) = (context, self.watched.as_ref()) else {
             return Ok(report);
         };
@@ -399,6 +394,7 @@ struct EventSlots {
     arrived: Slot<Vec<String>>,
     colliding: Slot<Vec<String>>,
     teleporting: Slot<Vec<String>>,
+    collisions: Slot<Vec<simulation::Collision>>,
 }
 
 impl EventSlots {
@@ -409,16 +405,29 @@ impl EventSlots {
             arrived: batch.get(simulation::arrived_ids()),
             colliding: batch.get(simulation::colliding_ids()),
             teleporting: batch.get(simulation::teleport_starting_ids()),
+            collisions: batch.get(simulation::collisions()),
         }
     }
 
+    /// The step's events; its collisions' details only when some vehicle collided.
     fn take(&self, replies: &Replies) -> Result<StepReport, BackendError> {
+        let colliding: Vec<String> = replies.take(&self.colliding).map_err(classify)?;
+        let collisions = match colliding.is_empty() {
+            true => Vec::new(),
+            false => replies
+                .take(&self.collisions)
+                .map_err(classify)?
+                .into_iter()
+                .map(collision)
+                .collect(),
+        };
         Ok(StepReport {
             time: replies.take(&self.time).map_err(classify)?,
             departed: replies.take(&self.departed).map_err(classify)?,
             arrived: replies.take(&self.arrived).map_err(classify)?,
-            colliding: replies.take(&self.colliding).map_err(classify)?,
+            colliding,
             teleporting: replies.take(&self.teleporting).map_err(classify)?,
+            collisions,
             ..StepReport::default()
         })
     }
@@ -436,6 +445,7 @@ fn merge_events(earlier: StepReport, later: StepReport) -> StepReport {
         arrived: join(earlier.arrived, later.arrived),
         colliding: join(earlier.colliding, later.colliding),
         teleporting: join(earlier.teleporting, later.teleporting),
+        collisions: earlier.collisions.into_iter().chain(later.collisions).collect(),
         ..later
     }
 }
