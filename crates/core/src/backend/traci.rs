@@ -30,7 +30,7 @@ use crate::traci::{Batch, Client, ConnectOptions, Error, Replies, Slot};
 pub struct TraciBackend {
     runtime: tokio::runtime::Runtime,
     options: ConnectOptions,
-    program: PathBuf,
+    sumo_binary: PathBuf,
     client: Option<Client>,
     watched: Option<(String, f64)>,
     pending: Batch,
@@ -57,11 +57,12 @@ impl TraciBackend {
             .enable_all()
             .build()
             .map_err(|e| BackendError::Unavailable(format!("cannot start a tokio runtime: {e}")))?;
-        let program = binary::find("sumo").map_err(|e| BackendError::Unavailable(e.to_string()))?;
+        let sumo_binary =
+            binary::find("sumo").map_err(|e| BackendError::Unavailable(e.to_string()))?;
         Ok(TraciBackend {
             runtime,
             options,
-            program,
+            sumo_binary,
             client: None,
             watched: None,
             pending: Batch::new(),
@@ -76,7 +77,7 @@ impl TraciBackend {
     pub fn gui(options: GuiOptions) -> Result<TraciBackend, BackendError> {
         let connect = ConnectOptions { reply_timeout: Duration::MAX, ..ConnectOptions::default() };
         let mut backend = TraciBackend::new(connect)?;
-        backend.program =
+        backend.sumo_binary =
             binary::find("sumo-gui").map_err(|e| BackendError::Unavailable(e.to_string()))?;
         backend.gui = Some(Gui::new(options));
         Ok(backend)
@@ -201,7 +202,7 @@ impl Backend for TraciBackend {
         }
         if self.client.is_none() {
             let launched = runtime
-                .block_on(Client::launch(&self.program, args, &self.options))
+                .block_on(Client::launch(&self.sumo_binary, args, &self.options))
                 .map_err(lost)?;
             self.client = Some(launched);
         }
@@ -512,8 +513,9 @@ pub fn probe(
     let sumo_args = scenario.sumo_args(seed);
     backend.runtime.block_on(async {
         let started = std::time::Instant::now();
-        let client =
-            Client::launch(&backend.program, &sumo_args, &backend.options).await.map_err(lost)?;
+        let client = Client::launch(&backend.sumo_binary, &sumo_args, &backend.options)
+            .await
+            .map_err(lost)?;
         let text = format!(
             "API {} ({}), connected in {} ms",
             client.api_version(),

@@ -59,11 +59,13 @@ impl Default for ConnectOptions {
 }
 
 pub struct Client {
+    /// The SUMO this client started, if it did; killed when the client is dropped, before the
+    /// connection closes (fields drop in this order), so that a SUMO left without a close
+    /// does not log the lost peer as an error.
+    process: Option<SumoProcess>,
     conn: Connection,
     api_version: i32,
     sumo_version: String,
-    /// The SUMO this client started, if it did; killed when the client is dropped.
-    process: Option<SumoProcess>,
     /// Set by the first fatal error of a round trip: the client is unusable from then on.
     given_up: Option<String>,
 }
