@@ -322,3 +322,67 @@ fn a_pool_reports_a_member_whose_job_panicked_and_the_others_go_on() {
         Pool::new(2, |i, _| if i == 1 { Err(format!("member {i} cannot be made")) } else { Ok(i) });
     assert_eq!(failed.err(), Some("member 1 cannot be made".to_owned()));
 }
+
+/// The vehicles every second for `seconds` after the state at `state` is loaded into a
+/// simulation just loaded with `args` (its seed).
+fn continuation(
+    backend: &mut dyn cosim::backend::Backend,
+    args: Option<&cosim::sumo::SumoArgs>,
+    state: &Path,
+    seconds: u32,
+) -> Vec<Vec<cosim::backend::VehicleState>> {
+    if let Some(args) = args {
+        backend.load(args).unwrap();
+    }
+    let start = backend.load_state(state).unwrap();
+    (1..=seconds)
+        .map(|s| {
+            backend.step(start + f64::from(s)).unwrap();
+            backend.vehicles().unwrap()
+        })
+        .collect()
+}
+
+/// What an episode start from a saved state can rest on (SUMO 1.28): a simulation loaded with
+/// seed s, then the state, continues the same on every backend, in any process, however often
+/// it is done, and differently with another seed. Loading the state again without loading the
+/// simulation first does not repeat the continuation: the traffic's random draws go on from
+/// where the process's generator stands (if this part fails, SUMO restores its generator with
+/// a state now, and starts without a reload became reproducible).
+#[test]
+fn a_saved_state_and_a_seed_define_the_traffic_that_follows_on_every_backend() {
+    let dir = tempfile::tempdir().unwrap();
+    let program = assert_cmd::cargo::cargo_bin("cosim");
+    for name in ["intersection", "roundabout"] {
+        let scenario = load(name);
+        let state = dir.path().join(format!("{name}.xml"));
+        let mut saver = BackendKind::Traci.open_apart(&program).unwrap();
+        saver.load(&scenario.sumo_args(5)).unwrap();
+        saver.step(120.0).unwrap();
+        saver.save_state(&state).unwrap();
+        saver.close().unwrap();
+        let (seed_9, seed_10) = (scenario.sumo_args(9), scenario.sumo_args(10));
+        let mut reference = None;
+        for kind in BackendKind::ALL {
+            for process in 0..2 {
+                let case = format!("{name}, {kind:?}, process {process}");
+                let mut backend = kind.open_apart(&program).unwrap();
+                let first = continuation(&mut *backend, Some(&seed_9), &state, 20);
+                assert!(first[19].len() > 5, "{case}: traffic after the state: {:?}", first[19]);
+                let reference = reference.get_or_insert_with(|| first.clone());
+                assert!(*reference == first, "{case}: not the continuation of the first process");
+                let again = continuation(&mut *backend, Some(&seed_9), &state, 20);
+                assert!(again == first, "{case}: the same seed and state did not repeat");
+                let other = continuation(&mut *backend, Some(&seed_10), &state, 20);
+                assert!(other != first, "{case}: seed 10 continued as seed 9 did");
+                let unloaded = continuation(&mut *backend, None, &state, 20);
+                let unloaded_again = continuation(&mut *backend, None, &state, 20);
+                assert!(
+                    unloaded != unloaded_again,
+                    "{case}: two loads of the state alone continued the same"
+                );
+                backend.close().unwrap();
+            }
+        }
+    }
+}
