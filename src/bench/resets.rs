@@ -1,6 +1,9 @@
 //! Episode starts timed by part, on each backend: loading the simulation with the episode's
 //! seed, the warm-up, and the same traffic restored from a saved state instead (SUMO's
-//! `loadState`, as XML and as gzip-compressed XML), and saving one.
+//! `loadState`, as XML and as gzip-compressed XML), and saving one. A state loaded into the
+//! running simulation continues with the process's random draws where they stand; only a load
+//! with the episode's seed followed by the state (`reset_reload_state`) continues the
+//! same every time (tests/it/backends.rs), the start a pool of saved states can rest on.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -20,6 +23,7 @@ struct Parts {
     save: Duration,
     from_xml: Duration,
     from_gz: Duration,
+    from_reload: Duration,
 }
 
 fn timed<T>(f: impl FnOnce() -> T) -> (T, Duration) {
@@ -54,6 +58,11 @@ fn measure(
             restored?;
             *total += took;
         }
+        let args = crate::env::episode_args(scenario, crate::env::sumo_seed(seed + STARTS));
+        let (reloaded, took) =
+            timed(|| backend.load(&args).and_then(|()| backend.load_state(&state(seed, "xml"))));
+        reloaded?;
+        parts.from_reload += took;
     }
     Ok(parts)
 }
@@ -80,6 +89,7 @@ pub(super) fn reset_figures(
     for (name, part) in [
         ("reset_from_state_xml", (|p: &Parts| p.from_xml) as fn(&Parts) -> Duration),
         ("reset_from_state_xml_gz", |p: &Parts| p.from_gz),
+        ("reset_reload_state", |p: &Parts| p.from_reload),
     ] {
         let mut from_state = figure(name, "ms/start", part);
         from_state.note = format!("{:.2} × reset_from_load", from_state.median / from_load.median);
