@@ -29,9 +29,6 @@ pub enum StudyError {
     /// A resumed episode that did not play as it had: the simulation did not repeat itself.
     #[error("{0}")]
     NotRepeated(String),
-    /// A file that cannot be read or written.
-    #[error("{}: {source}", path.display())]
-    File { path: PathBuf, source: std::io::Error },
     /// What was being done when `source` happened.
     #[error("{doing}: {source}")]
     While { doing: String, source: Box<StudyError> },
@@ -70,17 +67,6 @@ pub enum StudyError {
     Headless(#[from] HeadlessError),
     #[error(transparent)]
     Torch(#[from] tch::TchError),
-}
-
-impl StudyError {
-    /// Whether this is, or was caused by, a stop on request.
-    pub fn is_interrupted(&self) -> bool {
-        match self {
-            StudyError::Interrupted(_) => true,
-            StudyError::While { source, .. } => source.is_interrupted(),
-            _ => false,
-        }
-    }
 }
 
 /// `.doing(|| "what")` on a result: its error, saying what was being done.
