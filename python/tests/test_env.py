@@ -74,6 +74,26 @@ def test_a_seed_is_an_episode_on_every_backend():
         assert a[1:] == b[1:]
 
 
+def test_pool_starts_repeat_on_every_backend(tmp_path, monkeypatch):
+    """traffic.start = "pool": the episode of a seed starts from a saved state of the pool
+    (built into the cache on first use) and repeats on every backend."""
+    monkeypatch.setenv("COSIM_CACHE_DIR", str(tmp_path))
+    overrides = {"traffic.start": "pool", "traffic.pool_size": 4}
+    actions = [2, 1, 0, 1]
+    episodes = {}
+    for backend in ("traci", "native"):
+        env = gymnasium.make("cosim/Roundabout-v0", backend=backend, overrides=overrides)
+        episodes[backend] = [play(env, 1, actions), play(env, 1, actions), play(env, 3, actions)]
+        env.close()
+    first, again, other = episodes["traci"]
+    np.testing.assert_array_equal(first[0], again[0])
+    assert not np.array_equal(first[0][0], other[0][0]) or first[1:] != other[1:]
+    for a, b in zip(episodes["traci"], episodes["native"]):
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1:] == b[1:]
+    assert len(list((tmp_path / "pools").iterdir())) == 1
+
+
 def test_seeds_drawn_without_one_follow_the_first_seed():
     def outcomes(env):
         env.reset(seed=5)

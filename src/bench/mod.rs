@@ -28,7 +28,7 @@ use crate::backend::vector::VecBackend;
 use crate::backend::{Backend, BackendKind};
 use crate::env::JunctionEnv;
 use crate::env::vector::VecEnv;
-use crate::scenario::LoadedScenario;
+use crate::scenario::{LoadedScenario, TrafficStart};
 use crate::traci::ConnectOptions;
 use decisions::{Timing, backend_decisions, decision_scenario, vector_decisions};
 use env::{env_rate, vector_rate};
@@ -108,8 +108,8 @@ pub struct BenchOptions {
 }
 
 /// The groups of figures, in the order they are measured (`--only` takes these names).
-pub const GROUPS: [&str; 8] =
-    ["raw", "backends", "python", "resets", "env", "vector", "learners", "train"];
+pub const GROUPS: [&str; 9] =
+    ["raw", "backends", "python", "resets", "env", "eval", "vector", "learners", "train"];
 
 impl BenchOptions {
     fn wants(&self, group: &str) -> bool {
@@ -186,12 +186,17 @@ pub fn run(
     let plain = decision_scenario(scenario);
     let bench = Bench { scenario, plain: &plain, options, progress };
     type Group<'b> = fn(&Bench<'b>, &mut Vec<Figure>) -> anyhow::Result<()>;
-    let groups: [(&str, Group<'_>); 8] = [
+    let groups: [(&str, Group<'_>); 9] = [
         ("raw", Bench::raw),
         ("backends", Bench::backends),
         ("python", Bench::python),
         ("resets", Bench::resets),
         ("env", Bench::env),
+        ("eval", |b, figures| {
+            (b.progress)("cosim eval from warm-up and pool starts");
+            figures.extend(resets::eval_figures(b.scenario, b.options)?);
+            Ok(())
+        }),
         ("vector", Bench::vector),
         ("learners", |b, figures| {
             (b.progress)("learners");
@@ -287,26 +292,45 @@ impl Bench<'_> {
         Ok(())
     }
 
+    /// The environment's loop on every backend, alone and prefetching, from warm-up starts
+    /// and from pool starts (`env_loop_KIND[_prefetch][_pool]`), each pool start against the
+    /// same loop's warm-up start.
     fn env(&self, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
-        let (scenario, options) = (self.scenario, self.options);
+        let options = self.options;
+        let pooled = with_start(self.scenario, TrafficStart::Pool);
+        let warmup = with_start(self.scenario, TrafficStart::Warmup);
         for (kind, prefetch) in BackendKind::ALL.into_iter().flat_map(|k| [(k, false), (k, true)]) {
-            let with = if prefetch { " with prefetch" } else { "" };
-            (self.progress)(&format!("env loop {kind:?}{with}"));
-            let name =
-                format!("env_loop_{}{}", kind.name(), if prefetch { "_prefetch" } else { "" });
-            let mut env = match prefetch {
-                true => JunctionEnv::prefetching(scenario.clone(), kind, &options.program)?,
-                false => JunctionEnv::new(scenario.clone(), kind.open()?),
-            };
-            let mut seed = 0;
-            let rates = repeat(options, || env_rate(&mut env, options.decisions, &mut seed))?;
-            let mut fig = Figure::new(&name, "decisions/s (resets included)", rates);
-            fig.note = format!(
-                "{:.0} × highway-env's intersection (≈{HIGHWAY_ENV_DECISIONS_PER_S} decisions/s)",
-                fig.median / HIGHWAY_ENV_DECISIONS_PER_S
-            );
-            figures.push(fig);
-            env.close()?;
+            let mut from_warmup = 0.0;
+            for (scenario, pool) in [(&warmup, false), (&pooled, true)] {
+                let with = if prefetch { " with prefetch" } else { "" };
+                let from = if pool { ", pool starts" } else { "" };
+                (self.progress)(&format!("env loop {kind:?}{with}{from}"));
+                let name = format!(
+                    "env_loop_{}{}{}",
+                    kind.name(),
+                    if prefetch { "_prefetch" } else { "" },
+                    if pool { "_pool" } else { "" }
+                );
+                let mut env = match prefetch {
+                    true => JunctionEnv::prefetching(scenario.clone(), kind, &options.program)?,
+                    false => JunctionEnv::new(scenario.clone(), kind.open()?),
+                };
+                let mut seed = 0;
+                let rates = repeat(options, || env_rate(&mut env, options.decisions, &mut seed))?;
+                let mut fig = Figure::new(&name, "decisions/s (resets included)", rates);
+                fig.note = format!(
+                    "{:.0} × highway-env's intersection (≈{HIGHWAY_ENV_DECISIONS_PER_S} decisions/s)",
+                    fig.median / HIGHWAY_ENV_DECISIONS_PER_S
+                );
+                if pool {
+                    fig.note =
+                        format!("{:.2} × warm-up starts; {}", fig.median / from_warmup, fig.note);
+                } else {
+                    from_warmup = fig.median;
+                }
+                figures.push(fig);
+                env.close()?;
+            }
         }
         Ok(())
     }
@@ -367,6 +391,13 @@ impl Bench<'_> {
         }
         Ok(())
     }
+}
+
+/// `scenario` with its episodes' traffic started as `start`.
+fn with_start(scenario: &LoadedScenario, start: TrafficStart) -> LoadedScenario {
+    let mut scenario = scenario.clone();
+    scenario.scenario.traffic.start = start;
+    scenario
 }
 
 /// The decision figures' notes: each against raw SUMO; the Python clients' overhead above raw

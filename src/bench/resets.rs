@@ -3,7 +3,9 @@
 //! `loadState`, as XML and as gzip-compressed XML), and saving one. A state loaded into the
 //! running simulation continues with the process's random draws where they stand; only a load
 //! with the episode's seed followed by the state (`reset_reload_state`) continues the
-//! same every time (tests/it/backends.rs), the start a pool of saved states can rest on.
+//! same every time (tests/it/backends.rs), the start a pool of saved states can rest on; a
+//! pool start (`reset_from_pool`) is that in one load: the simulation loaded with the episode's
+//! seed, without the demand files (the state carries routes and flows), and the state.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -24,6 +26,7 @@ struct Parts {
     from_xml: Duration,
     from_gz: Duration,
     from_reload: Duration,
+    from_pool: Duration,
 }
 
 fn timed<T>(f: impl FnOnce() -> T) -> (T, Duration) {
@@ -63,6 +66,14 @@ fn measure(
             timed(|| backend.load(&args).and_then(|()| backend.load_state(&state(seed, "xml"))));
         reloaded?;
         parts.from_reload += took;
+        let args = crate::env::pool::start_args(
+            scenario,
+            crate::env::sumo_seed(seed + STARTS),
+            &state(seed, "xml"),
+        );
+        let (started, took) = timed(|| backend.load(&args));
+        started?;
+        parts.from_pool += took;
     }
     Ok(parts)
 }
@@ -90,6 +101,7 @@ pub(super) fn reset_figures(
         ("reset_from_state_xml", (|p: &Parts| p.from_xml) as fn(&Parts) -> Duration),
         ("reset_from_state_xml_gz", |p: &Parts| p.from_gz),
         ("reset_reload_state", |p: &Parts| p.from_reload),
+        ("reset_from_pool", |p: &Parts| p.from_pool),
     ] {
         let mut from_state = figure(name, "ms/start", part);
         from_state.note = format!("{:.2} × reset_from_load", from_state.median / from_load.median);
@@ -98,4 +110,39 @@ pub(super) fn reset_figures(
     figures.insert(2, from_load);
     figures.push(figure("save_state", "ms/state (XML)", |p| p.save));
     Ok(figures)
+}
+
+/// Whole-process `cosim eval` of the idle policy (200 episodes; 10 with `--quick`) on the
+/// default backend from warm-up starts and from pool starts, in turn: episodes per second,
+/// the pool's against the warm-up's. The pool is found (or built) first, unmeasured.
+pub(super) fn eval_figures(
+    scenario: &LoadedScenario,
+    options: &BenchOptions,
+) -> anyhow::Result<Vec<Figure>> {
+    let episodes: u64 = if options.decisions < 100 { 10 } else { 200 };
+    let dir = tempfile::tempdir()?;
+    let run = |start: &str| -> anyhow::Result<f64> {
+        let started = Instant::now();
+        let out = std::process::Command::new(&options.program)
+            .args(["-q", "eval", "--policy", "idle", "--episodes", &episodes.to_string()])
+            .arg("--scenario")
+            .arg(&scenario.path)
+            .arg("--out")
+            .arg(dir.path().join(start))
+            .args(["--set", &format!("traffic.start={start}")])
+            .output()?;
+        anyhow::ensure!(
+            out.status.success(),
+            "cosim eval from {start} starts failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        Ok(episodes as f64 / started.elapsed().as_secs_f64())
+    };
+    run("pool")?;
+    let pairs = repeat(options, || Ok((run("warmup")?, run("pool")?)))?;
+    let unit = "episodes/s (whole process)";
+    let warmup = Figure::new("eval_idle_warmup", unit, pairs.iter().map(|p| p.0).collect());
+    let mut pool = Figure::new("eval_idle_pool", unit, pairs.iter().map(|p| p.1).collect());
+    pool.note = format!("{:.2} × warm-up starts", pool.median / warmup.median);
+    Ok(vec![warmup, pool])
 }

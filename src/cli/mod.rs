@@ -8,6 +8,7 @@ use crate::config::Override;
 pub mod bench;
 pub mod check;
 pub mod eval;
+pub mod pool;
 pub mod render;
 pub mod report;
 pub mod run;
@@ -65,6 +66,8 @@ pub enum Command {
     Scenario(scenario::Args),
     /// Test episodes of a scripted policy or a trained checkpoint; writes episodes.parquet.
     Eval(eval::Args),
+    /// Build a scenario's pool of saved traffic states, which episodes start from.
+    Pool(pool::Args),
     /// Train a learner (dqn, attn-dqn, multiq-dqn, a2c, ppo) on a scenario.
     Train(train::Args),
     /// Draw one episode decision by decision (GIF or PNG/SVG frames), attention lines included.
@@ -102,6 +105,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::Scenario(args) => scenario::run(args),
         Command::Eval(args) => eval::run(args),
+        Command::Pool(args) => pool::run(args),
         Command::Render(args) => render::run(args),
         Command::Report(args) => report::run(args),
         Command::Sweep(args) => sweep::run(args),

@@ -4,7 +4,8 @@
 //! the test protocol with cosim's policies ([`eval`]), a whole job of training then testing
 //! ([`job`]), sweeps of jobs ([`sweep`]), which of their cells a process runs ([`shard`]) and
 //! the lease that keeps a cell to one runner ([`lease`]),
-//! and the calibration of a made scenario ([`calibrate`]). The command line calls these and
+//! the calibration of a made scenario ([`calibrate`]) and the check that pool starts measure
+//! what warm-up starts do ([`starts`]). The command line calls these and
 //! prints.
 //!
 //! `tests/it/library.rs` runs the study's test protocol from Rust, as a user of the crate
@@ -21,7 +22,8 @@ pub mod folder;
 pub mod job;
 pub mod lease;
 pub mod manifest;
-pub use cosim_core::protocol::seeds;
+pub use cosim_core::env::seeds;
 pub mod shard;
+pub mod starts;
 pub mod sweep;
 pub mod train;

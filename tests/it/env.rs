@@ -258,7 +258,7 @@ fn the_reward_of_a_scripted_episode_is_the_sum_of_its_terms() {
     assert!((env.summary().unwrap().reward - total).abs() < 1e-12);
 }
 
-fn scripted(env: &mut JunctionEnv, seed: u64) -> (Vec<Step>, Outcome) {
+pub fn scripted(env: &mut JunctionEnv, seed: u64) -> (Vec<Step>, Outcome) {
     env.reset(seed).unwrap();
     let n = env.scenario().scenario.actions.set.len();
     let mut steps = Vec::new();

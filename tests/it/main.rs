@@ -19,6 +19,7 @@ mod nets;
 mod observation;
 mod output_files;
 mod policy_file;
+mod pool;
 mod render;
 mod report;
 mod report_figure;

@@ -12,8 +12,10 @@ mod advance;
 pub mod cause;
 pub mod observation;
 pub mod outcome;
+pub mod pool;
 mod prefetch;
 pub mod reward;
+pub mod seeds;
 pub mod trace;
 pub mod vector;
 
@@ -21,7 +23,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::backend::{Backend, BackendError, BackendKind, Control, StepReport, VehicleState};
-use crate::scenario::{Action, LoadedScenario};
+use crate::scenario::{Action, LoadedScenario, TrafficStart};
 use crate::sumo::SumoArgs;
 use action::{Driver, EGO, edge_of};
 use cause::{Blockage, CollisionCause, ego_collision};
@@ -62,6 +64,8 @@ pub enum EnvError {
     /// The player could not choose an action (a policy file that failed to run).
     #[error("the policy could not choose an action: {0}")]
     Player(String),
+    #[error(transparent)]
+    Pool(#[from] pool::PoolError),
 }
 
 impl EnvError {
@@ -647,9 +651,8 @@ pub fn start_episode(
     seed: u64,
 ) -> Result<Start, EnvError> {
     let s = &scenario.scenario;
-    backend.load(&episode_args(scenario, sumo_seed(seed)))?;
     let step = s.sumo.step_length_s;
-    let mut now = backend.step(s.traffic.warmup_s + warmup_jitter_s(scenario, seed))?.time;
+    let mut now = load_traffic(backend, scenario, seed)?;
     let start_edge = s.ego.route[0].as_str();
     let mut controls: Vec<Control> = backend
         .vehicles()?
@@ -707,6 +710,31 @@ pub fn start_episode(
     // One SUMO step so that the first observation comes from the watch.
     let report = backend.step(now + step)?;
     Ok(Start { departure_s, report })
+}
+
+/// Loads episode `seed`'s traffic as the scenario starts it (`traffic.start`): a load with the
+/// episode's seed and the warm-up, or the pool's state for the seed loaded with it; then the
+/// episode's extra warm-up. Returns the simulated time, when the ego is inserted.
+fn load_traffic(
+    backend: &mut dyn Backend,
+    scenario: &LoadedScenario,
+    seed: u64,
+) -> Result<f64, EnvError> {
+    let t = &scenario.scenario.traffic;
+    let args = match t.start {
+        TrafficStart::Warmup => episode_args(scenario, sumo_seed(seed)),
+        TrafficStart::Pool => {
+            let pool = pool::pool_of(backend, scenario)?;
+            pool::start_args(scenario, sumo_seed(seed), &pool.state_of(seed))
+        }
+    };
+    backend.load(&args)?;
+    let jitter = warmup_jitter_s(scenario, seed);
+    if t.start == TrafficStart::Pool && jitter == 0.0 {
+        // The state was saved at the end of the warm-up.
+        return Ok(t.warmup_s);
+    }
+    Ok(backend.step(t.warmup_s + jitter)?.time)
 }
 
 /// Episode `seed`'s extra warm-up ([`crate::scenario::Traffic::warmup_jitter_s`]), whole steps.

@@ -71,6 +71,20 @@ pub fn welch(a: &[f64], b: &[f64]) -> Option<Welch> {
     Some(Welch { difference, ci_low: difference - half, ci_high: difference + half, p, df })
 }
 
+/// The two-sided p of a difference between two proportions `(hits, n)`, by the pooled z test;
+/// 1 where both are 0 % or both 100 %.
+pub fn two_proportions((a, na): (usize, usize), (b, nb): (usize, usize)) -> f64 {
+    let (na, nb) = (na.max(1) as f64, nb.max(1) as f64);
+    let pooled = (a + b) as f64 / (na + nb);
+    let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
+    if se == 0.0 {
+        return 1.0;
+    }
+    let z = (a as f64 / na - b as f64 / nb) / se;
+    let normal = statrs::distribution::Normal::new(0.0, 1.0).expect("the standard normal");
+    2.0 * (1.0 - statrs::distribution::ContinuousCDF::cdf(&normal, z.abs()))
+}
+
 /// The median of the values that are there; NaN when none are.
 pub fn median(values: impl IntoIterator<Item = f64>) -> f64 {
     let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();

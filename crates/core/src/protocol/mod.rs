@@ -1,21 +1,20 @@
 //! The study's test protocol, for any player: T trials × N episodes on the fixed test seeds
-//! ([`seeds::test_seed`]), each episode's start prefetched, every finished episode written to
+//! ([`crate::env::seeds::test_seed`]), each episode's start prefetched, every finished episode written to
 //! `OUT/episodes.parquet` (also when the run stops early) beside `OUT/manifest.toml`, and the
 //! table row of the study: each rate as mean (std) over trials. The CLI's `cosim eval` plays
 //! it with its policies, the Python package's `cosim.evaluate` with a Python callable.
 
 pub mod manifest;
-pub mod seeds;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::backend::BackendKind;
+use crate::env::seeds::test_seed;
 use crate::env::{EnvError, JunctionEnv, Player};
 use crate::metrics::{EpisodeRecord, MetricsError, Place, Rates, RunLabels, stats, write_episodes};
 use crate::progress::Progress;
 use crate::scenario::LoadedScenario;
-use seeds::test_seed;
 
 /// How often the table is rewritten during a long evaluation (a crash loses at most these).
 const FLUSH_EVERY: usize = 100;

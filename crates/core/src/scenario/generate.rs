@@ -308,6 +308,9 @@ impl Way<'_> {
                 challenger_probability: model.traffic.challenger_probability,
                 challenger_speed_mps: model.traffic.challenger_speed_mps.min(top),
                 challenger_vtype,
+                start: model.traffic.start,
+                pool_size: model.traffic.pool_size,
+                pool_seed: model.traffic.pool_seed,
             },
             ego: Ego {
                 vtype: "ego".into(),

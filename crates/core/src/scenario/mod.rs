@@ -80,6 +80,35 @@ pub struct Traffic {
     /// Its vType (an ordinary driver by default).
     #[serde(default = "challenger_vtype")]
     pub challenger_vtype: String,
+    /// How an episode's traffic starts.
+    #[serde(default)]
+    pub start: TrafficStart,
+    /// States in the scenario's pool (`start = "pool"`): half for training seeds, half for
+    /// test seeds.
+    #[serde(default = "pool_size")]
+    pub pool_size: u32,
+    /// The seed the pool's states are drawn with.
+    #[serde(default)]
+    pub pool_seed: u64,
+}
+
+/// How an episode's traffic starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrafficStart {
+    /// The simulation loaded with the episode's seed and run for `warmup_s`.
+    #[default]
+    Warmup,
+    /// A saved state of the scenario's pool (each one a warm-up's traffic, saved once),
+    /// loaded with the episode's seed: the same traffic as warm-up starts, at the cost of a
+    /// state load (crate::env::pool).
+    Pool,
+}
+
+/// Test trials of the study's 100 episodes use each state once in ten trials; training reuses
+/// a state after 1 000 episodes, with another seed.
+fn pool_size() -> u32 {
+    2000
 }
 
 fn always() -> f64 {

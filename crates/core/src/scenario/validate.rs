@@ -148,6 +148,15 @@ impl Check<'_> {
         self.non_negative("traffic.warmup_s", t.warmup_s)?;
         self.non_negative("traffic.warmup_jitter_s", t.warmup_jitter_s)?;
         self.positive("traffic.challenger_speed_mps", t.challenger_speed_mps)?;
+        if t.pool_size < 2 {
+            self.bad(
+                "traffic.pool_size",
+                format!(
+                    "{} must be 2 or more (half for training, half for test seeds)",
+                    t.pool_size
+                ),
+            )?;
+        }
         Ok(sumo_additional)
     }
 
