@@ -99,6 +99,8 @@ pub struct BenchOptions {
     pub repeats: usize,
     /// Training episodes for the whole-loop figures.
     pub train_episodes: u64,
+    /// States in the pool of the pool-start figures; the scenario's when `None`.
+    pub pool_size: Option<u32>,
     /// The cosim binary (for worker processes and training runs).
     pub program: PathBuf,
     pub repo: PathBuf,
@@ -297,7 +299,10 @@ impl Bench<'_> {
     /// same loop's warm-up start.
     fn env(&self, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
         let options = self.options;
-        let pooled = with_start(self.scenario, TrafficStart::Pool);
+        let mut pooled = with_start(self.scenario, TrafficStart::Pool);
+        if let Some(size) = options.pool_size {
+            pooled.scenario.traffic.pool_size = size;
+        }
         let warmup = with_start(self.scenario, TrafficStart::Warmup);
         for (kind, prefetch) in BackendKind::ALL.into_iter().flat_map(|k| [(k, false), (k, true)]) {
             let mut from_warmup = 0.0;

@@ -66,12 +66,16 @@ fn measure(
             timed(|| backend.load(&args).and_then(|()| backend.load_state(&state(seed, "xml"))));
         reloaded?;
         parts.from_reload += took;
+    }
+    for seed in 1..=STARTS {
         let args = crate::env::pool::start_args(
             scenario,
             crate::env::sumo_seed(seed + STARTS),
             &state(seed, "xml"),
         );
-        let (started, took) = timed(|| backend.load(&args));
+        // TraCI's SUMO loads after its reply: the first read of the traffic (as a start's
+        // next call is) waits for it.
+        let (started, took) = timed(|| backend.load(&args).and_then(|()| backend.vehicles()));
         started?;
         parts.from_pool += took;
     }
@@ -112,8 +116,8 @@ pub(super) fn reset_figures(
     Ok(figures)
 }
 
-/// Whole-process `cosim eval` of the idle policy (200 episodes; 10 with `--quick`) on the
-/// default backend from warm-up starts and from pool starts, in turn: episodes per second,
+/// Whole-process `cosim eval` of the idle policy (200 episodes; 10 with `--quick`, and its
+/// small pool) on the default backend from warm-up starts and from pool starts, in turn: episodes per second,
 /// the pool's against the warm-up's. The pool is found (or built) first, unmeasured.
 pub(super) fn eval_figures(
     scenario: &LoadedScenario,
@@ -130,6 +134,7 @@ pub(super) fn eval_figures(
             .arg("--out")
             .arg(dir.path().join(start))
             .args(["--set", &format!("traffic.start={start}")])
+            .args(options.pool_size.map(|n| format!("--set=traffic.pool_size={n}")))
             .output()?;
         anyhow::ensure!(
             out.status.success(),

@@ -33,6 +33,8 @@ pub struct Args {
 }
 
 pub fn run_cli(args: Args) -> anyhow::Result<()> {
+    /// The pool of the pool-start figures with `--quick` (not the scenario's 2 000 states).
+    const QUICK_POOL_SIZE: u32 = 20;
     let scenario = Scenario::load(&args.scenario, &[])?;
     let program = std::env::current_exe().context("locating the cosim binary")?;
     let repo = std::env::current_dir()?;
@@ -42,6 +44,7 @@ pub fn run_cli(args: Args) -> anyhow::Result<()> {
             decisions: 20,
             repeats: 1,
             train_episodes: 2,
+            pool_size: Some(QUICK_POOL_SIZE),
             program,
             repo,
             torch_python: args.torch_python,
@@ -52,6 +55,7 @@ pub fn run_cli(args: Args) -> anyhow::Result<()> {
             decisions: args.decisions,
             repeats: args.repeats,
             train_episodes: 60,
+            pool_size: None,
             program,
             repo,
             torch_python: args.torch_python,

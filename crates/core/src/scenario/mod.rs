@@ -101,7 +101,7 @@ pub enum TrafficStart {
     Warmup,
     /// A saved state of the scenario's pool (each one a warm-up's traffic, saved once),
     /// loaded with the episode's seed: the same traffic as warm-up starts, at the cost of a
-    /// state load (crate::env::pool).
+    /// state load (the env's pool module).
     Pool,
 }
 
