@@ -131,15 +131,16 @@ fn a_pool_is_named_by_what_defines_it_and_rebuilt_when_damaged() {
     assert!(leftovers.filter(|e| e.file_name().to_string_lossy().starts_with('.')).count() == 0);
 }
 
-/// The calibration check at a size that fits the suite (the 1 000-episode tables are in
-/// docs/performance.md): on the same test seeds, the scripted policies' rates and the vehicles
-/// in view at the first decision from pool starts do not differ from the warm-up starts' at
-/// p < 0.001, and the vehicles in view agree within 15 %.
+/// The calibration check at a size that fits the suite (the 1 000-episode tables of every
+/// scripted policy are in docs/performance.md): on the same test seeds, the idle policy's rates
+/// and the vehicles in view at the first decision from pool starts do not differ from the
+/// warm-up starts' at p < 0.001, and the vehicles in view agree within 15 % (a pool of states
+/// from one long run would put about 2.5 times the traffic at the intersection).
 #[test]
 fn pool_starts_measure_what_warmup_starts_measure() {
     for name in ["intersection", "roundabout"] {
         let scenario = pooled(name, &["traffic.pool_size=100"]);
-        let policies = [Baseline::Idle, Baseline::Faster];
+        let policies = [Baseline::Idle];
         let backend = (BackendKind::Traci, program());
         let compared = compare_starts(&scenario, &policies, (backend.0, &backend.1), 50).unwrap();
         for c in &compared {

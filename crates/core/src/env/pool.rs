@@ -316,11 +316,19 @@ pub fn pool_of(
 }
 
 /// The SUMO command line of an episode started from `state`: the episode's, without the demand
-/// files (the state carries the routes and flows) and with the state to load.
+/// files (the state carries the routes and flows) and with the state to load, unvalidated
+/// (where SUMO_HOME holds SUMO's schemas it would check the state against them at every
+/// start, which made pool starts four times slower than warm-up starts; the state is SUMO's
+/// own, checked against the pool's manifest).
 pub fn start_args(scenario: &LoadedScenario, sumo_seed: u64, state: &Path) -> SumoArgs {
     let mut args = episode_args(scenario, sumo_seed);
     if let Inputs::Files { routes, .. } = &mut args.inputs {
         routes.clear();
     }
-    args.with(["--load-state".to_owned(), state.to_string_lossy().into_owned()])
+    args.with([
+        "--load-state".to_owned(),
+        state.to_string_lossy().into_owned(),
+        "--xml-validation".to_owned(),
+        "never".to_owned(),
+    ])
 }

@@ -82,7 +82,9 @@ impl SumoArgs {
         match &self.inputs {
             Inputs::Files { net, routes, additional } => {
                 args.extend(["--net-file".to_owned(), net.display().to_string()]);
-                args.extend(["--route-files".to_owned(), list(routes)]);
+                if !routes.is_empty() {
+                    args.extend(["--route-files".to_owned(), list(routes)]);
+                }
                 if !additional.is_empty() {
                     args.extend(["--additional-files".to_owned(), list(additional)]);
                 }
