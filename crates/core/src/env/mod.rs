@@ -3,9 +3,10 @@
 //! truncated, info }` — on either backend, for any scenario file.
 //!
 //! An episode: load the simulation with the episode's SUMO seed, let the traffic run for the
-//! warm-up, insert the ego at its start (its own vType, an SSM device), wait until it has
-//! really departed, then one decision per decision period until collision, success or the
-//! time limit (counted from the ego's departure).
+//! warm-up (or, with `traffic.start = "pool"`, load a saved warm-up's state from the
+//! scenario's [`pool`] instead), insert the ego at its start (its own vType, an SSM device),
+//! wait until it has really departed, then one decision per decision period until collision,
+//! success or the time limit (counted from the ego's departure).
 
 pub mod action;
 mod advance;
