@@ -27,6 +27,7 @@ use crate::backend::traci::TraciBackend;
 use crate::backend::vector::VecBackend;
 use crate::backend::{Backend, BackendKind};
 use crate::env::JunctionEnv;
+use crate::env::pool::pool_of;
 use crate::env::vector::VecEnv;
 use crate::scenario::{LoadedScenario, TrafficStart};
 use crate::traci::ConnectOptions;
@@ -99,8 +100,8 @@ pub struct BenchOptions {
     pub repeats: usize,
     /// Training episodes for the whole-loop figures.
     pub train_episodes: u64,
-    /// States in the pool of the pool-start figures; the scenario's when `None`.
-    pub pool_size: Option<u32>,
+    /// States in the pool of the pool-start figures, built before they are measured.
+    pub pool_size: u32,
     /// The cosim binary (for worker processes and training runs).
     pub program: PathBuf,
     pub repo: PathBuf,
@@ -300,9 +301,11 @@ impl Bench<'_> {
     fn env(&self, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
         let options = self.options;
         let mut pooled = with_start(self.scenario, TrafficStart::Pool);
-        if let Some(size) = options.pool_size {
-            pooled.scenario.traffic.pool_size = size;
-        }
+        pooled.scenario.traffic.pool_size = options.pool_size;
+        (self.progress)("the state pool (built where it is not whole, unmeasured)");
+        let mut backend = BackendKind::Traci.open()?;
+        pool_of(&pooled)?.fill(backend.as_mut(), &pooled, &mut |_| ())?;
+        backend.close()?;
         let warmup = with_start(self.scenario, TrafficStart::Warmup);
         for (kind, prefetch) in BackendKind::ALL.into_iter().flat_map(|k| [(k, false), (k, true)]) {
             let mut from_warmup = 0.0;

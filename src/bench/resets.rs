@@ -134,7 +134,7 @@ pub(super) fn eval_figures(
             .arg("--out")
             .arg(dir.path().join(start))
             .args(["--set", &format!("traffic.start={start}")])
-            .args(options.pool_size.map(|n| format!("--set=traffic.pool_size={n}")))
+            .arg(format!("--set=traffic.pool_size={}", options.pool_size))
             .output()?;
         anyhow::ensure!(
             out.status.success(),

@@ -33,7 +33,9 @@ pub struct Args {
 }
 
 pub fn run_cli(args: Args) -> anyhow::Result<()> {
-    /// The pool of the pool-start figures with `--quick` (not the scenario's 2 000 states).
+    /// The pool of the pool-start figures (built ahead, unmeasured): a state for each of the
+    /// eval group's 200 test episodes; with `--quick`, for its 10.
+    const POOL_SIZE: u32 = 400;
     const QUICK_POOL_SIZE: u32 = 20;
     let scenario = Scenario::load(&args.scenario, &[])?;
     let program = std::env::current_exe().context("locating the cosim binary")?;
@@ -44,7 +46,7 @@ pub fn run_cli(args: Args) -> anyhow::Result<()> {
             decisions: 20,
             repeats: 1,
             train_episodes: 2,
-            pool_size: Some(QUICK_POOL_SIZE),
+            pool_size: QUICK_POOL_SIZE,
             program,
             repo,
             torch_python: args.torch_python,
@@ -55,7 +57,7 @@ pub fn run_cli(args: Args) -> anyhow::Result<()> {
             decisions: args.decisions,
             repeats: args.repeats,
             train_episodes: 60,
-            pool_size: None,
+            pool_size: POOL_SIZE,
             program,
             repo,
             torch_python: args.torch_python,

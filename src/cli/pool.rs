@@ -3,12 +3,11 @@
 //! check that its starts measure what warm-up starts measure.
 
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::Context;
 
-use crate::env::pool::{StatePool, cache_root, folder_of, pool_of};
+use crate::env::pool::pool_of;
 use crate::scenario::Scenario;
 use crate::study::starts::{compare_starts, table};
 
@@ -20,8 +19,8 @@ pub struct Args {
 
 #[derive(Debug, clap::Subcommand)]
 pub enum Command {
-    /// Build the scenario's pool unless a whole one is cached (a damaged one is rebuilt); print
-    /// its folder, size and build time.
+    /// Build every state of the scenario's pool that is not whole in the cache (runs build
+    /// the states they start from as they need them); print how many were built, and where.
     Build(BuildArgs),
     /// Play the scripted policies on the same test seeds from warm-up starts and from pool
     /// starts: their rates, the vehicles in view at the first decision, and each difference's p.
@@ -53,7 +52,7 @@ pub struct CheckArgs {
 pub struct BuildArgs {
     /// The scenario file.
     pub scenario: PathBuf,
-    /// States in the pool (`traffic.pool_size`; runs find it with the same key).
+    /// States to build: the first N of the pool (`traffic.pool_size`, which runs use too).
     #[arg(long, value_name = "N")]
     pub size: Option<u32>,
     #[command(flatten)]
@@ -89,32 +88,30 @@ fn build(args: BuildArgs) -> anyhow::Result<()> {
         overrides.push(format!("traffic.pool_size={size}").parse().map_err(anyhow::Error::msg)?);
     }
     let scenario = Scenario::load(&args.scenario, &overrides)?;
-    let folder = folder_of(&scenario, &cache_root())?;
-    let pool = match StatePool::open(&scenario, &folder) {
-        Some(pool) => {
-            println!("{}: a whole pool was found in the cache", scenario.scenario.name);
-            Arc::new(pool)
-        }
-        None => {
-            let started = Instant::now();
-            let mut backend = args.backend.kind.open()?;
-            let pool = pool_of(backend.as_mut(), &scenario).context("building the state pool")?;
-            backend.close()?;
-            let took = started.elapsed().as_secs_f64();
-            println!("{}: the pool was built in {took:.1} s", scenario.scenario.name);
-            pool
-        }
-    };
+    let pool = pool_of(&scenario)?;
+    let size = scenario.scenario.traffic.pool_size;
+    let bar = crate::progress::Progress::new(
+        u64::from(size),
+        "state pool",
+        "states",
+        "{msg} [{bar:30}] {pos}/{len} states, eta {eta}",
+    );
+    bar.set_message(format!("state pool of {}", scenario.scenario.name));
+    let started = Instant::now();
+    let mut backend = args.backend.kind.open()?;
+    let filled = pool
+        .fill(backend.as_mut(), &scenario, &mut |n| bar.set_position(u64::from(n)))
+        .context("building the state pool")?;
+    backend.close()?;
+    bar.finish_and_clear();
+    let took = started.elapsed().as_secs_f64();
+    let name = &scenario.scenario.name;
+    println!("{name}: {} states found whole, {} built in {took:.1} s", filled.found, filled.built);
     let bytes: u64 = std::fs::read_dir(pool.folder())?
         .flatten()
         .filter_map(|e| e.metadata().ok())
         .map(|m| m.len())
         .sum();
-    println!(
-        "{} states, {:.1} MB, in {}",
-        pool.size(),
-        bytes as f64 / 1e6,
-        pool.folder().display()
-    );
+    println!("{:.1} MB in {}", bytes as f64 / 1e6, pool.folder().display());
     Ok(())
 }

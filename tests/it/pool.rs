@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use cosim::agent::baseline::Baseline;
 use cosim::backend::BackendKind;
 use cosim::env::JunctionEnv;
-use cosim::env::pool::state_index;
+use cosim::env::pool::{StatePool, state_index};
 use cosim::env::seeds::{test_seed, train_seed};
 use cosim::scenario::{LoadedScenario, Scenario};
 use cosim::study::starts::compare_starts;
@@ -79,56 +79,96 @@ fn a_pool_start_gives_the_same_episode_on_every_backend_and_in_another_process()
     }
 }
 
-/// `cosim pool build` in a cache of its own; what it printed.
-fn build(cache: &Path, more: &[&str]) -> String {
+/// `cosim pool build` of the intersection's first four states in a cache of its own: how many
+/// it found whole, and how many it built.
+fn build(cache: &Path, more: &[&str]) -> (u32, u32) {
+    build_size(cache, 4, more)
+}
+
+fn build_size(cache: &Path, size: u32, more: &[&str]) -> (u32, u32) {
     let out = assert_cmd::Command::new(program())
         .env("COSIM_CACHE_DIR", cache)
         .args(["-q", "pool", "build"])
         .arg(scenario_path("intersection"))
-        .args(["--size", "4"])
+        .args(["--size", &size.to_string()])
         .args(more)
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
-    text
+    let number = |before: &str| {
+        let end = text.find(before).unwrap_or_else(|| panic!("{before:?} in {text}"));
+        let start = text[..end].trim_end().rfind(' ').map_or(0, |i| i + 1);
+        text[start..end].trim().parse().unwrap()
+    };
+    (number(" states found whole"), number(" built in"))
 }
 
-fn pools(cache: &Path) -> Vec<PathBuf> {
+fn folders(dir: &Path) -> Vec<PathBuf> {
     let mut found: Vec<PathBuf> =
-        std::fs::read_dir(cache.join("pools")).unwrap().flatten().map(|e| e.path()).collect();
+        std::fs::read_dir(dir).unwrap().flatten().map(|e| e.path()).collect();
     found.sort();
     found
 }
 
+/// What a state says of the traffic: SUMO's header (when and how it was written) and the seal
+/// left out.
+fn traffic(state: &[u8]) -> String {
+    let text = String::from_utf8_lossy(state);
+    let start = text.find("<snapshot").unwrap();
+    let end = text.find("</snapshot>").unwrap();
+    text[start..end].to_owned()
+}
+
 #[test]
-fn a_pool_is_named_by_what_defines_it_and_rebuilt_when_damaged() {
+fn a_pool_is_named_by_what_defines_it_and_a_damaged_state_is_built_again() {
     let cache = tempfile::tempdir().unwrap();
-    let built = |text: &str| text.contains("was built");
-    assert!(built(&build(cache.path(), &[])), "a first build");
-    assert!(!built(&build(cache.path(), &[])), "the whole pool is used again");
-    let [pool] = pools(cache.path()).try_into().unwrap();
-    let states = |pool: &Path| std::fs::read_dir(pool).unwrap().flatten().count();
-    assert_eq!(states(&pool), 5, "4 states and the manifest");
+    assert_eq!(build(cache.path(), &[]), (0, 4), "a first build");
+    assert_eq!(build(cache.path(), &[]), (4, 0), "whole states are used again");
+    assert_eq!(build_size(cache.path(), 6, &[]), (4, 2), "a larger pool, the same states");
+    let [pool] = folders(&cache.path().join("pools")).try_into().unwrap();
+    assert_eq!(folders(&pool).len(), 7, "6 states and the manifest");
     // Keys that shape the traffic name another pool; the challenger's does not.
-    assert!(!built(&build(cache.path(), &["--set", "traffic.challenger_probability=0.2"])));
-    assert!(built(&build(cache.path(), &["--set", "traffic.density=0.5"])));
-    assert!(built(&build(cache.path(), &["--set", "traffic.pool_seed=7"])));
-    assert_eq!(pools(cache.path()).len(), 3);
-    // A truncated state, and a pool without its manifest, are rebuilt.
+    assert_eq!(build(cache.path(), &["--set", "traffic.challenger_probability=0.2"]), (4, 0));
+    assert_eq!(build(cache.path(), &["--set", "traffic.density=0.5"]), (0, 4));
+    assert_eq!(build(cache.path(), &["--set", "traffic.pool_seed=7"]), (0, 4));
+    assert_eq!(folders(&cache.path().join("pools")).len(), 3);
+    // A truncated state, and one without its seal, are built again, with the same traffic.
     let state = pool.join("00002.xml");
     let whole = std::fs::read(&state).unwrap();
-    std::fs::write(&state, &whole[..whole.len() / 2]).unwrap();
-    assert!(built(&build(cache.path(), &[])), "a truncated state is rebuilt");
-    // The same traffic again (SUMO's header says when it was written).
-    let traffic = |text: &str| text[text.find("<snapshot").unwrap()..].to_owned();
-    let again = std::fs::read_to_string(&state).unwrap();
-    assert!(traffic(&again) == traffic(&String::from_utf8(whole).unwrap()), "the same state");
-    std::fs::remove_file(pool.join("pool.toml")).unwrap();
-    assert!(built(&build(cache.path(), &[])), "a pool without its manifest is rebuilt");
-    assert_eq!(pools(cache.path()).len(), 3, "in place of the damaged one");
-    let leftovers = std::fs::read_dir(cache.path().join("pools")).unwrap().flatten();
-    assert!(leftovers.filter(|e| e.file_name().to_string_lossy().starts_with('.')).count() == 0);
+    let seal = whole[..whole.len() - 1].iter().rposition(|b| *b == b'\n').unwrap() + 1;
+    let unsealed = &whole[..seal];
+    assert!(String::from_utf8_lossy(unsealed).trim_end().ends_with("</snapshot>"));
+    for damaged in [&whole[..whole.len() / 2], unsealed] {
+        std::fs::write(&state, damaged).unwrap();
+        assert_eq!(build(cache.path(), &[]), (3, 1), "a damaged state is built again");
+        assert_eq!(traffic(&std::fs::read(&state).unwrap()), traffic(&whole), "the same state");
+    }
+    let hidden = |dir: &Path| {
+        folders(dir).iter().any(|p| p.file_name().unwrap().to_string_lossy().starts_with('.'))
+    };
+    assert!(!hidden(&cache.path().join("pools")) && !hidden(&pool), "no temporary files left");
+}
+
+/// A state built on any backend holds the same traffic, and an episode builds only the state
+/// it starts from.
+#[test]
+fn every_backend_builds_the_same_state_and_an_episode_only_its_own() {
+    let scenario = pooled("roundabout", &["traffic.pool_size=40"]);
+    let cache = tempfile::tempdir().unwrap();
+    let seed = test_seed(2, 0, 100, 5);
+    let mut built = vec![];
+    for kind in BackendKind::ALL {
+        let pool = StatePool::new(cache.path().join(kind.name()));
+        let mut backend = kind.open_apart(&program()).unwrap();
+        let state = pool.state_of(backend.as_mut(), &scenario, seed).unwrap();
+        backend.close().unwrap();
+        let name = format!("{:05}.xml", state_index(seed, 40));
+        assert_eq!(state.file_name().unwrap().to_string_lossy(), name);
+        assert_eq!(folders(pool.folder()).len(), 2, "{kind:?}: the state and the manifest");
+        built.push(traffic(&std::fs::read(state).unwrap()));
+    }
+    assert!(built.iter().all(|t| *t == built[0]), "the backends' states differ");
 }
 
 /// The calibration check at a size that fits the suite (the 1 000-episode tables of every

@@ -725,8 +725,8 @@ fn load_traffic(
     let args = match t.start {
         TrafficStart::Warmup => episode_args(scenario, sumo_seed(seed)),
         TrafficStart::Pool => {
-            let pool = pool::pool_of(backend, scenario)?;
-            pool::start_args(scenario, sumo_seed(seed), &pool.state_of(seed))
+            let state = pool::pool_of(scenario)?.state_of(backend, scenario, seed)?;
+            pool::start_args(scenario, sumo_seed(seed), &state)
         }
     };
     backend.load(&args)?;

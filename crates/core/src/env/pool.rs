@@ -8,22 +8,24 @@
 //! replace; a load per state keeps the distribution the same, and neighbours independent.
 //!
 //! An episode then starts from state [`state_index`] of the pool, loaded with the episode's own
-//! SUMO seed: the traffic from there on follows that seed (tests/it/backends.rs). Training seeds
+//! SUMO seed: the traffic from there on follows that seed (tests/it/pool.rs). Training seeds
 //! take the first half of the pool and test seeds the second ([`super::seeds`]), so the two
 //! never share a state.
 //!
-//! A pool lives in a cache folder named by a digest of everything that defines it (the files
-//! SUMO reads, the SUMO version, the keys that shape the traffic, its size and seed); a changed
-//! input names a new folder. It is built in a temporary folder beside it and renamed into place
-//! once whole, with a manifest of every state's size and digest; a pool whose files do not
-//! match their manifest is rebuilt, never used.
+//! A pool lives in a cache folder named by a digest of everything that defines its states (the
+//! files SUMO reads, the SUMO version, the keys that shape the traffic, the pool seed); a
+//! changed input names a new folder. States are built as episodes first need them (or ahead,
+//! by `cosim pool build`), on the backend at hand: a state's first start costs a warm-up and a
+//! save more than a warm-up start, and every later one a state load. Each state is sealed: its
+//! file ends with a comment holding the digest of what precedes it, and is written whole or not
+//! at all ([`write_atomically`]); a state whose seal does not match is built again, never used.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::io;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use super::{episode_args, seeds, sumo_seed};
 use crate::atomic_file::{WriteError, write_atomically};
@@ -34,11 +36,14 @@ use crate::sumo::args::Inputs;
 use crate::sumo::binary::sumo_version;
 
 /// The layout of a pool's folder; a new layout names new folders.
-const FORMAT: u32 = 1;
-/// The manifest, written last.
+const FORMAT: u32 = 2;
+/// What a pool's folder holds, for the person who looks (nothing reads it back).
 const MANIFEST: &str = "pool.toml";
 /// Pool seeds sit far above every training and test seed.
 const POOL_SEEDS_FROM: u64 = 1 << 62;
+/// The start of a state's last line, its seal; the digest and [`SEAL_END`] follow.
+const SEAL: &[u8] = b"<!-- cosim state, blake3 ";
+const SEAL_END: &[u8] = b" -->\n";
 
 #[derive(Debug, thiserror::Error)]
 pub enum PoolError {
@@ -46,35 +51,36 @@ pub enum PoolError {
     Input { path: PathBuf, source: io::Error },
     #[error("the state pool in {}: {step}: {source}", folder.display())]
     Folder { folder: PathBuf, step: &'static str, source: io::Error },
-    #[error("building the state pool: {0}")]
+    #[error("building a state of the pool: {0}")]
     Backend(#[from] BackendError),
     #[error(transparent)]
     Write(#[from] WriteError),
 }
 
-/// A whole pool on disk.
+/// A scenario's pool in its folder, whose states are built as they are first needed.
 #[derive(Debug)]
 pub struct StatePool {
     folder: PathBuf,
-    size: u32,
+    /// The states this process has found sealed or built.
+    ready: Mutex<HashSet<u32>>,
 }
 
-#[derive(Debug, Serialize, Deserialize, PartialEq)]
-struct Manifest {
+/// What the folder's [`MANIFEST`] says.
+#[derive(Debug, Serialize)]
+struct Manifest<'a> {
     format: u32,
-    scenario: String,
-    key: String,
+    scenario: &'a str,
     sumo_version: String,
-    /// Simulated seconds each state was saved at.
+    /// Simulated seconds each state is saved at.
     saved_at_s: f64,
-    states: Vec<StateFile>,
+    pool_seed: u64,
 }
 
-#[derive(Debug, Serialize, Deserialize, PartialEq)]
-struct StateFile {
-    name: String,
-    bytes: u64,
-    blake3: String,
+/// How many states [`StatePool::fill`] found sealed, and built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Filled {
+    pub found: u32,
+    pub built: u32,
 }
 
 /// The index of the state that episode `seed` starts from, in a pool of `size`: training seeds
@@ -115,18 +121,18 @@ fn input_files(scenario: &LoadedScenario) -> Vec<&Path> {
     files
 }
 
-/// What defines a pool, without reading a file: its inputs' paths and the keys that shape it.
+/// What defines a pool's states, without reading a file: its inputs' paths and the keys that
+/// shape the traffic (not the pool's size: state `i` is the same in a pool of any size).
 fn identity(scenario: &LoadedScenario) -> String {
     let s = &scenario.scenario;
     let t = &s.traffic;
     format!(
-        "format {FORMAT}; files {:?}; step {}; extra {:?}; density {}; warmup {}; size {}; seed {}",
+        "format {FORMAT}; files {:?}; step {}; extra {:?}; density {}; warmup {}; seed {}",
         input_files(scenario),
         s.sumo.step_length_s,
         s.sumo.extra_args,
         t.density,
         t.warmup_s,
-        t.pool_size,
         t.pool_seed,
     )
 }
@@ -155,163 +161,167 @@ fn state_name(index: u32) -> String {
     format!("{index:05}.xml")
 }
 
-fn digest_of(path: &Path) -> io::Result<(u64, String)> {
-    let bytes = std::fs::read(path)?;
-    Ok((bytes.len() as u64, blake3::hash(&bytes).to_hex().to_string()))
+/// `state` with its seal appended.
+fn sealed(mut state: Vec<u8>) -> Vec<u8> {
+    let digest = blake3::hash(&state).to_hex();
+    state.extend_from_slice(SEAL);
+    state.extend_from_slice(digest.as_bytes());
+    state.extend_from_slice(SEAL_END);
+    state
+}
+
+/// Whether the file at `path` is a whole state: what precedes its seal has the seal's digest.
+fn is_sealed(path: &Path) -> bool {
+    let Ok(bytes) = std::fs::read(path) else {
+        return false;
+    };
+    let hex_len = 2 * blake3::OUT_LEN;
+    let seal_len = SEAL.len() + hex_len + SEAL_END.len();
+    let Some(start) = bytes.len().checked_sub(seal_len) else {
+        return false;
+    };
+    let (state, seal) = bytes.split_at(start);
+    let digest = &seal[SEAL.len()..SEAL.len() + hex_len];
+    seal.starts_with(SEAL)
+        && seal.ends_with(SEAL_END)
+        && blake3::hash(state).to_hex().as_bytes() == digest
 }
 
 impl StatePool {
-    /// The pool in `folder` if it is whole: its manifest is the scenario's and every state
-    /// file has the size and digest the manifest gives. `None` for a missing or damaged pool.
-    pub fn open(scenario: &LoadedScenario, folder: &Path) -> Option<StatePool> {
-        let size = scenario.scenario.traffic.pool_size;
-        if !folder.exists() {
-            return None;
-        }
-        let manifest: Option<Manifest> = std::fs::read_to_string(folder.join(MANIFEST))
-            .ok()
-            .and_then(|text| toml::from_str(&text).ok());
-        let key = folder.file_name()?.to_str()?.rsplit('-').next()?.to_owned();
-        let whole = manifest.is_some_and(|m| {
-            m.format == FORMAT
-                && m.key == key
-                && m.states.len() == size as usize
-                && m.states.iter().enumerate().all(|(i, f)| {
-                    f.name == state_name(i as u32)
-                        && digest_of(&folder.join(&f.name))
-                            .is_ok_and(|(bytes, digest)| bytes == f.bytes && digest == f.blake3)
-                })
-        });
-        if !whole {
-            tracing::warn!("the state pool in {} is damaged or partial", folder.display());
-        }
-        whole.then(|| StatePool { folder: folder.to_owned(), size })
-    }
-
-    /// Builds the scenario's pool into `folder` on `backend` (replacing a damaged one there),
-    /// reporting each state saved to `progress`.
-    pub fn build(
-        backend: &mut dyn Backend,
-        scenario: &LoadedScenario,
-        folder: &Path,
-        progress: &mut dyn FnMut(u32),
-    ) -> Result<StatePool, PoolError> {
-        let fail =
-            |step| move |source| PoolError::Folder { folder: folder.to_owned(), step, source };
-        let parent = folder.parent().unwrap_or(Path::new("."));
-        std::fs::create_dir_all(parent).map_err(fail("cannot create its parent folder"))?;
-        let building = tempfile::Builder::new()
-            .prefix(".building-")
-            .tempdir_in(parent)
-            .map_err(fail("cannot create a temporary folder beside it"))?;
-        let t = &scenario.scenario.traffic;
-        let mut states = Vec::with_capacity(t.pool_size as usize);
-        for index in 0..t.pool_size {
-            backend.load(&episode_args(scenario, state_sumo_seed(t.pool_seed, index)))?;
-            backend.step(t.warmup_s)?;
-            let name = state_name(index);
-            let path = building.path().join(&name);
-            backend.save_state(&path)?;
-            let (bytes, blake3) = digest_of(&path).map_err(fail("cannot read a saved state"))?;
-            states.push(StateFile { name, bytes, blake3 });
-            progress(index + 1);
-        }
-        let manifest = Manifest {
-            format: FORMAT,
-            scenario: scenario.scenario.name.clone(),
-            key: key(scenario)?,
-            sumo_version: sumo_version(),
-            saved_at_s: t.warmup_s,
-            states,
-        };
-        let text = toml::to_string(&manifest).expect("a manifest serialises");
-        write_atomically(&building.path().join(MANIFEST), |w| w.write_all(text.as_bytes()))?;
-        Self::place(building, scenario, folder)
-    }
-
-    /// Renames the whole pool built in `building` to `folder`; a pool another process placed
-    /// there meanwhile is kept if whole, a damaged one is removed first.
-    fn place(
-        building: tempfile::TempDir,
-        scenario: &LoadedScenario,
-        folder: &Path,
-    ) -> Result<StatePool, PoolError> {
-        let fail =
-            |step| move |source| PoolError::Folder { folder: folder.to_owned(), step, source };
-        if folder.exists() {
-            if let Some(pool) = Self::open(scenario, folder) {
-                return Ok(pool);
-            }
-            std::fs::remove_dir_all(folder).map_err(fail("cannot remove the damaged pool"))?;
-        }
-        let built = building.keep();
-        if let Err(e) = std::fs::rename(&built, folder) {
-            let _ = std::fs::remove_dir_all(&built);
-            return Self::open(scenario, folder)
-                .ok_or(e)
-                .map_err(fail("cannot rename it into place"));
-        }
-        Ok(StatePool { folder: folder.to_owned(), size: scenario.scenario.traffic.pool_size })
+    /// The pool in `folder` (nothing is read or built yet).
+    pub fn new(folder: PathBuf) -> StatePool {
+        StatePool { folder, ready: Mutex::default() }
     }
 
     pub fn folder(&self) -> &Path {
         &self.folder
     }
 
-    pub fn size(&self) -> u32 {
-        self.size
+    /// The saved state episode `seed` starts from, built on `backend` first if it is missing
+    /// or damaged.
+    pub fn state_of(
+        &self,
+        backend: &mut dyn Backend,
+        scenario: &LoadedScenario,
+        seed: u64,
+    ) -> Result<PathBuf, PoolError> {
+        let index = state_index(seed, scenario.scenario.traffic.pool_size);
+        self.state(backend, scenario, index).map(|(path, _)| path)
     }
 
-    /// The saved state episode `seed` starts from.
-    pub fn state_of(&self, seed: u64) -> PathBuf {
-        self.folder.join(state_name(state_index(seed, self.size)))
+    fn ready(&self) -> MutexGuard<'_, HashSet<u32>> {
+        self.ready.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// State `index`, and whether it was built now (on `backend`) rather than found sealed.
+    fn state(
+        &self,
+        backend: &mut dyn Backend,
+        scenario: &LoadedScenario,
+        index: u32,
+    ) -> Result<(PathBuf, bool), PoolError> {
+        let path = self.folder.join(state_name(index));
+        if self.ready().contains(&index) {
+            return Ok((path, false));
+        }
+        let built = !is_sealed(&path);
+        if built {
+            if path.exists() {
+                tracing::warn!("{} is damaged: building it again", path.display());
+            }
+            self.build(backend, scenario, index, &path)?;
+        }
+        self.ready().insert(index);
+        Ok((path, built))
+    }
+
+    /// Saves state `index` to `path` (sealed, whole or not at all).
+    fn build(
+        &self,
+        backend: &mut dyn Backend,
+        scenario: &LoadedScenario,
+        index: u32,
+        path: &Path,
+    ) -> Result<(), PoolError> {
+        let folder = &self.folder;
+        let fail =
+            |step| move |source| PoolError::Folder { folder: folder.to_owned(), step, source };
+        if !folder.join(MANIFEST).exists() {
+            self.describe(scenario)?;
+        }
+        let t = &scenario.scenario.traffic;
+        backend.load(&episode_args(scenario, state_sumo_seed(t.pool_seed, index)))?;
+        backend.step(t.warmup_s)?;
+        // SUMO writes where it is told; the state is sealed and renamed into place after.
+        let saving = tempfile::Builder::new()
+            .prefix(".saving-")
+            .suffix(".xml")
+            .tempfile_in(folder)
+            .map_err(fail("cannot create a temporary file in it"))?
+            .into_temp_path();
+        backend.save_state(&saving)?;
+        let state = std::fs::read(&saving).map_err(fail("cannot read a state SUMO saved"))?;
+        write_atomically(path, |w| w.write_all(&sealed(state)))?;
+        Ok(())
+    }
+
+    /// Creates the folder and writes its manifest.
+    fn describe(&self, scenario: &LoadedScenario) -> Result<(), PoolError> {
+        let folder = &self.folder;
+        std::fs::create_dir_all(folder).map_err(|source| PoolError::Folder {
+            folder: folder.to_owned(),
+            step: "cannot create it",
+            source,
+        })?;
+        let manifest = Manifest {
+            format: FORMAT,
+            scenario: &scenario.scenario.name,
+            sumo_version: sumo_version(),
+            saved_at_s: scenario.scenario.traffic.warmup_s,
+            pool_seed: scenario.scenario.traffic.pool_seed,
+        };
+        let text = toml::to_string(&manifest).expect("a manifest serialises");
+        write_atomically(&folder.join(MANIFEST), |w| w.write_all(text.as_bytes()))?;
+        Ok(())
+    }
+
+    /// Makes every state of the pool's `traffic.pool_size` whole, building on `backend` those
+    /// that are missing or damaged; reports each state done to `progress`.
+    pub fn fill(
+        &self,
+        backend: &mut dyn Backend,
+        scenario: &LoadedScenario,
+        progress: &mut dyn FnMut(u32),
+    ) -> Result<Filled, PoolError> {
+        let mut filled = Filled { found: 0, built: 0 };
+        for index in 0..scenario.scenario.traffic.pool_size {
+            match self.state(backend, scenario, index)? {
+                (_, true) => filled.built += 1,
+                (_, false) => filled.found += 1,
+            }
+            progress(index + 1);
+        }
+        Ok(filled)
     }
 }
 
-/// The pools this process has opened or built, by [`identity`].
+/// The pools this process has used, by [`identity`] and cache root.
 fn opened() -> &'static Mutex<HashMap<String, Arc<StatePool>>> {
     static OPENED: std::sync::OnceLock<Mutex<HashMap<String, Arc<StatePool>>>> =
         std::sync::OnceLock::new();
     OPENED.get_or_init(Default::default)
 }
 
-/// The scenario's pool in the cache ([`cache_root`]): opened once per process, built on
-/// `backend` where it is missing or damaged (one build at a time in a process).
-pub fn pool_of(
-    backend: &mut dyn Backend,
-    scenario: &LoadedScenario,
-) -> Result<Arc<StatePool>, PoolError> {
-    let mut opened = opened().lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-    let identity = identity(scenario);
-    if let Some(pool) = opened.get(&identity) {
+/// The scenario's pool in the cache ([`cache_root`]), one per process.
+pub fn pool_of(scenario: &LoadedScenario) -> Result<Arc<StatePool>, PoolError> {
+    let root = cache_root();
+    let name = format!("{}; cache {}", identity(scenario), root.display());
+    let mut opened = opened().lock().unwrap_or_else(PoisonError::into_inner);
+    if let Some(pool) = opened.get(&name) {
         return Ok(pool.clone());
     }
-    let folder = folder_of(scenario, &cache_root())?;
-    let pool = match StatePool::open(scenario, &folder) {
-        Some(pool) => pool,
-        None => {
-            let size = scenario.scenario.traffic.pool_size;
-            tracing::info!(
-                "building the state pool of {} ({size} states) in {}",
-                scenario.scenario.name,
-                folder.display()
-            );
-            let bar = crate::progress::Progress::new(
-                u64::from(size),
-                "state pool",
-                "states",
-                "{msg} [{bar:30}] {pos}/{len} states, eta {eta}",
-            );
-            bar.set_message(format!("state pool of {}", scenario.scenario.name));
-            let pool = StatePool::build(backend, scenario, &folder, &mut |n| {
-                bar.set_position(u64::from(n))
-            })?;
-            bar.finish_and_clear();
-            pool
-        }
-    };
-    let pool = Arc::new(pool);
-    opened.insert(identity, pool.clone());
+    let pool = Arc::new(StatePool::new(folder_of(scenario, &root)?));
+    opened.insert(name, pool.clone());
     Ok(pool)
 }
 
@@ -319,7 +329,7 @@ pub fn pool_of(
 /// files (the state carries the routes and flows) and with the state to load, unvalidated
 /// (where SUMO_HOME holds SUMO's schemas it would check the state against them at every
 /// start, which made pool starts four times slower than warm-up starts; the state is SUMO's
-/// own, checked against the pool's manifest).
+/// own, checked against its seal).
 pub fn start_args(scenario: &LoadedScenario, sumo_seed: u64, state: &Path) -> SumoArgs {
     let mut args = episode_args(scenario, sumo_seed);
     if let Inputs::Files { routes, .. } = &mut args.inputs {
