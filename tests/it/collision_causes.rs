@@ -44,13 +44,13 @@ fn scripted_crashes_on_both_scenarios_carry_their_cause_into_the_report() {
         let out = dir.path().join(scenario);
         let file = root().join(format!("scenarios/{scenario}.toml"));
         let args =
-            ["-q", "eval", "--policy", "faster", "--episodes", "12", "--seed", "3", "--scenario"];
+            ["-q", "eval", "--policy", "faster", "--episodes", "24", "--seed", "3", "--scenario"];
         cosim(&args, &[&file, Path::new("--out"), &out]);
         let table = read_table(&out.join("episodes.parquet")).unwrap();
         assert!(table.missing.is_empty(), "{:?}", table.missing);
         let crashed: Vec<_> =
             table.records.iter().filter(|r| r.outcome == Outcome::Collision).collect();
-        assert!(crashed.len() >= 2, "{scenario}: FASTER collides in some of 12 episodes");
+        assert!(crashed.len() >= 2, "{scenario}: FASTER collides in some of 24 episodes");
         for r in &crashed {
             let cause = r.summary.cause.as_ref().unwrap_or_else(|| {
                 panic!("{scenario} seed {}: a collision without its record", r.at.seed)

@@ -43,13 +43,17 @@ fn training_and_test_seeds_start_from_disjoint_halves_of_the_pool() {
             }
         }
     }
-    // The default pool: a test trial of the study's 100 episodes, and 1 000 training episodes,
-    // each use a state once.
-    let trial: BTreeSet<u32> =
-        (0..100).map(|e| state_index(test_seed(3, 4, 100, e), 2000)).collect();
-    assert_eq!(trial.len(), 100);
-    let training: BTreeSet<u32> = (0..1000).map(|e| state_index(train_seed(3, e), 2000)).collect();
-    assert_eq!(training.len(), 1000);
+    // The default pool: the study's whole test protocol of a model (100 trials of 100
+    // episodes) and 10 000 training episodes each use a state once.
+    let size =
+        Scenario::load(&scenario_path("roundabout"), &[]).unwrap().scenario.traffic.pool_size;
+    let tests: BTreeSet<u32> = (0..100)
+        .flat_map(|trial| (0..100).map(move |e| state_index(test_seed(3, trial, 100, e), size)))
+        .collect();
+    assert_eq!(tests.len(), 10_000);
+    let training: BTreeSet<u32> =
+        (0..10_000).map(|e| state_index(train_seed(3, e), size)).collect();
+    assert_eq!(training.len(), 10_000);
 }
 
 /// The same (state, seed) and actions give the same episode on each backend, each in two

@@ -67,11 +67,12 @@ fn ego_pixels(path: &Path) -> (usize, f64, f64) {
     (n, centre(sx, width), centre(sy, height))
 }
 
-/// `cosim view` of the roundabout's episode of seed 0 under `policy`, on `display`.
+/// `cosim view` of the roundabout's episode of seed 1 (which the idle policy drives to its time
+/// limit) under `policy`, on `display`.
 fn view_on(display: &VirtualDisplay, policy: &str) -> Command {
     let mut command = Command::new(assert_cmd::cargo::cargo_bin("cosim"));
     command
-        .args(["view", "--seed", "0", "--policy", policy])
+        .args(["view", "--seed", "1", "--policy", policy])
         .arg("--scenario")
         .arg(scenario_path("roundabout"))
         .env("DISPLAY", &display.display);
@@ -104,7 +105,8 @@ fn cosim_view_follows_the_ego_zoomed_in_at_the_pace_asked_and_screenshots_each_d
     assert_eq!(decisions, 13, "the roundabout's 13 s at a decision a second");
 
     // Paced once the ego drives: 10 steps a decision, each 100 ms after the one before; the
-    // 30 s of warm-up (300 steps) at full speed, or it would have taken 30 s longer.
+    // start at full speed (building the pool's state where it is new is a 30 s warm-up, 300
+    // steps, which paced would have taken 30 s longer).
     let paced = delay * 10 * decisions;
     assert!(elapsed >= paced, "{elapsed:?}: the steps did not wait {delay:?} each");
     assert!(elapsed < paced + delay * 300, "{elapsed:?}: the warm-up was paced too");

@@ -15,8 +15,8 @@
 //! A pool lives in a cache folder named by a digest of everything that defines its states (the
 //! files SUMO reads, the SUMO version, the keys that shape the traffic, the pool seed); a
 //! changed input names a new folder. States are built as episodes first need them (or ahead,
-//! by `cosim pool build`), on the backend at hand: a state's first start costs a warm-up and a
-//! save more than a warm-up start, and every later one a state load. Each state is sealed: its
+//! by `cosim pool build`), on the backend at hand: a state's first start costs a save and a load
+//! more than a warm-up start, and every later one a load alone. Each state is sealed: its
 //! file ends with a comment holding the digest of what precedes it, and is written whole or not
 //! at all ([`write_atomically`]); a state whose seal does not match is built again, never used.
 

@@ -96,19 +96,21 @@ pub struct Traffic {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TrafficStart {
-    /// The simulation loaded with the episode's seed and run for `warmup_s`.
-    #[default]
+    /// The simulation loaded with the episode's seed and run for `warmup_s` (cosim's starts
+    /// before pools, and the figures measured then).
     Warmup,
-    /// A saved state of the scenario's pool (each one a warm-up's traffic, saved once),
-    /// loaded with the episode's seed: the same traffic as warm-up starts, at the cost of a
-    /// state load (the env's pool module).
+    /// A saved state of the scenario's pool (each one a warm-up's traffic, saved once, the
+    /// first time an episode needs it), loaded with the episode's seed: the same traffic as
+    /// warm-up starts, at the cost of a state load (the env's pool module).
+    #[default]
     Pool,
 }
 
-/// Test trials of the study's 100 episodes use each state once in ten trials; training reuses
-/// a state after 1 000 episodes, with another seed.
+/// The study's test protocol (100 trials of 100 episodes a model) starts each test episode
+/// from a state of its own, and training reuses a state, with another seed, after 10 000
+/// episodes. States are built only as episodes first need them.
 fn pool_size() -> u32 {
-    2000
+    20_000
 }
 
 fn always() -> f64 {
