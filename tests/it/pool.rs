@@ -1,6 +1,7 @@
-//! The state pool (`traffic.start = "pool"`): an episode started from a saved state repeats
-//! on every backend and in other processes; the pool is named by what defines it and rebuilt
-//! when damaged; training and test seeds never share a state; and pool starts measure what
+//! The state pool (`traffic.start = "pool"`, the default): an episode started from a saved
+//! state repeats on every backend and in other processes; every backend builds the same state,
+//! and an episode only its own; the pool is named by what defines it and a damaged state is
+//! built again; training and test seeds never share a state; and pool starts measure what
 //! warm-up starts measure.
 
 use std::collections::BTreeSet;
