@@ -252,13 +252,11 @@ impl StatePool {
         let t = &scenario.scenario.traffic;
         backend.load(&episode_args(scenario, state_sumo_seed(t.pool_seed, index)))?;
         backend.step(t.warmup_s)?;
-        // SUMO writes where it is told; the state is sealed and renamed into place after.
-        let saving = tempfile::Builder::new()
-            .prefix(".saving-")
-            .suffix(".xml")
-            .tempfile_in(folder)
-            .map_err(fail("cannot create a temporary file in it"))?
-            .into_temp_path();
+        // SUMO saves to a scratch folder of its own (as `write_via_scratch` has libraries do,
+        // so that nothing is left in the pool if it stops midway); the state is then sealed.
+        let scratch = tempfile::tempdir()
+            .map_err(fail("cannot create a scratch folder in the system's temporary folder"))?;
+        let saving = scratch.path().join("state.xml");
         backend.save_state(&saving)?;
         let state = std::fs::read(&saving).map_err(fail("cannot read a state SUMO saved"))?;
         write_atomically(path, |w| w.write_all(&sealed(state)))?;
