@@ -80,7 +80,10 @@ impl EnvError {
     fn unstarted_outcome(&self) -> Option<Outcome> {
         match self {
             EnvError::EgoNotInserted { .. } => Some(Outcome::NoStart),
-            EnvError::Backend(e) if e.is_lost() => Some(Outcome::SimError),
+            // A simulation lost while it loaded the traffic, or built the pool state to load.
+            EnvError::Backend(e) | EnvError::Pool(pool::PoolError::Backend(e)) if e.is_lost() => {
+                Some(Outcome::SimError)
+            }
             _ => None,
         }
     }
