@@ -182,7 +182,7 @@ class JunctionEnv(gymnasium.Env):
     on two-lane routes, lane changes); the study's reward. The time limit is ``truncated``, a
     collision or the goal ``terminated``. ``info`` carries the episode's ``outcome`` when it
     ends (collision, success, frozen, blocked, sim_error), its surrogate-safety extremes
-    (``min_ttc_s``, ``min_pet_s``, ``max_drac_mps2``), the number of other vehicles that crashed
+    (``min_ttc_s``, ``min_pet_s``, ``max_drac_mps2``, ``max_mdrac_mps2``), the number of other vehicles that crashed
     among themselves (``other_collisions``), and at every step the SUMO seed, the
     decision's index and the ego's speed and position.
 

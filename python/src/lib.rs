@@ -78,9 +78,10 @@ fn ego_into(info: &Bound<'_, PyDict>, ego: Option<&VehicleState>) -> PyResult<()
 fn summary_into(info: &Bound<'_, PyDict>, summary: &EpisodeSummary) -> PyResult<()> {
     // Measures that no conflict defined are left out (a vector's info arrays are typed).
     let optional = [
-        ("min_ttc_s", summary.min_ttc_s),
-        ("min_pet_s", summary.min_pet_s),
-        ("max_drac_mps2", summary.max_drac_mps2),
+        ("min_ttc_s", summary.ssm.min_ttc_s),
+        ("min_pet_s", summary.ssm.min_pet_s),
+        ("max_drac_mps2", summary.ssm.max_drac_mps2),
+        ("max_mdrac_mps2", summary.ssm.max_mdrac_mps2),
     ];
     for (key, value) in optional {
         if let Some(value) = value {

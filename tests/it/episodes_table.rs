@@ -133,7 +133,7 @@ fn report_reads_tables_of_other_tools_with_the_same_rates() {
     let r = &table.records[0];
     assert_eq!((r.at.seed, r.at.sumo_seed, r.at.trial, r.outcome), (100, 7, 0, Outcome::Collision));
     assert!(
-        r.summary.distance_m.is_nan() && r.summary.min_ttc_s.is_none(),
+        r.summary.distance_m.is_nan() && r.summary.ssm.min_ttc_s.is_none(),
         "missing is empty, not 0: {r:?}"
     );
     assert_eq!(r.summary.mean_speed_mps, 5.0);

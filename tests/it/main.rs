@@ -23,6 +23,7 @@ mod pool;
 mod render;
 mod report;
 mod report_figure;
+mod safety;
 mod scenarios;
 mod study_learners;
 mod support;

@@ -113,6 +113,18 @@ fn the_summary_has_the_hand_computed_numbers() {
     let half = 4.302_652_729_911 * 312.5f64.sqrt();
     assert!(close(w.ci_low, -37.5 - half, 1e-4) && close(w.ci_high, -37.5 + half, 1e-4), "{w:?}");
     assert!(dqn.collision_vs_dqn.is_none(), "DQN is not compared with itself");
+    // Near misses (TTC below 1.5 s without a collision; an episode's TTC is its number):
+    // attention's trials 2/4, 0, 1/4 (episode 0 collided), 0 → 50, 0, 25, 0 %; DQN's none,
+    // its episodes 0 and 1 having collided. Below 3 s: DQN's trial 0 of run A has episode 2.
+    let ttc_1_5 = attn.near_misses[0];
+    let std = ((31.25f64.powi(2) + 3.0 * 18.75f64.powi(2) - 18.75f64.powi(2) + 6.25f64.powi(2))
+        / 3.0)
+        .sqrt();
+    assert!(close(ttc_1_5.0, 18.75, 1e-9) && close(ttc_1_5.1, std, 1e-9), "{ttc_1_5:?}");
+    assert_eq!(dqn.near_misses[0], (0.0, 0.0));
+    let vs = attn.near_misses_vs_dqn[0].expect("two runs each");
+    assert!(close(vs.difference, 18.75, 1e-9), "runs 25 and 12.5 against 0 and 0: {vs:?}");
+    assert!(close(dqn.near_misses[1].0, 25.0 / 4.0, 1e-9), "{:?}", dqn.near_misses);
     assert!(
         close(dqn.min_ttc_median_s, 6.5, 1e-9),
         "median of 0..=3 and 10..=13, twice each: {}",
@@ -162,7 +174,11 @@ fn report_writes_its_tables_from_run_folders() {
         "scenario,algo,n_runs,n_trials,n_episodes,collision_mean,collision_std,success_mean,success_std,freezing_mean,\
 freezing_std,blocked_count,sim_error_count,reward_mean,reward_std,min_ttc_median_s,min_pet_median_s,collision_vs_dqn_diff,\
 collision_vs_dqn_ci_low,collision_vs_dqn_ci_high,collision_vs_dqn_p,no_start_count,collision_within_run_std,\
-success_within_run_std,freezing_within_run_std,collision_between_run_std,success_between_run_std,freezing_between_run_std"
+success_within_run_std,freezing_within_run_std,collision_between_run_std,success_between_run_std,freezing_between_run_std,\
+near_miss_ttc_1_5_mean,near_miss_ttc_1_5_std,near_miss_ttc_1_5_vs_dqn_diff,near_miss_ttc_1_5_vs_dqn_p,near_miss_ttc_3_mean,\
+near_miss_ttc_3_std,near_miss_ttc_3_vs_dqn_diff,near_miss_ttc_3_vs_dqn_p,near_miss_pet_1_mean,near_miss_pet_1_std,\
+near_miss_pet_1_vs_dqn_diff,near_miss_pet_1_vs_dqn_p,near_miss_drac_3_4_mean,near_miss_drac_3_4_std,\
+near_miss_drac_3_4_vs_dqn_diff,near_miss_drac_3_4_vs_dqn_p"
     );
     assert_eq!(text.lines().nth(1), Some("2"));
     // The pictures: PNG and SVG, at their sizes.

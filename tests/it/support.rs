@@ -80,7 +80,7 @@ pub fn summary(
         outcome: Some(outcome),
         mean_speed_mps: 5.0,
         distance_m: 50.0,
-        min_ttc_s: Some(min_ttc_s),
+        ssm: cosim::env::safety::SsmExtremes { min_ttc_s: Some(min_ttc_s), ..Default::default() },
         ..Default::default()
     }
 }

@@ -170,6 +170,21 @@ pub trait Backend: Send {
     fn vehicles(&mut self) -> Result<Vec<VehicleState>, BackendError>;
     /// A vehicle's generic parameter (e.g. its SSM device's `device.ssm.minTTC`).
     fn vehicle_parameter(&mut self, vehicle: &str, key: &str) -> Result<String, BackendError>;
+    /// Several of a vehicle's parameters, in one exchange with SUMO where the backend batches
+    /// (TraCI, a worker); `None` for each that SUMO refused (no such vehicle or device).
+    fn vehicle_parameters(
+        &mut self,
+        vehicle: &str,
+        keys: &[&str],
+    ) -> Result<Vec<Option<String>>, BackendError> {
+        keys.iter()
+            .map(|key| match self.vehicle_parameter(vehicle, key) {
+                Ok(value) => Ok(Some(value)),
+                Err(BackendError::Refused(_)) => Ok(None),
+                Err(e) => Err(e),
+            })
+            .collect()
+    }
     /// Saves the simulation's state (vehicles, flows, and with `--save-state.rng` the random
     /// number generators) to `path`: SUMO's XML, gzip-compressed for a `.gz` name.
     fn save_state(&mut self, path: &Path) -> Result<(), BackendError>;

@@ -311,6 +311,25 @@ impl Backend for TraciBackend {
         runtime.block_on(client.get(vehicle::parameter(id, key))).map_err(classify)
     }
 
+    fn vehicle_parameters(
+        &mut self,
+        id: &str,
+        keys: &[&str],
+    ) -> Result<Vec<Option<String>>, BackendError> {
+        let mut batch = Batch::new();
+        let slots: Vec<_> = keys.iter().map(|key| batch.get(vehicle::parameter(id, key))).collect();
+        let client = loaded(&mut self.client)?;
+        let replies = self.runtime.block_on(client.execute(batch)).map_err(lost)?;
+        slots
+            .iter()
+            .map(|slot| match replies.take(slot) {
+                Ok(value) => Ok(Some(value)),
+                Err(Error::Command(_)) => Ok(None),
+                Err(e) => Err(classify(e)),
+            })
+            .collect()
+    }
+
     fn save_state(&mut self, path: &Path) -> Result<(), BackendError> {
         let runtime = &self.runtime;
         let client = loaded(&mut self.client)?;

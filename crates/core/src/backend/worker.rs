@@ -34,6 +34,10 @@ pub enum Request {
         vehicle: String,
         key: String,
     },
+    VehicleParameters {
+        vehicle: String,
+        keys: Vec<String>,
+    },
     SaveState(PathBuf),
     LoadState(PathBuf),
     Close,
@@ -46,6 +50,7 @@ pub enum Response {
     Step(StepReport),
     Vehicles(Vec<VehicleState>),
     Text(String),
+    Texts(Vec<Option<String>>),
     Time(f64),
     Failed(BackendError),
 }
@@ -65,6 +70,12 @@ pub fn serve(backend: &mut dyn Backend, request: Request) -> Response {
         Request::Vehicles => backend.vehicles().map_or_else(Response::Failed, Response::Vehicles),
         Request::VehicleParameter { vehicle, key } => {
             backend.vehicle_parameter(&vehicle, &key).map_or_else(Response::Failed, Response::Text)
+        }
+        Request::VehicleParameters { vehicle, keys } => {
+            let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
+            backend
+                .vehicle_parameters(&vehicle, &keys)
+                .map_or_else(Response::Failed, Response::Texts)
         }
         Request::SaveState(path) => done(backend.save_state(&path)),
         Request::LoadState(path) => {
@@ -268,6 +279,20 @@ impl Backend for WorkerBackend {
             Response::Text(text) => Ok(text),
             other => {
                 Err(BackendError::Lost(format!("the worker answered {other:?} to a parameter")))
+            }
+        }
+    }
+
+    fn vehicle_parameters(
+        &mut self,
+        vehicle: &str,
+        keys: &[&str],
+    ) -> Result<Vec<Option<String>>, BackendError> {
+        let keys = keys.iter().map(|&k| k.to_owned()).collect();
+        match self.call(&Request::VehicleParameters { vehicle: vehicle.to_owned(), keys })? {
+            Response::Texts(values) => Ok(values),
+            other => {
+                Err(BackendError::Lost(format!("the worker answered {other:?} to parameters")))
             }
         }
     }

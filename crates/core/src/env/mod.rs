@@ -16,6 +16,7 @@ pub mod outcome;
 pub mod pool;
 mod prefetch;
 pub mod reward;
+pub mod safety;
 pub mod seeds;
 pub mod trace;
 pub mod vector;
@@ -150,10 +151,8 @@ pub struct EpisodeSummary {
     pub collision_with: Option<String>,
     pub mean_speed_mps: f64,
     pub distance_m: f64,
-    /// SUMO's SSM device on the ego; `None` where no conflict defined the measure.
-    pub min_ttc_s: Option<f64>,
-    pub min_pet_s: Option<f64>,
-    pub max_drac_mps2: Option<f64>,
+    /// The extremes of SUMO's SSM device on the ego over the episode.
+    pub ssm: safety::SsmExtremes,
     /// Vehicles other than the ego and its collision partner that were in a collision during
     /// the episode: collisions among the other traffic (0 where none crashed).
     pub other_collisions: u32,
@@ -409,6 +408,13 @@ impl JunctionEnv {
             blocked: episode.summary.blockage.is_some(),
             end_on_success: s.episode.end_on_success,
         });
+        if ego_now.is_some() {
+            match episode.summary.ssm.read(self.backend.as_mut(), EGO) {
+                Ok(()) => {}
+                Err(e) if e.is_lost() => return Ok(self.end_lost(action, e)),
+                Err(e) => return Err(e.into()),
+            }
+        }
         let partner = collision.as_ref().map(|c| c.0.as_str());
         episode.count_others(&report, partner);
         episode.count_step(terms.total, elapsed);
@@ -435,9 +441,6 @@ impl JunctionEnv {
             if let Some((partner, cause)) = collision {
                 episode.summary.collision_with = Some(partner);
                 episode.summary.cause = cause;
-            }
-            if ego_now.is_some() {
-                self.read_ssm();
             }
         }
         Ok(step)
@@ -574,20 +577,6 @@ impl JunctionEnv {
         self.episode.as_ref().map(|e| e.driver.target_speed())
     }
 
-    fn read_ssm(&mut self) {
-        let mut measure = |key: &str| {
-            self.backend
-                .vehicle_parameter(EGO, &format!("device.ssm.{key}"))
-                .ok()
-                .and_then(|v| v.parse::<f64>().ok())
-                .filter(|v| v.is_finite() && *v >= 0.0)
-        };
-        let (ttc, pet, drac) = (measure("minTTC"), measure("minPET"), measure("maxDRAC"));
-        if let Some(e) = self.episode.as_mut() {
-            (e.summary.min_ttc_s, e.summary.min_pet_s, e.summary.max_drac_mps2) = (ttc, pet, drac);
-        }
-    }
-
     fn end_lost(&mut self, action: Action, e: BackendError) -> Step {
         tracing::warn!("simulation lost mid-episode: {e}");
         let episode = self.episode.as_mut().expect("running");
@@ -624,6 +613,8 @@ impl JunctionEnv {
 /// SUMO's warnings off.
 pub fn episode_args(scenario: &LoadedScenario, sumo_seed: u64) -> SumoArgs {
     let args = scenario.sumo_args(sumo_seed);
+    let extra_time = safety::ssm_extra_time_s(scenario.scenario.episode.decision_period_s);
+    let extra_time = extra_time.to_string();
     // SUMO's warnings (every collision, every emergency brake) would drown the progress
     // output, and libsumo prints them straight to stderr: the tables record what matters.
     args.with([
@@ -632,7 +623,9 @@ pub fn episode_args(scenario: &LoadedScenario, sumo_seed: u64) -> SumoArgs {
         "--device.ssm.explicit",
         EGO,
         "--device.ssm.measures",
-        "TTC DRAC PET",
+        safety::SSM_MEASURES,
+        "--device.ssm.extratime",
+        extra_time.as_str(),
         "--device.ssm.file",
         "/dev/null",
     ])

@@ -16,6 +16,7 @@ use crate::atomic_file::{WriteError, write_atomically};
 use crate::env::EpisodeSummary;
 use crate::env::cause::{Blockage, CollisionCause};
 use crate::env::outcome::Outcome;
+use crate::env::safety::SsmExtremes;
 
 /// The phase of a training episode, in `episodes.parquet`'s `phase` column.
 pub const TRAIN: &str = "train";
@@ -172,9 +173,9 @@ pub fn episodes_frame(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         "collision_with" => records.iter().map(|r| r.summary.collision_with.clone()).collect::<Vec<_>>(),
         "mean_speed_mps" => num(|r| r.summary.mean_speed_mps),
         "distance_m" => num(|r| r.summary.distance_m),
-        "min_ttc_s" => opt(|r| r.summary.min_ttc_s),
-        "min_pet_s" => opt(|r| r.summary.min_pet_s),
-        "max_drac_mps2" => opt(|r| r.summary.max_drac_mps2),
+        "min_ttc_s" => opt(|r| r.summary.ssm.min_ttc_s),
+        "min_pet_s" => opt(|r| r.summary.ssm.min_pet_s),
+        "max_drac_mps2" => opt(|r| r.summary.ssm.max_drac_mps2),
         "other_collisions" => records.iter().map(|r| r.summary.other_collisions).collect::<Vec<_>>(),
         "cosim_version" => col(|r| r.cosim_version.clone()),
         "sumo_version" => col(|r| r.sumo_version.clone()),
@@ -186,6 +187,7 @@ pub fn episodes_frame(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         "collision_partner_speed_mps" => cause_real(|c| c.partner_speed_mps),
         "blocked_by" => records.iter().map(|r| r.summary.blockage.as_ref().map(|b| b.by.clone())).collect::<Vec<_>>(),
         "blocked_after_s" => records.iter().map(|r| r.summary.blockage.as_ref().map(|b| b.after_s)).collect::<Vec<_>>(),
+        "max_mdrac_mps2" => opt(|r| r.summary.ssm.max_mdrac_mps2),
     )
 }
 
@@ -369,6 +371,7 @@ struct ReadColumns {
     ttc: Vec<Option<f64>>,
     pet: Vec<Option<f64>>,
     drac: Vec<Option<f64>>,
+    mdrac: Vec<Option<f64>>,
     other_collisions: Vec<Option<f64>>,
     kind: Vec<Option<String>>,
     lane: Vec<Option<String>>,
@@ -417,6 +420,7 @@ impl ReadColumns {
             ttc: t.reals("min_ttc_s", false)?,
             pet: t.reals("min_pet_s", false)?,
             drac: t.reals("max_drac_mps2", false)?,
+            mdrac: t.reals("max_mdrac_mps2", false)?,
             other_collisions: t.reals("other_collisions", false)?,
             kind: t.texts("collision_kind", false)?,
             lane: t.texts("collision_lane", false)?,
@@ -458,9 +462,12 @@ impl ReadColumns {
                 collision_with: self.collision_with[i].clone(),
                 mean_speed_mps: real(self.speed[i]),
                 distance_m: real(self.distance[i]),
-                min_ttc_s: self.ttc[i],
-                min_pet_s: self.pet[i],
-                max_drac_mps2: self.drac[i],
+                ssm: SsmExtremes {
+                    min_ttc_s: self.ttc[i],
+                    min_pet_s: self.pet[i],
+                    max_drac_mps2: self.drac[i],
+                    max_mdrac_mps2: self.mdrac[i],
+                },
                 other_collisions: self.other_collisions[i].map_or(0, |n| n as u32),
                 cause: self.kind[i].clone().map(|kind| CollisionCause {
                     kind,

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use polars::prelude::*;
 
 use super::stats::Welch;
-use super::summary::{KindCount, SummaryRow, summarize};
+use super::summary::{KindCount, NEAR_MISSES, SummaryRow, summarize};
 use super::{EpisodeRecord, EpisodesTable, MetricsError, read_table};
 use crate::atomic_file::write_atomically;
 
@@ -37,8 +37,32 @@ pub fn read_tables(tables: &[PathBuf]) -> Result<Vec<(PathBuf, EpisodesTable)>, 
 }
 
 /// The summary as a table with the columns of docs/design.md, "The report's columns", then
-/// `no_start_count` and the within- and between-run spreads.
+/// `no_start_count`, the within- and between-run spreads, and the scorecard's columns.
 pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
+    let mut frame = rates_frame(rows)?;
+    for (i, measure) in NEAR_MISSES.iter().enumerate() {
+        let stat =
+            |g: fn((f64, f64)) -> f64| rows.iter().map(|r| g(r.near_misses[i])).collect::<Vec<_>>();
+        let vs = |g: fn(&Welch) -> f64| {
+            rows.iter()
+                .map(|r| r.near_misses_vs_dqn[i].as_ref().map(g))
+                .collect::<Vec<Option<f64>>>()
+        };
+        let stem = measure.column;
+        let columns = [
+            Column::new(format!("{stem}_mean").into(), stat(|s| s.0)),
+            Column::new(format!("{stem}_std").into(), stat(|s| s.1)),
+            Column::new(format!("{stem}_vs_dqn_diff").into(), vs(|w| w.difference)),
+            Column::new(format!("{stem}_vs_dqn_p").into(), vs(|w| w.p)),
+        ];
+        for column in columns {
+            frame.with_column(column)?;
+        }
+    }
+    Ok(frame)
+}
+
+fn rates_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
     let f = |g: fn(&SummaryRow) -> f64| rows.iter().map(g).collect::<Vec<_>>();
     let n = |g: fn(&SummaryRow) -> usize| rows.iter().map(|r| g(r) as u64).collect::<Vec<_>>();
     let vs = |g: fn(&Welch) -> f64| {
@@ -178,7 +202,29 @@ pub fn summary_markdown(rows: &[SummaryRow]) -> String {
             ),
             None => "–".into(),
         });
+        out += &scorecard_markdown(scenario, &here);
         out += &collision_kinds_markdown(scenario, &here);
+    }
+    out
+}
+
+/// Per scenario, the safety scorecard: one line per [`NEAR_MISSES`] measure, "mean (std)" %
+/// over trials, and each algorithm against DQN.
+fn scorecard_markdown(scenario: &str, here: &[&SummaryRow]) -> String {
+    let mut out = format!(
+        "\n### {scenario}: safety scorecard\n\nNear misses in % of the episodes counting in rates that did *not* collide but came this close, from the extremes of SUMO's SSM device on the ego over the episode; mean (std) over trials, then the difference from DQN over runs (Welch's p).\n\n| measure | {} |\n|---|{}\n",
+        here.iter().map(|r| r.algo.as_str()).collect::<Vec<_>>().join(" | "),
+        "---|".repeat(here.len())
+    );
+    for (i, measure) in NEAR_MISSES.iter().enumerate() {
+        let cells = here.iter().map(|r| {
+            let (m, s) = r.near_misses[i];
+            match &r.near_misses_vs_dqn[i] {
+                Some(w) => format!("{m:.2} ({s:.2}); {:+.2}, p = {:.3}", w.difference, w.p),
+                None => format!("{m:.2} ({s:.2})"),
+            }
+        });
+        out += &format!("| {} | {} |\n", measure.label, cells.collect::<Vec<_>>().join(" | "));
     }
     out
 }

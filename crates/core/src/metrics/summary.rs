@@ -2,7 +2,8 @@
 //! the study's table per (scenario, algorithm) — collision, success and freezing rates as
 //! mean (std) % over trials, blocked and sim_error counts, total reward, surrogate-safety
 //! medians — and each algorithm against DQN over runs (difference of mean run collision rates,
-//! its 95% CI and Welch's p-value); and each row's collisions by kind.
+//! its 95% CI and Welch's p-value); the safety scorecard ([`NEAR_MISSES`]) with the same
+//! statistics; and each row's collisions by kind.
 
 use std::collections::BTreeMap;
 
@@ -10,6 +11,62 @@ use super::stats::{Welch, mean, median, std, welch};
 use super::{EpisodeRecord, Rates};
 use crate::env::cause::CollisionCause;
 use crate::env::outcome::Outcome;
+use crate::env::safety::SsmExtremes;
+
+/// One measure of the safety scorecard: the percent of the episodes counting in rates that
+/// did not collide but came this close (an episode that collided is not also a near miss).
+#[derive(Debug, Clone, Copy)]
+pub struct NearMiss {
+    /// The summary table's column stem (`<stem>_mean`, `<stem>_std`, `<stem>_vs_dqn_*`).
+    pub column: &'static str,
+    /// The report's line.
+    pub label: &'static str,
+    pub came_close: fn(&SsmExtremes) -> bool,
+}
+
+/// A TTC below which an encounter is a serious conflict in many studies, seconds.
+pub const NEAR_MISS_TTC_SERIOUS_S: f64 = 1.5;
+/// SUMO SSM's default TTC threshold for a conflict, seconds.
+pub const NEAR_MISS_TTC_S: f64 = 3.0;
+/// A post-encroachment time below which two vehicles passed the same point too close, seconds.
+pub const NEAR_MISS_PET_S: f64 = 1.0;
+/// SUMO SSM's default (M)DRAC threshold of a conflict, m/s² (MDRAC's; DRAC's is 3.0).
+pub const NEAR_MISS_DRAC_MPS2: f64 = 3.4;
+
+/// The scorecard's measures, from each episode's SSM extremes.
+pub const NEAR_MISSES: [NearMiss; 4] = [
+    NearMiss {
+        column: "near_miss_ttc_1_5",
+        label: "near miss: min TTC < 1.5 s",
+        came_close: |s| s.min_ttc_s.is_some_and(|t| t < NEAR_MISS_TTC_SERIOUS_S),
+    },
+    NearMiss {
+        column: "near_miss_ttc_3",
+        label: "near miss: min TTC < 3 s",
+        came_close: |s| s.min_ttc_s.is_some_and(|t| t < NEAR_MISS_TTC_S),
+    },
+    NearMiss {
+        column: "near_miss_pet_1",
+        label: "near miss: min PET < 1 s",
+        came_close: |s| s.min_pet_s.is_some_and(|t| t < NEAR_MISS_PET_S),
+    },
+    NearMiss {
+        column: "near_miss_drac_3_4",
+        label: "near miss: max DRAC > 3.4 m/s²",
+        came_close: |s| s.max_drac_mps2.is_some_and(|d| d > NEAR_MISS_DRAC_MPS2),
+    },
+];
+
+/// The percent of `episodes` counting in rates that did not collide and `came_close`.
+fn near_miss_pct(episodes: &[&EpisodeRecord], came_close: fn(&SsmExtremes) -> bool) -> f64 {
+    let counted: Vec<&&EpisodeRecord> =
+        episodes.iter().filter(|r| r.outcome.counts_in_rates()).collect();
+    let close = counted
+        .iter()
+        .filter(|r| r.outcome != Outcome::Collision && came_close(&r.summary.ssm))
+        .count();
+    100.0 * close as f64 / counted.len().max(1) as f64
+}
 
 /// One row of `summary.parquet`.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,6 +87,9 @@ pub struct SummaryRow {
     pub min_pet_median_s: f64,
     /// This algorithm's collision rate against DQN's, over runs.
     pub collision_vs_dqn: Option<Welch>,
+    /// The scorecard, as [`NEAR_MISSES`]: mean (std) % over trials, and against DQN over runs.
+    pub near_misses: Vec<(f64, f64)>,
+    pub near_misses_vs_dqn: Vec<Option<Welch>>,
     /// How the collision, success and freezing rates vary within and between runs.
     pub spread: Spread,
     /// The test collisions by kind ([`CollisionCause::label`]), the most frequent first.
@@ -103,6 +163,8 @@ impl Spread {
 struct Trial {
     run: String,
     rates: Rates,
+    /// As [`NEAR_MISSES`].
+    near_misses: Vec<f64>,
 }
 
 fn trials(records: &[&EpisodeRecord]) -> Vec<Trial> {
@@ -112,16 +174,23 @@ fn trials(records: &[&EpisodeRecord]) -> Vec<Trial> {
     }
     groups
         .into_iter()
-        .map(|((run, _), episodes)| Trial { run: run.to_owned(), rates: Rates::of(episodes) })
+        .map(|((run, _), episodes)| Trial {
+            run: run.to_owned(),
+            near_misses: NEAR_MISSES
+                .iter()
+                .map(|m| near_miss_pct(&episodes, m.came_close))
+                .collect(),
+            rates: Rates::of(episodes),
+        })
         .filter(|t| t.rates.counted() > 0)
         .collect()
 }
 
-/// A run's collision rate: the mean of its trials'.
-fn run_rates(trials: &[Trial]) -> Vec<f64> {
+/// Each run's mean over its trials of `of` (a rate).
+fn run_means(trials: &[Trial], of: impl Fn(&Trial) -> f64) -> Vec<f64> {
     let mut runs: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
     for t in trials {
-        runs.entry(t.run.as_str()).or_default().push(t.rates.collision);
+        runs.entry(t.run.as_str()).or_default().push(of(t));
     }
     runs.values().map(|v| mean(v)).collect()
 }
@@ -144,9 +213,13 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
             };
             let runs: std::collections::BTreeSet<&str> =
                 episodes.iter().map(|r| r.run_id.as_str()).collect();
-            let vs_dqn = match by_group.get(&(scenario, "dqn")) {
-                Some(dqn) if algo != "dqn" => welch(&run_rates(t), &run_rates(dqn)),
-                _ => None,
+            let dqn = by_group.get(&(scenario, "dqn")).filter(|_| algo != "dqn");
+            let vs_dqn = |of: &dyn Fn(&Trial) -> f64| {
+                dqn.and_then(|dqn| welch(&run_means(t, of), &run_means(dqn, of)))
+            };
+            let over_trials = |of: &dyn Fn(&Trial) -> f64| {
+                let v: Vec<f64> = t.iter().map(of).collect();
+                (mean(&v), std(&v))
             };
             SummaryRow {
                 scenario: scenario.to_owned(),
@@ -161,9 +234,15 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
                 no_start_count: episodes.iter().filter(|r| r.outcome == Outcome::NoStart).count(),
                 sim_error_count: episodes.iter().filter(|r| r.outcome == Outcome::SimError).count(),
                 reward: stat(|r| r.mean_reward),
-                min_ttc_median_s: median(episodes.iter().filter_map(|r| r.summary.min_ttc_s)),
-                min_pet_median_s: median(episodes.iter().filter_map(|r| r.summary.min_pet_s)),
-                collision_vs_dqn: vs_dqn,
+                min_ttc_median_s: median(episodes.iter().filter_map(|r| r.summary.ssm.min_ttc_s)),
+                min_pet_median_s: median(episodes.iter().filter_map(|r| r.summary.ssm.min_pet_s)),
+                collision_vs_dqn: vs_dqn(&|t| t.rates.collision),
+                near_misses: (0..NEAR_MISSES.len())
+                    .map(|i| over_trials(&|t| t.near_misses[i]))
+                    .collect(),
+                near_misses_vs_dqn: (0..NEAR_MISSES.len())
+                    .map(|i| vs_dqn(&|t| t.near_misses[i]))
+                    .collect(),
                 spread: Spread::of(t),
                 collision_kinds: collision_kinds(episodes),
             }
