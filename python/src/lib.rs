@@ -88,6 +88,18 @@ fn summary_into(info: &Bound<'_, PyDict>, summary: &EpisodeSummary) -> PyResult<
             info.set_item(key, value)?;
         }
     }
+    // With `safety.per_step`: the episodes table's per-step columns, under their names.
+    if let Some(mut exposure) = summary.exposure {
+        for (key, field) in cosim_core::metrics::EXPOSURE_COLUMNS {
+            info.set_item(key, *field(&mut exposure))?;
+        }
+        for (key, field) in cosim_core::metrics::EXPOSURE_COUNTS {
+            info.set_item(key, *field(&mut exposure))?;
+        }
+        if let Some(ttc) = exposure.min_ttc_s {
+            info.set_item(cosim_core::metrics::EXPOSURE_MIN_TTC, ttc)?;
+        }
+    }
     if let Some(outcome) = summary.outcome {
         info.set_item("outcome", outcome.as_str())?;
         info.set_item("other_collisions", summary.other_collisions)?;

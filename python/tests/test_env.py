@@ -138,6 +138,23 @@ def test_info_carries_what_the_environment_knows():
     env.close()
 
 
+def test_per_step_safety_measures_come_with_the_episodes_end_when_asked_for():
+    keys = {"tet_s", "tit_s2", "tet_serious_s", "max_jerk_mps3", "hard_brakings", "conflicts"}
+    for per_step in (False, True):
+        env = gymnasium.make("cosim/Intersection-v0", overrides={"safety.per_step": per_step})
+        env.reset(seed=3)
+        while True:
+            _, _, terminated, truncated, info = env.step(0)  # SLOWER: brakes to a stop
+            if terminated or truncated:
+                break
+        env.close()
+        if per_step:
+            assert keys <= set(info), sorted(info)
+            assert info["hard_brakings"] >= 1 and info["max_decel_mps2"] >= 4.0
+        else:
+            assert not keys & set(info), "only with safety.per_step"
+
+
 def test_rgb_array_is_the_frame_cosim_render_draws():
     env = gymnasium.make("cosim/Intersection-v0", render_mode="rgb_array")
     env.reset(seed=1)

@@ -111,8 +111,8 @@ pub struct BenchOptions {
 }
 
 /// The groups of figures, in the order they are measured (`--only` takes these names).
-pub const GROUPS: [&str; 9] =
-    ["raw", "backends", "python", "resets", "env", "eval", "vector", "learners", "train"];
+pub const GROUPS: [&str; 10] =
+    ["raw", "backends", "python", "resets", "env", "safety", "eval", "vector", "learners", "train"];
 
 impl BenchOptions {
     fn wants(&self, group: &str) -> bool {
@@ -189,12 +189,13 @@ pub fn run(
     let plain = decision_scenario(scenario);
     let bench = Bench { scenario, plain: &plain, options, progress };
     type Group<'b> = fn(&Bench<'b>, &mut Vec<Figure>) -> anyhow::Result<()>;
-    let groups: [(&str, Group<'_>); 9] = [
+    let groups: [(&str, Group<'_>); 10] = [
         ("raw", Bench::raw),
         ("backends", Bench::backends),
         ("python", Bench::python),
         ("resets", Bench::resets),
         ("env", Bench::env),
+        ("safety", Bench::safety),
         ("eval", |b, figures| {
             (b.progress)("cosim eval from warm-up and pool starts");
             figures.extend(resets::eval_figures(b.scenario, b.options)?);
@@ -291,6 +292,40 @@ impl Bench<'_> {
                 self.options,
             )?);
             backend.close()?;
+        }
+        Ok(())
+    }
+
+    /// What the per-step safety measures cost: the environment's loop on every backend from
+    /// pool starts, with `safety.per_step` against without (`safety_env_loop_KIND[_per_step]`).
+    fn safety(&self, figures: &mut Vec<Figure>) -> anyhow::Result<()> {
+        let options = self.options;
+        let mut pooled = with_start(self.scenario, TrafficStart::Pool);
+        pooled.scenario.traffic.pool_size = options.pool_size;
+        let mut backend = BackendKind::Traci.open()?;
+        pool_of(&pooled)?.fill(backend.as_mut(), &pooled, &mut |_| ())?;
+        backend.close()?;
+        let mut per_step = pooled.clone();
+        per_step.scenario.safety.per_step = true;
+        for kind in BackendKind::ALL {
+            let mut without = 0.0;
+            for (scenario, on) in [(&pooled, false), (&per_step, true)] {
+                let each = if on { ", every step measured" } else { "" };
+                (self.progress)(&format!("env loop {kind:?}, pool starts{each}"));
+                let mut env = JunctionEnv::new(scenario.clone(), kind.open()?);
+                let mut seed = 0;
+                let rates = repeat(options, || env_rate(&mut env, options.decisions, &mut seed))?;
+                let name =
+                    format!("safety_env_loop_{}{}", kind.name(), if on { "_per_step" } else { "" });
+                let mut fig = Figure::new(&name, "decisions/s (resets included)", rates);
+                if on {
+                    fig.note = format!("{:.2} × without safety.per_step", fig.median / without);
+                } else {
+                    without = fig.median;
+                }
+                figures.push(fig);
+                env.close()?;
+            }
         }
         Ok(())
     }

@@ -116,15 +116,20 @@ fn the_summary_has_the_hand_computed_numbers() {
     // Near misses (TTC below 1.5 s without a collision; an episode's TTC is its number):
     // attention's trials 2/4, 0, 1/4 (episode 0 collided), 0 → 50, 0, 25, 0 %; DQN's none,
     // its episodes 0 and 1 having collided. Below 3 s: DQN's trial 0 of run A has episode 2.
-    let ttc_1_5 = attn.near_misses[0];
+    let ttc_1_5 = attn.scorecard[0].expect("the SSM extremes are in every table");
     let std = ((31.25f64.powi(2) + 3.0 * 18.75f64.powi(2) - 18.75f64.powi(2) + 6.25f64.powi(2))
         / 3.0)
         .sqrt();
     assert!(close(ttc_1_5.0, 18.75, 1e-9) && close(ttc_1_5.1, std, 1e-9), "{ttc_1_5:?}");
-    assert_eq!(dqn.near_misses[0], (0.0, 0.0));
-    let vs = attn.near_misses_vs_dqn[0].expect("two runs each");
+    assert_eq!(dqn.scorecard[0], Some((0.0, 0.0)));
+    let vs = attn.scorecard_vs_dqn[0].expect("two runs each");
     assert!(close(vs.difference, 18.75, 1e-9), "runs 25 and 12.5 against 0 and 0: {vs:?}");
-    assert!(close(dqn.near_misses[1].0, 25.0 / 4.0, 1e-9), "{:?}", dqn.near_misses);
+    assert!(close(dqn.scorecard[1].unwrap().0, 25.0 / 4.0, 1e-9), "{:?}", dqn.scorecard);
+    assert!(
+        dqn.scorecard[4].is_none(),
+        "no per-step measures in these tables: {:?}",
+        dqn.scorecard
+    );
     assert!(
         close(dqn.min_ttc_median_s, 6.5, 1e-9),
         "median of 0..=3 and 10..=13, twice each: {}",
@@ -178,14 +183,18 @@ success_within_run_std,freezing_within_run_std,collision_between_run_std,success
 near_miss_ttc_1_5_mean,near_miss_ttc_1_5_std,near_miss_ttc_1_5_vs_dqn_diff,near_miss_ttc_1_5_vs_dqn_p,near_miss_ttc_3_mean,\
 near_miss_ttc_3_std,near_miss_ttc_3_vs_dqn_diff,near_miss_ttc_3_vs_dqn_p,near_miss_pet_1_mean,near_miss_pet_1_std,\
 near_miss_pet_1_vs_dqn_diff,near_miss_pet_1_vs_dqn_p,near_miss_drac_3_4_mean,near_miss_drac_3_4_std,\
-near_miss_drac_3_4_vs_dqn_diff,near_miss_drac_3_4_vs_dqn_p"
+near_miss_drac_3_4_vs_dqn_diff,near_miss_drac_3_4_vs_dqn_p,tet_mean,tet_std,tet_vs_dqn_diff,tet_vs_dqn_p,tit_mean,tit_std,\
+tit_vs_dqn_diff,tit_vs_dqn_p,tet_serious_mean,tet_serious_std,tet_serious_vs_dqn_diff,tet_serious_vs_dqn_p,rms_jerk_mean,\
+rms_jerk_std,rms_jerk_vs_dqn_diff,rms_jerk_vs_dqn_p,max_decel_mean,max_decel_std,max_decel_vs_dqn_diff,max_decel_vs_dqn_p,\
+hard_brakings_mean,hard_brakings_std,hard_brakings_vs_dqn_diff,hard_brakings_vs_dqn_p"
     );
     assert_eq!(text.lines().nth(1), Some("2"));
     // The pictures: PNG and SVG, at their sizes.
-    for (name, (w, h)) in [
-        ("training-intersection", (1400u32, 1000u32)),
-        ("training-intersection-cumulative", (1400, 1000)),
-        ("test-rates", (1400, 600)),
+    for (name, (w, h), word) in [
+        ("training-intersection", (1400u32, 1000u32), "collision"),
+        ("training-intersection-cumulative", (1400, 1000), "collision"),
+        ("test-rates", (1400, 600), "collision"),
+        ("min-ttc", (1400, 600), "min TTC"),
     ] {
         let png = std::fs::read(report.join(format!("plots/{name}.png"))).unwrap();
         assert_eq!(&png[1..4], b"PNG", "{name}");
@@ -196,7 +205,7 @@ near_miss_drac_3_4_vs_dqn_diff,near_miss_drac_3_4_vs_dqn_p"
         assert_eq!(size, (w, h), "{name}");
         assert!(png.len() > 10_000, "{name}: {} bytes is too little to hold a figure", png.len());
         let svg = std::fs::read_to_string(report.join(format!("plots/{name}.svg"))).unwrap();
-        assert!(svg.starts_with("<svg") && svg.contains("collision"), "{name}.svg");
+        assert!(svg.starts_with("<svg") && svg.contains(word), "{name}.svg");
     }
     let empty = tempfile::tempdir().unwrap();
     let out = Process::new(assert_cmd::cargo::cargo_bin("cosim"))

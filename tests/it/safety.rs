@@ -3,9 +3,10 @@
 //! closes), where a reading at the end alone misses close calls; and the scripted policies
 //! order on the scorecard as they should.
 
-use cosim::backend::{BackendKind, Control};
-use cosim::env::safety::{SSM_MEASURES, SsmExtremes, ssm_extra_time_s};
-use cosim::metrics::summary::NEAR_MISSES;
+use cosim::backend::{BackendKind, Control, VehicleState};
+use cosim::env::safety::{SSM_MEASURES, SsmExtremes, box_ttc_s, ssm_extra_time_s};
+use cosim::metrics::summary::SCORECARD;
+use cosim::metrics::{EpisodeRecord, Place, RunLabels};
 use cosim::scenario::Action;
 
 use crate::env::{episode, make_env};
@@ -111,35 +112,156 @@ fn the_extremes_read_after_every_decision_are_those_of_sumos_own_ssm_record() {
     assert!(missed_at_the_end > 0, "no drive whose extreme had ended before its end");
 }
 
+/// The scorecard of 40 intersection episodes of always `action`, per-step measures on.
+fn scorecard_of(action: Action) -> Vec<Option<f64>> {
+    let mut env = make_env("intersection", &["safety.per_step=true"], BackendKind::Traci);
+    let labels = RunLabels {
+        run_id: "scripted".into(),
+        scenario: "intersection".into(),
+        algo: format!("{action:?}"),
+        backend: "traci".into(),
+        phase: "test".into(),
+        sumo_version: String::new(),
+    };
+    let records: Vec<EpisodeRecord> = (0..40)
+        .map(|seed| {
+            episode(&mut env, seed, action);
+            let at = Place { seed, sumo_seed: seed, trial: 0, episode: seed, global_step: 0 };
+            EpisodeRecord::new(&labels, at, 0.0, env.summary().unwrap()).unwrap()
+        })
+        .collect();
+    env.close().unwrap();
+    let records: Vec<&EpisodeRecord> = records.iter().collect();
+    SCORECARD.iter().map(|line| (line.of_trial)(&records)).collect()
+}
+
 #[test]
 fn scripted_policies_order_on_the_scorecard() {
-    // Share of 40 intersection episodes per policy with each near miss (collisions apart).
-    let shares = |action: Action| -> Vec<usize> {
-        let mut env = make_env("intersection", &[], BackendKind::Traci);
-        let mut counts = vec![0; NEAR_MISSES.len()];
-        for seed in 0..40 {
-            episode(&mut env, seed, action);
-            let summary = env.summary().unwrap().clone();
-            if summary.outcome == Some(cosim::env::outcome::Outcome::Collision) {
-                continue;
+    let (faster, slower) = (scorecard_of(Action::Faster), scorecard_of(Action::Slower));
+    let line = |name: &str| SCORECARD.iter().position(|l| l.column == name).unwrap();
+    let pair = |name: &str| (faster[line(name)].unwrap(), slower[line(name)].unwrap());
+    let why = format!("faster {faster:?}, slower {slower:?}");
+    // Driving on comes close, waiting does not: a TTC below 1.5 s, a PET below 1 s, time
+    // spent below 1.5 s. (Below 3 s a waiting ego has them too: a TTC is the follower's as
+    // well, and traffic closes up behind a standing ego. DRAC above 3.4 m/s² is too rare in
+    // 40 episodes to order.)
+    for name in ["near_miss_ttc_1_5", "near_miss_pet_1", "tet_serious"] {
+        let (f, s) = pair(name);
+        assert!(f > 0.0 && s == 0.0, "{name}: {why}");
+    }
+    assert_eq!(pair("near_miss_drac_3_4").1, 0.0, "{why}");
+    // Waiting brakes twice (to half speed, to a stop), hard; driving on seldom brakes.
+    let (f, s) = pair("hard_brakings");
+    assert!(f < 0.5 && s >= 1.0, "hard brakings: {why}");
+    assert!(pair("max_decel").1 >= 4.0, "{why}");
+}
+
+fn car(id: &str, front: [f64; 2], angle: f64, speed: f64) -> VehicleState {
+    VehicleState {
+        id: id.into(),
+        x: front[0],
+        y: front[1],
+        speed,
+        angle,
+        lane: String::new(),
+        lane_index: 0,
+        lane_position: 0.0,
+        length: 5.0,
+        width: 2.0,
+        distance: 0.0,
+    }
+}
+
+#[test]
+fn the_ttc_of_two_rectangles_held_at_their_headings_and_speeds() {
+    let close = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-9);
+    // Following on one lane: 20 m from the leader's rear to the follower's front, closing at
+    // 5 m/s. (A position is the vehicle's front; 0° is north.)
+    let (follower, leader) = (car("f", [0.0, 0.0], 0.0, 10.0), car("l", [0.0, 25.0], 0.0, 5.0));
+    assert!(close(box_ttc_s(&follower, &leader), 4.0));
+    assert!(close(box_ttc_s(&leader, &follower), 4.0), "the pair's TTC, whoever follows");
+    // Opening gap, and oncoming traffic on the next lane (3.5 m apart): never.
+    assert_eq!(box_ttc_s(&car("f", [0.0, 0.0], 0.0, 5.0), &car("l", [0.0, 25.0], 0.0, 10.0)), None);
+    let oncoming = car("o", [3.5, 40.0], 180.0, 10.0);
+    assert_eq!(box_ttc_s(&follower, &oncoming), None);
+    // Head-on in one lane: 35 m between the fronts, 5 m + 5 m of cars, closing at 20 m/s.
+    let head_on = car("h", [0.0, 35.0], 180.0, 10.0);
+    assert!(close(box_ttc_s(&follower, &head_on), 1.75));
+    // Crossing: a car heading east whose front is 10 m west of the ego's path, level with the
+    // ego's front. The ego (10 m/s north) is clear of it after 0.6 s, before it arrives at 0.9 s.
+    let crossing = car("c", [-10.0, 0.0], 90.0, 10.0);
+    assert_eq!(box_ttc_s(&follower, &crossing), None);
+    // The same car 5 m further north: the ego is still in its way when its front reaches the
+    // ego's left side (1 m west of the path's centre), at 0.9 s.
+    let crossing = car("c", [-10.0, 5.0], 90.0, 10.0);
+    assert!(close(box_ttc_s(&follower, &crossing), 0.9), "{:?}", box_ttc_s(&follower, &crossing));
+    // Overlapping already: 0.
+    assert!(close(box_ttc_s(&follower, &car("x", [1.0, 2.0], 0.0, 0.0)), 0.0));
+}
+
+#[test]
+fn the_per_step_measures_are_those_of_the_episodes_step_log_and_change_no_episode() {
+    let dt = 0.1;
+    let mut stepped = make_env("intersection", &["safety.per_step=true"], BackendKind::Traci);
+    let mut plain = make_env("intersection", &[], BackendKind::Traci);
+    let (mut braked, mut exposed) = (0, 0);
+    for (seed, action) in (0..6).zip([Action::Slower, Action::Faster].into_iter().cycle()) {
+        let steps = episode(&mut stepped, seed, action);
+        let again = episode(&mut plain, seed, action);
+        let (summary, other) = (stepped.summary().unwrap().clone(), plain.summary().unwrap());
+        assert_eq!((summary.outcome, summary.ssm), (other.outcome, other.ssm), "seed {seed}");
+        assert_eq!(steps.len(), again.len(), "seed {seed}");
+        assert!(other.exposure.is_none(), "no per-step measures without safety.per_step");
+        let e = summary.exposure.expect("per-step measures");
+        // Recomputed from the log: Minderhoud & Bovy's sums, speeds differenced twice.
+        let log = stepped.step_samples();
+        let (mut tet, mut tit, mut tet_serious) = (0.0, 0.0, 0.0);
+        for ttc in log.iter().filter_map(|s| s.min_ttc_s) {
+            if ttc < 3.0 {
+                (tet, tit) = (tet + dt, tit + (3.0 - ttc) * dt);
             }
-            for (count, measure) in counts.iter_mut().zip(&NEAR_MISSES) {
-                *count += usize::from((measure.came_close)(&summary.ssm));
+            if ttc < 1.5 {
+                tet_serious += dt;
             }
         }
-        env.close().unwrap();
-        counts
-    };
-    let (faster, slower) = (shares(Action::Faster), shares(Action::Slower));
-    // TTC below 1.5 s and PET below 1 s: driving on comes close, waiting does not. (Below 3 s
-    // a waiting ego has them too: SSM's TTC is the follower's as well, and traffic closes up
-    // behind a standing ego. DRAC above 3.4 m/s² is too rare in 40 episodes to order.)
-    for i in [0, 2] {
+        let accel: Vec<f64> =
+            log.windows(2).map(|w| (w[1].speed_mps - w[0].speed_mps) / dt).collect();
+        let jerk: Vec<f64> = accel.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
+        let hard =
+            (0..accel.len()).filter(|&i| accel[i] <= -4.0 && (i == 0 || accel[i - 1] > -4.0));
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        let why = format!("seed {seed} {action:?}: {e:?}");
         assert!(
-            faster[i] > slower[i],
-            "{}: faster {faster:?}, slower {slower:?}",
-            NEAR_MISSES[i].label
+            near(e.tet_s, tet) && near(e.tit_s2, tit) && near(e.tet_serious_s, tet_serious),
+            "{why}"
         );
+        let max_decel = accel.iter().fold(0.0f64, |m, a| m.max(-a));
+        let max_jerk = jerk.iter().fold(0.0f64, |m, j| m.max(j.abs()));
+        let rms = if jerk.is_empty() {
+            0.0
+        } else {
+            (jerk.iter().map(|j| j * j).sum::<f64>() / jerk.len() as f64).sqrt()
+        };
+        assert!(
+            near(e.max_decel_mps2, max_decel)
+                && near(e.max_jerk_mps3, max_jerk)
+                && near(e.rms_jerk_mps3, rms),
+            "{why}"
+        );
+        assert_eq!(e.hard_brakings as usize, hard.count(), "{why}");
+        let least = log.iter().filter_map(|s| s.min_ttc_s).reduce(f64::min);
+        assert_eq!(e.min_ttc_s, least, "{why}");
+        // The log has every simulation step from the ego's first observation on.
+        let span = log.last().unwrap().time_s - log[0].time_s;
+        assert!(
+            near(span, dt * (log.len() - 1) as f64)
+                || summary.outcome == Some(cosim::env::outcome::Outcome::Collision),
+            "{why}"
+        );
+        braked += usize::from(e.hard_brakings > 0);
+        exposed += usize::from(e.tet_s > 0.0);
     }
-    assert_eq!((slower[0], slower[3]), (0, 0), "slower never comes that close: {slower:?}");
+    assert!(braked > 0 && exposed > 0, "episodes that brake hard and that spend time below 3 s");
+    stepped.close().unwrap();
+    plain.close().unwrap();
 }

@@ -113,6 +113,15 @@ fn out_of_range_number_names_key_and_line() {
 
     let (_dir, path) = variant("intersection", |t| t.replace("[0.0, 4.5, 9.0]", "[0.0, 9.0, 4.5]"));
     assert_mentions(&load_error(&path, &[]), &["actions.target_speeds_mps", "ascending"]);
+
+    // The [safety] table, absent from the shipped files, from the command line.
+    let path = crate::support::scenario_path("intersection");
+    let err = load_error(&path, &["safety.serious_ttc_s=4"]);
+    assert_mentions(&err, &["safety.serious_ttc_s", "4 s", "safety.conflict_ttc_s", "3 s"]);
+    assert_mentions(
+        &load_error(&path, &["safety.hard_braking_mps2=-1"]),
+        &["safety.hard_braking_mps2"],
+    );
 }
 
 #[test]

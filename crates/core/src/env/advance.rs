@@ -38,7 +38,7 @@ pub fn replay(
         backend.step(d.to_s)?;
     }
     backend.apply(&last.controls)?;
-    Ok(stepwise(backend, last.from_s, last.to_s, step_s)?)
+    Ok(stepwise(backend, last.from_s, last.to_s, step_s, &mut |_| {})?)
 }
 
 /// The ego's collision in the episode of `seed` with SUMO's record of it, from a replay on
@@ -68,18 +68,21 @@ pub fn replayed_collision(
 }
 
 /// Advances `backend` from `now_s` to `target_s` one step of `step_s` at a time, with every
-/// step's arrivals, departures, collisions and records in the report.
-fn stepwise(
+/// step's arrivals, departures, collisions and records in the report; `each` sees every
+/// step's own report.
+pub(super) fn stepwise(
     backend: &mut dyn Backend,
     now_s: f64,
     target_s: f64,
     step_s: f64,
+    each: &mut dyn FnMut(&StepReport),
 ) -> Result<StepReport, BackendError> {
     let steps = ((target_s - now_s) / step_s).round().max(1.0) as usize;
     let mut merged = StepReport::default();
     for k in 1..=steps {
         let t = if k == steps { target_s } else { now_s + k as f64 * step_s };
         let report = backend.step(t)?;
+        each(&report);
         merge(&mut merged, report);
         if !merged.watched.iter().any(|v| v.id == EGO) {
             // The ego left (arrived or was removed): the rest of the advance in one go.

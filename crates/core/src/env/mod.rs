@@ -153,6 +153,8 @@ pub struct EpisodeSummary {
     pub distance_m: f64,
     /// The extremes of SUMO's SSM device on the ego over the episode.
     pub ssm: safety::SsmExtremes,
+    /// Exposure and comfort from every simulation step, with `safety.per_step`.
+    pub exposure: Option<safety::Exposure>,
     /// Vehicles other than the ego and its collision partner that were in a collision during
     /// the episode: collisions among the other traffic (0 where none crashed).
     pub other_collisions: u32,
@@ -196,6 +198,8 @@ struct Episode {
     decisions: Vec<advance::Decision>,
     summary: EpisodeSummary,
     speed_sum: f64,
+    /// The per-step measures, with `safety.per_step`.
+    meter: Option<safety::ExposureMeter>,
     /// The vehicles counted in `summary.other_collisions`.
     others_collided: std::collections::BTreeSet<String>,
 }
@@ -354,6 +358,12 @@ impl JunctionEnv {
             ego,
             obs: obs.clone(),
             summary: EpisodeSummary::default(),
+            meter: s.safety.per_step.then(|| {
+                // From the first step the ego is watched on.
+                let mut meter = safety::ExposureMeter::new(&s.safety);
+                meter.add(report.time, s.sumo.step_length_s, &report.watched);
+                meter
+            }),
             speed_sum: 0.0,
             others_collided: Default::default(),
         });
@@ -468,8 +478,18 @@ impl JunctionEnv {
         };
         let target = episode.now_s + period;
         let decision = advance::Decision { controls, from_s: episode.now_s, to_s: target };
-        let advanced =
-            self.backend.apply(&decision.controls).and_then(|()| self.backend.step(target));
+        let backend = self.backend.as_mut();
+        let advanced = backend.apply(&decision.controls).and_then(|()| match &mut episode.meter {
+            Some(meter) => {
+                let step_s = s.sumo.step_length_s;
+                let mut each = |r: &StepReport| meter.add(r.time, step_s, &r.watched);
+                advance::stepwise(backend, decision.from_s, target, step_s, &mut each)
+            }
+            None => backend.step(target),
+        });
+        if let Some(meter) = &episode.meter {
+            episode.summary.exposure = Some(meter.exposure());
+        }
         episode.decisions.push(decision);
         Ok((action, advanced))
     }
@@ -571,6 +591,12 @@ impl JunctionEnv {
     /// The ego's state after the last decision.
     pub fn ego(&self) -> Option<&VehicleState> {
         self.episode.as_ref().map(|e| &e.ego)
+    }
+
+    /// The current (or last) episode's simulation steps as the per-step measures saw them
+    /// (`safety.per_step`; empty without).
+    pub fn step_samples(&self) -> &[safety::StepSample] {
+        self.episode.as_ref().and_then(|e| e.meter.as_ref()).map_or(&[], |m| m.samples())
     }
 
     pub fn target_speed(&self) -> Option<f64> {

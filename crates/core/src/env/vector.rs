@@ -17,7 +17,7 @@ use crate::scenario::LoadedScenario;
 /// (no_start, or a simulation lost while resetting), with its summary.
 pub enum Reset {
     Started(Observation, ResetInfo),
-    Unstarted(EpisodeSummary),
+    Unstarted(Box<EpisodeSummary>),
 }
 
 /// A member's step: the step, and the summary of the episode where it ended.
@@ -64,7 +64,7 @@ fn reset_then_prefetch(env: &mut JunctionEnv, seed: u64, next: u64) -> Result<Re
         Ok((obs, info)) => Ok(Reset::Started(obs, info)),
         Err(e) if e.ends_before_start() => {
             tracing::warn!("the episode of seed {seed} ended before its start: {e}");
-            env.finished_summary().map(Reset::Unstarted)
+            env.finished_summary().map(|s| Reset::Unstarted(Box::new(s)))
         }
         Err(e) => Err(e),
     };

@@ -16,7 +16,7 @@ use crate::atomic_file::{WriteError, write_atomically};
 use crate::env::EpisodeSummary;
 use crate::env::cause::{Blockage, CollisionCause};
 use crate::env::outcome::Outcome;
-use crate::env::safety::SsmExtremes;
+use crate::env::safety::{Exposure, SsmExtremes};
 
 /// The phase of a training episode, in `episodes.parquet`'s `phase` column.
 pub const TRAIN: &str = "train";
@@ -137,8 +137,48 @@ fn outcomes() -> String {
     Outcome::ALL.map(Outcome::as_str).join(", ")
 }
 
+/// A field of [`Exposure`], to read and to set.
+pub type ExposureField<T> = fn(&mut Exposure) -> &mut T;
+
+/// The per-step measures' columns ([`Exposure`], empty without `safety.per_step`), after the
+/// others: these, then [`EXPOSURE_MIN_TTC`], then [`EXPOSURE_COUNTS`].
+pub const EXPOSURE_COLUMNS: [(&str, ExposureField<f64>); 7] = [
+    ("tet_s", |e| &mut e.tet_s),
+    ("tit_s2", |e| &mut e.tit_s2),
+    ("tet_serious_s", |e| &mut e.tet_serious_s),
+    ("tit_serious_s2", |e| &mut e.tit_serious_s2),
+    ("max_jerk_mps3", |e| &mut e.max_jerk_mps3),
+    ("rms_jerk_mps3", |e| &mut e.rms_jerk_mps3),
+    ("max_decel_mps2", |e| &mut e.max_decel_mps2),
+];
+
+/// The least per-step TTC's column ([`Exposure::min_ttc_s`]).
+pub const EXPOSURE_MIN_TTC: &str = "min_ttc_box_s";
+
+/// The per-step counts' columns.
+pub const EXPOSURE_COUNTS: [(&str, ExposureField<u32>); 2] =
+    [("conflicts", |e| &mut e.conflicts), ("hard_brakings", |e| &mut e.hard_brakings)];
+
 /// The records as a table with the documented column names.
 pub fn episodes_frame(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
+    let mut frame = main_frame(records)?;
+    for (name, field) in EXPOSURE_COLUMNS {
+        let values: Vec<Option<f64>> =
+            records.iter().map(|r| r.summary.exposure.map(|mut e| *field(&mut e))).collect();
+        frame.with_column(Column::new(name.into(), values))?;
+    }
+    let min_ttc: Vec<Option<f64>> =
+        records.iter().map(|r| r.summary.exposure.and_then(|e| e.min_ttc_s)).collect();
+    frame.with_column(Column::new(EXPOSURE_MIN_TTC.into(), min_ttc))?;
+    for (name, field) in EXPOSURE_COUNTS {
+        let values: Vec<Option<u32>> =
+            records.iter().map(|r| r.summary.exposure.map(|mut e| *field(&mut e))).collect();
+        frame.with_column(Column::new(name.into(), values))?;
+    }
+    Ok(frame)
+}
+
+fn main_frame(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
     let col = |f: fn(&EpisodeRecord) -> String| records.iter().map(f).collect::<Vec<_>>();
     let num = |f: fn(&EpisodeRecord) -> f64| records.iter().map(f).collect::<Vec<_>>();
     let opt = |f: fn(&EpisodeRecord) -> Option<f64>| records.iter().map(f).collect::<Vec<_>>();
@@ -380,6 +420,8 @@ struct ReadColumns {
     partner_speed: Vec<Option<f64>>,
     blocked_by: Vec<Option<String>>,
     blocked_after: Vec<Option<f64>>,
+    /// As [`EXPOSURE_COLUMNS`], [`EXPOSURE_MIN_TTC`], then [`EXPOSURE_COUNTS`].
+    exposure: Vec<Vec<Option<f64>>>,
 }
 
 impl ReadColumns {
@@ -432,7 +474,31 @@ impl ReadColumns {
             partner_speed: t.reals("collision_partner_speed_mps", false)?,
             blocked_by: t.texts("blocked_by", false)?,
             blocked_after: t.reals("blocked_after_s", false)?,
+            exposure: EXPOSURE_COLUMNS
+                .iter()
+                .map(|c| c.0)
+                .chain([EXPOSURE_MIN_TTC])
+                .chain(EXPOSURE_COUNTS.iter().map(|c| c.0))
+                .map(|name| t.reals(name, false))
+                .collect::<Result<_, _>>()?,
         })
+    }
+
+    /// Row `i`'s per-step measures, where any was written.
+    fn exposure(&self, i: usize) -> Option<Exposure> {
+        let values: Vec<Option<f64>> = self.exposure.iter().map(|c| c[i]).collect();
+        if values.iter().all(Option::is_none) {
+            return None;
+        }
+        let n = EXPOSURE_COLUMNS.len();
+        let mut e = Exposure { min_ttc_s: values[n], ..Exposure::default() };
+        for ((_, field), v) in EXPOSURE_COLUMNS.iter().zip(&values) {
+            *field(&mut e) = v.unwrap_or(f64::NAN);
+        }
+        for ((_, field), v) in EXPOSURE_COUNTS.iter().zip(&values[n + 1..]) {
+            *field(&mut e) = v.map_or(0, |n| n as u32);
+        }
+        Some(e)
     }
 
     /// Row `i` as a record.
@@ -468,6 +534,7 @@ impl ReadColumns {
                     max_drac_mps2: self.drac[i],
                     max_mdrac_mps2: self.mdrac[i],
                 },
+                exposure: self.exposure(i),
                 other_collisions: self.other_collisions[i].map_or(0, |n| n as u32),
                 cause: self.kind[i].clone().map(|kind| CollisionCause {
                     kind,

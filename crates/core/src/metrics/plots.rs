@@ -2,8 +2,8 @@
 //! (collision, success and freezing rate and total reward against training episode, each a
 //! rolling 100-episode window, mean over runs with a 95% Student-t band from three runs on,
 //! one colour per algorithm), the same with cumulative rates since the start of training (as the study's
-//! experiment-1 figures plot them), and a bar chart of the test rates (mean with the std over
-//! trials).
+//! experiment-1 figures plot them), a bar chart of the test rates (mean with the std over
+//! trials), and the distribution of the test episodes' min TTC per algorithm (an ECDF).
 //!
 //! Text is drawn with the Roboto font that SUMO ships in its data folder.
 
@@ -475,8 +475,79 @@ fn test_bars<DB: DrawingBackend>(
     root.present().map_err(|e| e.to_string())
 }
 
+/// The x axis of [`min_ttc_ecdf`], seconds.
+const ECDF_TTC_S: f64 = 6.0;
+
+/// Per scenario, one curve per algorithm: the percent of its test episodes counting in rates
+/// that did not collide and whose min TTC (SUMO's SSM) was at most x — at 1.5 s and 3 s the
+/// scorecard's near misses; episodes without a conflict never rise.
+fn min_ttc_ecdf<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    test: &[&EpisodeRecord],
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root
+        .titled("min TTC of the test episodes that did not collide (SUMO's SSM)", (FONT, 22))
+        .map_err(|e| e.to_string())?;
+    let mut by: BTreeMap<&str, BTreeMap<&str, Vec<&EpisodeRecord>>> = BTreeMap::new();
+    for r in test.iter().filter(|r| r.outcome.counts_in_rates()) {
+        by.entry(r.scenario.as_str()).or_default().entry(r.algo.as_str()).or_default().push(r);
+    }
+    let areas = root.split_evenly((1, by.len().max(1)));
+    for (area, (scenario, algos)) in areas.into_iter().zip(&by) {
+        let mut chart = ChartBuilder::on(&area)
+            .caption(*scenario, (FONT, 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(52)
+            .build_cartesian_2d(0.0..ECDF_TTC_S, 0.0..100.0)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .bold_line_style(BLACK.mix(0.1))
+            .light_line_style(TRANSPARENT)
+            .y_label_formatter(&|y: &f64| format!("{y:.0}"))
+            .x_desc("min TTC (s)")
+            .y_desc("% of test episodes with min TTC ≤ x")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for threshold in [1.5, 3.0] {
+            let line =
+                PathElement::new(vec![(threshold, 0.0), (threshold, 100.0)], BLACK.mix(0.35));
+            chart.draw_series(std::iter::once(line)).map_err(|e| e.to_string())?;
+        }
+        for (i, (algo, episodes)) in algos.iter().enumerate() {
+            let colour = COLOURS[i % COLOURS.len()];
+            let mut ttc: Vec<f64> = episodes
+                .iter()
+                .filter(|r| r.outcome != crate::env::outcome::Outcome::Collision)
+                .filter_map(|r| r.summary.ssm.min_ttc_s)
+                .collect();
+            ttc.sort_by(f64::total_cmp);
+            let share = |k: usize| 100.0 * k as f64 / episodes.len() as f64;
+            let mut steps = vec![(0.0, 0.0)];
+            for (k, t) in ttc.iter().enumerate().filter(|(_, t)| **t <= ECDF_TTC_S) {
+                steps.extend([(*t, share(k)), (*t, share(k + 1))]);
+            }
+            let last = steps.last().map_or(0.0, |p| p.1);
+            steps.push((ECDF_TTC_S, last));
+            chart
+                .draw_series(std::iter::once(PathElement::new(steps, colour.stroke_width(2))))
+                .map_err(|e| e.to_string())?
+                .label(format!("{algo} (n = {})", episodes.len()))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
+                });
+        }
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
 /// Draws every picture into `dir`: `training-<scenario>.{png,svg}` (rolling) and
-/// `training-<scenario>-cumulative.{png,svg}` for the scenarios with training episodes, `test-rates.{png,svg}` when there are test rows. Returns the files.
+/// `training-<scenario>-cumulative.{png,svg}` for the scenarios with training episodes, `test-rates.{png,svg}` and `min-ttc.{png,svg}` when there are test rows. Returns the files.
 pub fn draw_all(
     dir: &Path,
     records: &[EpisodeRecord],
@@ -508,6 +579,11 @@ pub fn draw_all(
         let (png, svg) = (dir.join("test-rates.png"), dir.join("test-rates.svg"));
         save_png(&png, (1400, 600), |area| test_bars(area, rows))?;
         save_svg(&svg, (1400, 600), |area| test_bars(area, rows))?;
+        files.extend([png, svg]);
+        let test: Vec<&EpisodeRecord> = records.iter().filter(|r| r.phase == super::TEST).collect();
+        let (png, svg) = (dir.join("min-ttc.png"), dir.join("min-ttc.svg"));
+        save_png(&png, (1400, 600), |area| min_ttc_ecdf(area, &test))?;
+        save_svg(&svg, (1400, 600), |area| min_ttc_ecdf(area, &test))?;
         files.extend([png, svg]);
     }
     Ok(files)

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use polars::prelude::*;
 
 use super::stats::Welch;
-use super::summary::{KindCount, NEAR_MISSES, SummaryRow, summarize};
+use super::summary::{KindCount, SCORECARD, SummaryRow, summarize};
 use super::{EpisodeRecord, EpisodesTable, MetricsError, read_table};
 use crate::atomic_file::write_atomically;
 
@@ -40,15 +40,14 @@ pub fn read_tables(tables: &[PathBuf]) -> Result<Vec<(PathBuf, EpisodesTable)>, 
 /// `no_start_count`, the within- and between-run spreads, and the scorecard's columns.
 pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
     let mut frame = rates_frame(rows)?;
-    for (i, measure) in NEAR_MISSES.iter().enumerate() {
-        let stat =
-            |g: fn((f64, f64)) -> f64| rows.iter().map(|r| g(r.near_misses[i])).collect::<Vec<_>>();
-        let vs = |g: fn(&Welch) -> f64| {
-            rows.iter()
-                .map(|r| r.near_misses_vs_dqn[i].as_ref().map(g))
-                .collect::<Vec<Option<f64>>>()
+    for (i, line) in SCORECARD.iter().enumerate() {
+        let stat = |g: fn((f64, f64)) -> f64| {
+            rows.iter().map(|r| r.scorecard[i].map(g)).collect::<Vec<Option<f64>>>()
         };
-        let stem = measure.column;
+        let vs = |g: fn(&Welch) -> f64| {
+            rows.iter().map(|r| r.scorecard_vs_dqn[i].as_ref().map(g)).collect::<Vec<Option<f64>>>()
+        };
+        let stem = line.column;
         let columns = [
             Column::new(format!("{stem}_mean").into(), stat(|s| s.0)),
             Column::new(format!("{stem}_std").into(), stat(|s| s.1)),
@@ -208,23 +207,26 @@ pub fn summary_markdown(rows: &[SummaryRow]) -> String {
     out
 }
 
-/// Per scenario, the safety scorecard: one line per [`NEAR_MISSES`] measure, "mean (std)" %
-/// over trials, and each algorithm against DQN.
+/// Per scenario, the safety scorecard: one line per [`SCORECARD`] line some algorithm holds,
+/// "mean (std)" over trials, and each algorithm against DQN.
 fn scorecard_markdown(scenario: &str, here: &[&SummaryRow]) -> String {
     let mut out = format!(
-        "\n### {scenario}: safety scorecard\n\nNear misses in % of the episodes counting in rates that did *not* collide but came this close, from the extremes of SUMO's SSM device on the ego over the episode; mean (std) over trials, then the difference from DQN over runs (Welch's p).\n\n| measure | {} |\n|---|{}\n",
+        "\n### {scenario}: safety scorecard\n\nNear misses in % of the episodes counting in rates that did *not* collide but came this close, from the extremes of SUMO's SSM device on the ego over the episode; with `safety.per_step`, the per-step exposure (TET, TIT) and comfort figures as means per episode that did not collide. Each as mean (std) over trials, then the difference from DQN over runs (Welch's p).\n\n| measure | {} |\n|---|{}\n",
         here.iter().map(|r| r.algo.as_str()).collect::<Vec<_>>().join(" | "),
         "---|".repeat(here.len())
     );
-    for (i, measure) in NEAR_MISSES.iter().enumerate() {
-        let cells = here.iter().map(|r| {
-            let (m, s) = r.near_misses[i];
-            match &r.near_misses_vs_dqn[i] {
-                Some(w) => format!("{m:.2} ({s:.2}); {:+.2}, p = {:.3}", w.difference, w.p),
-                None => format!("{m:.2} ({s:.2})"),
+    for (i, line) in SCORECARD.iter().enumerate() {
+        if here.iter().all(|r| r.scorecard[i].is_none()) {
+            continue;
+        }
+        let cells = here.iter().map(|r| match (r.scorecard[i], &r.scorecard_vs_dqn[i]) {
+            (Some((m, s)), Some(w)) => {
+                format!("{m:.2} ({s:.2}); {:+.2}, p = {:.3}", w.difference, w.p)
             }
+            (Some((m, s)), None) => format!("{m:.2} ({s:.2})"),
+            (None, _) => "–".into(),
         });
-        out += &format!("| {} | {} |\n", measure.label, cells.collect::<Vec<_>>().join(" | "));
+        out += &format!("| {} | {} |\n", line.label, cells.collect::<Vec<_>>().join(" | "));
     }
     out
 }

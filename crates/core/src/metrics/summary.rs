@@ -2,7 +2,7 @@
 //! the study's table per (scenario, algorithm) — collision, success and freezing rates as
 //! mean (std) % over trials, blocked and sim_error counts, total reward, surrogate-safety
 //! medians — and each algorithm against DQN over runs (difference of mean run collision rates,
-//! its 95% CI and Welch's p-value); the safety scorecard ([`NEAR_MISSES`]) with the same
+//! its 95% CI and Welch's p-value); the safety scorecard ([`SCORECARD`]) with the same
 //! statistics; and each row's collisions by kind.
 
 use std::collections::BTreeMap;
@@ -11,51 +11,59 @@ use super::stats::{Welch, mean, median, std, welch};
 use super::{EpisodeRecord, Rates};
 use crate::env::cause::CollisionCause;
 use crate::env::outcome::Outcome;
-use crate::env::safety::SsmExtremes;
+use crate::env::safety::{CONFLICT_TTC_S, Exposure, SERIOUS_TTC_S, SsmExtremes};
 
-/// One measure of the safety scorecard: the percent of the episodes counting in rates that
-/// did not collide but came this close (an episode that collided is not also a near miss).
+/// One line of the safety scorecard: a figure of each trial's test episodes, `None` where
+/// its episodes do not hold it (the per-step measures without `safety.per_step`).
 #[derive(Debug, Clone, Copy)]
-pub struct NearMiss {
+pub struct ScoreLine {
     /// The summary table's column stem (`<stem>_mean`, `<stem>_std`, `<stem>_vs_dqn_*`).
     pub column: &'static str,
     /// The report's line.
     pub label: &'static str,
-    pub came_close: fn(&SsmExtremes) -> bool,
+    pub of_trial: fn(&[&EpisodeRecord]) -> Option<f64>,
 }
 
-/// A TTC below which an encounter is a serious conflict in many studies, seconds.
-pub const NEAR_MISS_TTC_SERIOUS_S: f64 = 1.5;
-/// SUMO SSM's default TTC threshold for a conflict, seconds.
-pub const NEAR_MISS_TTC_S: f64 = 3.0;
 /// A post-encroachment time below which two vehicles passed the same point too close, seconds.
 pub const NEAR_MISS_PET_S: f64 = 1.0;
 /// SUMO SSM's default (M)DRAC threshold of a conflict, m/s² (MDRAC's; DRAC's is 3.0).
 pub const NEAR_MISS_DRAC_MPS2: f64 = 3.4;
 
-/// The scorecard's measures, from each episode's SSM extremes.
-pub const NEAR_MISSES: [NearMiss; 4] = [
-    NearMiss {
-        column: "near_miss_ttc_1_5",
-        label: "near miss: min TTC < 1.5 s",
-        came_close: |s| s.min_ttc_s.is_some_and(|t| t < NEAR_MISS_TTC_SERIOUS_S),
-    },
-    NearMiss {
-        column: "near_miss_ttc_3",
-        label: "near miss: min TTC < 3 s",
-        came_close: |s| s.min_ttc_s.is_some_and(|t| t < NEAR_MISS_TTC_S),
-    },
-    NearMiss {
-        column: "near_miss_pet_1",
-        label: "near miss: min PET < 1 s",
-        came_close: |s| s.min_pet_s.is_some_and(|t| t < NEAR_MISS_PET_S),
-    },
-    NearMiss {
-        column: "near_miss_drac_3_4",
-        label: "near miss: max DRAC > 3.4 m/s²",
-        came_close: |s| s.max_drac_mps2.is_some_and(|d| d > NEAR_MISS_DRAC_MPS2),
-    },
+/// The scorecard: near misses (percent of the episodes counting in rates that did not
+/// collide but came this close, from the SSM extremes), then the per-step measures' means
+/// per counted episode that did not collide.
+pub const SCORECARD: [ScoreLine; 10] = [
+    line("near_miss_ttc_1_5", "near miss: min TTC < 1.5 s (%)", |e| {
+        Some(near_miss_pct(e, |s| s.min_ttc_s.is_some_and(|t| t < SERIOUS_TTC_S)))
+    }),
+    line("near_miss_ttc_3", "near miss: min TTC < 3 s (%)", |e| {
+        Some(near_miss_pct(e, |s| s.min_ttc_s.is_some_and(|t| t < CONFLICT_TTC_S)))
+    }),
+    line("near_miss_pet_1", "near miss: min PET < 1 s (%)", |e| {
+        Some(near_miss_pct(e, |s| s.min_pet_s.is_some_and(|t| t < NEAR_MISS_PET_S)))
+    }),
+    line("near_miss_drac_3_4", "near miss: max DRAC > 3.4 m/s² (%)", |e| {
+        Some(near_miss_pct(e, |s| s.max_drac_mps2.is_some_and(|d| d > NEAR_MISS_DRAC_MPS2)))
+    }),
+    line("tet", "TET, TTC below safety.conflict_ttc_s (s)", |e| exposure_mean(e, |x| x.tet_s)),
+    line("tit", "TIT, TTC below safety.conflict_ttc_s (s²)", |e| exposure_mean(e, |x| x.tit_s2)),
+    line("tet_serious", "TET, TTC below safety.serious_ttc_s (s)", |e| {
+        exposure_mean(e, |x| x.tet_serious_s)
+    }),
+    line("rms_jerk", "RMS jerk (m/s³)", |e| exposure_mean(e, |x| x.rms_jerk_mps3)),
+    line("max_decel", "max deceleration (m/s²)", |e| exposure_mean(e, |x| x.max_decel_mps2)),
+    line("hard_brakings", "hard brakings per episode", |e| {
+        exposure_mean(e, |x| f64::from(x.hard_brakings))
+    }),
 ];
+
+const fn line(
+    column: &'static str,
+    label: &'static str,
+    of_trial: fn(&[&EpisodeRecord]) -> Option<f64>,
+) -> ScoreLine {
+    ScoreLine { column, label, of_trial }
+}
 
 /// The percent of `episodes` counting in rates that did not collide and `came_close`.
 fn near_miss_pct(episodes: &[&EpisodeRecord], came_close: fn(&SsmExtremes) -> bool) -> f64 {
@@ -66,6 +74,18 @@ fn near_miss_pct(episodes: &[&EpisodeRecord], came_close: fn(&SsmExtremes) -> bo
         .filter(|r| r.outcome != Outcome::Collision && came_close(&r.summary.ssm))
         .count();
     100.0 * close as f64 / counted.len().max(1) as f64
+}
+
+/// The mean of `of` over the episodes counting in rates that did not collide (a crash is
+/// the collision rate's, not a braking or an exposure) and hold the per-step measures.
+fn exposure_mean(episodes: &[&EpisodeRecord], of: fn(&Exposure) -> f64) -> Option<f64> {
+    let values: Vec<f64> = episodes
+        .iter()
+        .filter(|r| r.outcome.counts_in_rates() && r.outcome != Outcome::Collision)
+        .filter_map(|r| r.summary.exposure.as_ref().map(of))
+        .filter(|v| v.is_finite())
+        .collect();
+    (!values.is_empty()).then(|| mean(&values))
 }
 
 /// One row of `summary.parquet`.
@@ -87,9 +107,10 @@ pub struct SummaryRow {
     pub min_pet_median_s: f64,
     /// This algorithm's collision rate against DQN's, over runs.
     pub collision_vs_dqn: Option<Welch>,
-    /// The scorecard, as [`NEAR_MISSES`]: mean (std) % over trials, and against DQN over runs.
-    pub near_misses: Vec<(f64, f64)>,
-    pub near_misses_vs_dqn: Vec<Option<Welch>>,
+    /// The scorecard, as [`SCORECARD`]: mean (std) over the trials that hold the line, and
+    /// against DQN over runs; `None` where no trial holds it.
+    pub scorecard: Vec<Option<(f64, f64)>>,
+    pub scorecard_vs_dqn: Vec<Option<Welch>>,
     /// How the collision, success and freezing rates vary within and between runs.
     pub spread: Spread,
     /// The test collisions by kind ([`CollisionCause::label`]), the most frequent first.
@@ -163,8 +184,8 @@ impl Spread {
 struct Trial {
     run: String,
     rates: Rates,
-    /// As [`NEAR_MISSES`].
-    near_misses: Vec<f64>,
+    /// As [`SCORECARD`].
+    scorecard: Vec<Option<f64>>,
 }
 
 fn trials(records: &[&EpisodeRecord]) -> Vec<Trial> {
@@ -176,21 +197,20 @@ fn trials(records: &[&EpisodeRecord]) -> Vec<Trial> {
         .into_iter()
         .map(|((run, _), episodes)| Trial {
             run: run.to_owned(),
-            near_misses: NEAR_MISSES
-                .iter()
-                .map(|m| near_miss_pct(&episodes, m.came_close))
-                .collect(),
+            scorecard: SCORECARD.iter().map(|line| (line.of_trial)(&episodes)).collect(),
             rates: Rates::of(episodes),
         })
         .filter(|t| t.rates.counted() > 0)
         .collect()
 }
 
-/// Each run's mean over its trials of `of` (a rate).
-fn run_means(trials: &[Trial], of: impl Fn(&Trial) -> f64) -> Vec<f64> {
+/// Each run's mean over its trials of `of` (a rate), over the trials that hold it.
+fn run_means(trials: &[Trial], of: &dyn Fn(&Trial) -> Option<f64>) -> Vec<f64> {
     let mut runs: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
     for t in trials {
-        runs.entry(t.run.as_str()).or_default().push(of(t));
+        if let Some(value) = of(t) {
+            runs.entry(t.run.as_str()).or_default().push(value);
+        }
     }
     runs.values().map(|v| mean(v)).collect()
 }
@@ -214,12 +234,12 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
             let runs: std::collections::BTreeSet<&str> =
                 episodes.iter().map(|r| r.run_id.as_str()).collect();
             let dqn = by_group.get(&(scenario, "dqn")).filter(|_| algo != "dqn");
-            let vs_dqn = |of: &dyn Fn(&Trial) -> f64| {
+            let vs_dqn = |of: &dyn Fn(&Trial) -> Option<f64>| {
                 dqn.and_then(|dqn| welch(&run_means(t, of), &run_means(dqn, of)))
             };
-            let over_trials = |of: &dyn Fn(&Trial) -> f64| {
-                let v: Vec<f64> = t.iter().map(of).collect();
-                (mean(&v), std(&v))
+            let over_trials = |i: usize| {
+                let v: Vec<f64> = t.iter().filter_map(|t| t.scorecard[i]).collect();
+                (!v.is_empty()).then(|| (mean(&v), std(&v)))
             };
             SummaryRow {
                 scenario: scenario.to_owned(),
@@ -236,12 +256,10 @@ pub fn summarize(records: &[EpisodeRecord]) -> Vec<SummaryRow> {
                 reward: stat(|r| r.mean_reward),
                 min_ttc_median_s: median(episodes.iter().filter_map(|r| r.summary.ssm.min_ttc_s)),
                 min_pet_median_s: median(episodes.iter().filter_map(|r| r.summary.ssm.min_pet_s)),
-                collision_vs_dqn: vs_dqn(&|t| t.rates.collision),
-                near_misses: (0..NEAR_MISSES.len())
-                    .map(|i| over_trials(&|t| t.near_misses[i]))
-                    .collect(),
-                near_misses_vs_dqn: (0..NEAR_MISSES.len())
-                    .map(|i| vs_dqn(&|t| t.near_misses[i]))
+                collision_vs_dqn: vs_dqn(&|t| Some(t.rates.collision)),
+                scorecard: (0..SCORECARD.len()).map(over_trials).collect(),
+                scorecard_vs_dqn: (0..SCORECARD.len())
+                    .map(|i| vs_dqn(&|t| t.scorecard[i]))
                     .collect(),
                 spread: Spread::of(t),
                 collision_kinds: collision_kinds(episodes),

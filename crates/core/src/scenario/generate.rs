@@ -338,6 +338,7 @@ impl Way<'_> {
                     .max(observation.velocity_range_mps),
                 ..observation.clone()
             },
+            safety: model.safety.clone(),
         }
     }
 }

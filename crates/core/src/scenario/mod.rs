@@ -27,6 +27,42 @@ pub struct Scenario {
     pub actions: Actions,
     pub reward: Reward,
     pub observation: ObservationSpec,
+    #[serde(default)]
+    pub safety: Safety,
+}
+
+/// A TTC below which many studies call an encounter a serious conflict, seconds.
+pub const SERIOUS_TTC_S: f64 = 1.5;
+/// SUMO SSM's default TTC threshold of a conflict, seconds.
+pub const CONFLICT_TTC_S: f64 = 3.0;
+/// A deceleration from which a braking is hard, m/s² (a common comfort limit).
+pub const HARD_BRAKING_MPS2: f64 = 4.0;
+
+/// The safety measures beyond SUMO's SSM extremes (docs/commands.md, "Safety scorecard").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Safety {
+    /// Follow every SUMO step of a decision for the time exposed to a low TTC (TET, TIT),
+    /// the conflicts and the ego's jerk and braking; off, those columns stay empty. It costs
+    /// a decision several advances (docs/performance.md).
+    pub per_step: bool,
+    /// The TTC threshold of TET, TIT and conflicts, seconds: SUMO SSM's default.
+    pub conflict_ttc_s: f64,
+    /// The TTC threshold of the serious TET and TIT, seconds.
+    pub serious_ttc_s: f64,
+    /// A braking this hard or harder counts as hard, m/s².
+    pub hard_braking_mps2: f64,
+}
+
+impl Default for Safety {
+    fn default() -> Self {
+        Safety {
+            per_step: false,
+            conflict_ttc_s: CONFLICT_TTC_S,
+            serious_ttc_s: SERIOUS_TTC_S,
+            hard_braking_mps2: HARD_BRAKING_MPS2,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

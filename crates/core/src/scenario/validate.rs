@@ -39,6 +39,7 @@ pub(super) fn validate(loaded: &Loaded<Scenario>) -> Result<LoadedScenario, Conf
     check.actions()?;
     check.reward()?;
     check.observation(&net)?;
+    check.safety()?;
     Ok(LoadedScenario {
         scenario: check.s.clone(),
         path: loaded.path.clone(),
@@ -161,6 +162,23 @@ impl Check<'_> {
     }
 
     /// `[episode]`.
+    fn safety(&self) -> Result<(), ConfigError> {
+        let s = &self.s.safety;
+        self.positive("safety.conflict_ttc_s", s.conflict_ttc_s)?;
+        self.positive("safety.serious_ttc_s", s.serious_ttc_s)?;
+        self.positive("safety.hard_braking_mps2", s.hard_braking_mps2)?;
+        if s.serious_ttc_s > s.conflict_ttc_s {
+            self.bad(
+                "safety.serious_ttc_s",
+                format!(
+                    "{} s is above safety.conflict_ttc_s ({} s): a serious conflict is the closer one",
+                    s.serious_ttc_s, s.conflict_ttc_s
+                ),
+            )?;
+        }
+        Ok(())
+    }
+
     fn episode(&self) -> Result<(), ConfigError> {
         let (e, step_s) = (&self.s.episode, self.s.sumo.step_length_s);
         self.positive("episode.time_limit_s", e.time_limit_s)?;
