@@ -18,6 +18,9 @@ endif
 TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
 # `make test PYTHON_TESTS=no` runs the Rust suite alone (CI's second, fallback run does).
 PYTHON_TESTS ?= yes
+# The suites' pools of saved traffic states, kept apart from the user's cache (CI points
+# COSIM_CACHE_DIR at an empty folder of its own).
+TEST_CACHE_DIR := $(or $(COSIM_CACHE_DIR),$(TARGET_DIR)/test-cache)
 
 .PHONY: setup build run test python lint check nets clean
 
@@ -36,10 +39,10 @@ run: build
 # The Rust suite, then the Python package built into .venv/ (unoptimised, sharing the suite's
 # build) and its pytest tests against the cosim binary the suite built.
 test: setup
-	$(CARGO) $(TEST_RUNNER)
+	COSIM_CACHE_DIR=$(TEST_CACHE_DIR) $(CARGO) $(TEST_RUNNER)
 ifeq ($(PYTHON_TESTS),yes)
 	PROFILE=dev bash scripts/python.sh
-	COSIM_BIN=$(TARGET_DIR)/debug/cosim .venv/bin/python -m pytest python/tests
+	COSIM_CACHE_DIR=$(TEST_CACHE_DIR) COSIM_BIN=$(TARGET_DIR)/debug/cosim .venv/bin/python -m pytest python/tests
 endif
 
 # The Python package (python/), optimised, installed into .venv/ with what its tests need.
