@@ -7,6 +7,7 @@
 //! and the ego's jerk and braking ([`ExposureMeter`]), from the vehicles as SUMO reports them.
 
 use super::action::EGO;
+use super::observation::Kinematics;
 use crate::backend::{Backend, BackendError, VehicleState};
 pub use crate::scenario::{CONFLICT_TTC_S, HARD_BRAKING_MPS2, SERIOUS_TTC_S, Safety};
 
@@ -105,15 +106,13 @@ struct Moving {
 
 impl Moving {
     fn of(v: &VehicleState) -> Moving {
-        // SUMO's angle: navigational degrees (0 north, clockwise); its position: the front.
-        let heading = v.angle.to_radians();
-        let forward = [heading.sin(), heading.cos()];
+        let k = Kinematics::of(v);
         Moving {
-            centre: [v.x - forward[0] * v.length / 2.0, v.y - forward[1] * v.length / 2.0],
-            forward,
+            centre: [k.x, k.y],
+            forward: [k.cos_h, k.sin_h],
             half_length: v.length / 2.0,
             half_width: v.width / 2.0,
-            velocity: [forward[0] * v.speed, forward[1] * v.speed],
+            velocity: [k.vx, k.vy],
         }
     }
 
