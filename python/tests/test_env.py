@@ -139,7 +139,7 @@ def test_info_carries_what_the_environment_knows():
 
 
 def test_per_step_safety_measures_come_with_the_episodes_end_when_asked_for():
-    keys = {"tet_s", "tit_s2", "tet_serious_s", "max_jerk_mps3", "hard_brakings", "conflicts"}
+    keys = {"tet_s", "tit_s2", "tet_serious_s", "max_jerk_mps3", "hard_brakings", "conflicts", "serious_conflicts"}
     for per_step in (False, True):
         env = gymnasium.make("cosim/Intersection-v0", overrides={"safety.per_step": per_step})
         env.reset(seed=3)

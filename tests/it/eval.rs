@@ -9,7 +9,7 @@ const COLUMNS: &str = "run_id,scenario,algo,backend,seed,sumo_seed,phase,trial,e
 sim_time_s,wall_time_s,reward,outcome,collision_with,mean_speed_mps,distance_m,min_ttc_s,min_pet_s,\
 max_drac_mps2,other_collisions,cosim_version,sumo_version,collision_kind,collision_lane,collision_junction,\
 ego_collider,collision_ego_speed_mps,collision_partner_speed_mps,blocked_by,blocked_after_s,max_mdrac_mps2,\
-tet_s,tit_s2,tet_serious_s,tit_serious_s2,max_jerk_mps3,rms_jerk_mps3,max_decel_mps2,min_ttc_box_s,conflicts,hard_brakings";
+tet_s,tit_s2,tet_serious_s,tit_serious_s2,max_jerk_mps3,rms_jerk_mps3,max_decel_mps2,min_ttc_box_s,conflicts,serious_conflicts,hard_brakings";
 
 #[test]
 fn eval_writes_an_episodes_table_python_can_read() {

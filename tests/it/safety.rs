@@ -1,10 +1,16 @@
 //! The ego's surrogate safety measures: the extremes read after every decision are those of
 //! SUMO's own SSM record of the same drive (its XML output, written when the simulation
-//! closes), where a reading at the end alone misses close calls; and the scripted policies
-//! order on the scorecard as they should.
+//! closes), where a reading at the end alone misses close calls; the per-step measures are
+//! those recomputed from SUMO's own record of every vehicle at every step (its FCD output),
+//! with a TTC found another way; and the scripted policies order on the scorecard as they
+//! should.
+
+use std::collections::{BTreeSet, HashMap};
 
 use cosim::backend::{BackendKind, Control, VehicleState};
-use cosim::env::safety::{SSM_MEASURES, SsmExtremes, box_ttc_s, ssm_extra_time_s};
+use cosim::env::EpisodeSummary;
+use cosim::env::outcome::Outcome;
+use cosim::env::safety::{SSM_MEASURES, SsmExtremes, StepSample, box_ttc_s, ssm_extra_time_s};
 use cosim::metrics::summary::SCORECARD;
 use cosim::metrics::{EpisodeRecord, Place, RunLabels};
 use cosim::scenario::Action;
@@ -200,68 +206,268 @@ fn the_ttc_of_two_rectangles_held_at_their_headings_and_speeds() {
 }
 
 #[test]
-fn the_per_step_measures_are_those_of_the_episodes_step_log_and_change_no_episode() {
-    let dt = 0.1;
+fn the_per_step_option_changes_no_episode() {
     let mut stepped = make_env("intersection", &["safety.per_step=true"], BackendKind::Traci);
     let mut plain = make_env("intersection", &[], BackendKind::Traci);
-    let (mut braked, mut exposed) = (0, 0);
     for (seed, action) in (0..6).zip([Action::Slower, Action::Faster].into_iter().cycle()) {
         let steps = episode(&mut stepped, seed, action);
         let again = episode(&mut plain, seed, action);
-        let (summary, other) = (stepped.summary().unwrap().clone(), plain.summary().unwrap());
+        let (summary, other) = (stepped.summary().unwrap(), plain.summary().unwrap());
         assert_eq!((summary.outcome, summary.ssm), (other.outcome, other.ssm), "seed {seed}");
         assert_eq!(steps.len(), again.len(), "seed {seed}");
+        assert!(summary.exposure.is_some(), "seed {seed}");
         assert!(other.exposure.is_none(), "no per-step measures without safety.per_step");
+    }
+    stepped.close().unwrap();
+    plain.close().unwrap();
+}
+
+/// A vehicle at one step of SUMO's own FCD output: id, type, front position, heading (°,
+/// clockwise from north) and speed.
+struct Probe {
+    id: String,
+    vtype: String,
+    front: [f64; 2],
+    angle: f64,
+    speed: f64,
+}
+
+/// SUMO's FCD output, step by step: (time, the vehicles).
+fn fcd_steps(path: &std::path::Path) -> Vec<(f64, Vec<Probe>)> {
+    let mut steps: Vec<(f64, Vec<Probe>)> = Vec::new();
+    cosim::sumo::xml::read_elements(path, |el| {
+        let real = |key: &str| el.attr(key).unwrap().parse::<f64>().unwrap();
+        match el.name.as_str() {
+            "timestep" => steps.push((real("time"), Vec::new())),
+            "vehicle" => steps.last_mut().unwrap().1.push(Probe {
+                id: el.attr("id").unwrap().to_owned(),
+                vtype: el.attr("type").unwrap().to_owned(),
+                front: [real("x"), real("y")],
+                angle: real("angle"),
+                speed: real("speed"),
+            }),
+            _ => {}
+        }
+    })
+    .unwrap();
+    steps
+}
+
+/// Every vType's (length, width) in the scenario's additional files.
+fn vtype_sizes(scenario: &cosim::scenario::LoadedScenario) -> HashMap<String, [f64; 2]> {
+    let cosim::sumo::args::Inputs::Files { additional, .. } = &scenario.sumo_args(0).inputs else {
+        panic!("the intersection loads files");
+    };
+    let mut sizes = HashMap::new();
+    for file in additional {
+        cosim::sumo::xml::read_elements(file, |el| {
+            if el.name == "vType" {
+                let real = |key: &str| el.attr(key).unwrap().parse::<f64>().unwrap();
+                sizes.insert(el.attr("id").unwrap().to_owned(), [real("length"), real("width")]);
+            }
+        })
+        .unwrap();
+    }
+    sizes
+}
+
+/// A vehicle's rectangle: its corners, from its front, heading and size.
+fn corners(p: &Probe, [length, width]: [f64; 2]) -> [[f64; 2]; 4] {
+    let (sin, cos) = p.angle.to_radians().sin_cos();
+    let (f, l, front) = ([sin, cos], [-cos, sin], p.front);
+    let at = |along: f64, side: f64| {
+        [front[0] - f[0] * along + l[0] * side, front[1] - f[1] * along + l[1] * side]
+    };
+    [at(0.0, width / 2.0), at(0.0, -width / 2.0), at(length, -width / 2.0), at(length, width / 2.0)]
+}
+
+/// Whether two convex quadrilaterals overlap: a corner of one inside the other, or two edges
+/// crossing (no projections, unlike cosim's own test).
+fn overlap(a: &[[f64; 2]; 4], b: &[[f64; 2]; 4]) -> bool {
+    let cross = |o: [f64; 2], p: [f64; 2], q: [f64; 2]| {
+        (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0])
+    };
+    let inside = |poly: &[[f64; 2]; 4], q: [f64; 2]| {
+        let sides: Vec<f64> = (0..4).map(|i| cross(poly[i], poly[(i + 1) % 4], q)).collect();
+        sides.iter().all(|s| *s >= 0.0) || sides.iter().all(|s| *s <= 0.0)
+    };
+    let crossing = |p: [f64; 2], q: [f64; 2], r: [f64; 2], s: [f64; 2]| {
+        cross(p, q, r) * cross(p, q, s) < 0.0 && cross(r, s, p) * cross(r, s, q) < 0.0
+    };
+    a.iter().any(|&q| inside(b, q))
+        || b.iter().any(|&q| inside(a, q))
+        || (0..4).any(|i| (0..4).any(|j| crossing(a[i], a[(i + 1) % 4], b[j], b[(j + 1) % 4])))
+}
+
+/// The first time at which the two rectangles touch, by ray casting (no projections, unlike
+/// cosim's own test): 0 where they overlap already, else the first time a corner of either,
+/// moving with the pair's relative velocity, meets an edge of the other (translating convex
+/// shapes first touch corner to edge).
+fn cast_ttc_s(a: (&Probe, [f64; 2]), b: (&Probe, [f64; 2])) -> Option<f64> {
+    let (pa, pb) = (corners(a.0, a.1), corners(b.0, b.1));
+    if overlap(&pa, &pb) {
+        return Some(0.0);
+    }
+    let velocity = |p: &Probe| {
+        let (sin, cos) = p.angle.to_radians().sin_cos();
+        [p.speed * sin, p.speed * cos]
+    };
+    let (va, vb) = (velocity(a.0), velocity(b.0));
+    let w = [vb[0] - va[0], vb[1] - va[1]];
+    let cross = |u: [f64; 2], v: [f64; 2]| u[0] * v[1] - u[1] * v[0];
+    // The time at which `p + w·t` crosses the segment `q`–`r`.
+    let hit = |p: [f64; 2], w: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        let e = [r[0] - q[0], r[1] - q[1]];
+        let denominator = cross(w, e);
+        if denominator.abs() < 1e-12 {
+            return None;
+        }
+        let d = [q[0] - p[0], q[1] - p[1]];
+        let (t, s) = (cross(d, e) / denominator, cross(d, w) / denominator);
+        (t >= 0.0 && (0.0..=1.0).contains(&s)).then_some(t)
+    };
+    let casts = |from: &[[f64; 2]; 4], w: [f64; 2], onto: &[[f64; 2]; 4]| {
+        let hits: Vec<f64> = from
+            .iter()
+            .flat_map(|&p| (0..4).filter_map(move |i| hit(p, w, onto[i], onto[(i + 1) % 4])))
+            .collect();
+        hits
+    };
+    casts(&pb, w, &pa).into_iter().chain(casts(&pa, [-w[0], -w[1]], &pb)).reduce(f64::min)
+}
+
+/// One intersection episode of always `action` with SUMO's FCD output on, per-step measures
+/// on: the episode's summary, its step log, SUMO's record and the vTypes' sizes.
+fn recorded_episode(seed: u64, action: Action) -> (EpisodeSummary, Vec<StepSample>, Record) {
+    let dir = tempfile::tempdir().unwrap();
+    let fcd = dir.path().join("fcd.xml");
+    let extra = format!(
+        "sumo.extra_args=[\"--time-to-impatience\", \"0\", \"--fcd-output\", {:?}, \"--precision\", \"6\"]",
+        fcd.to_str().unwrap()
+    );
+    let overrides = ["safety.per_step=true", "traffic.start=warmup", extra.as_str()];
+    let mut env = make_env("intersection", &overrides, BackendKind::Traci);
+    episode(&mut env, seed, action);
+    let (summary, log) = (env.summary().unwrap().clone(), env.step_samples().to_vec());
+    let sizes = vtype_sizes(env.scenario());
+    env.close().unwrap();
+    (summary, log, Record { steps: fcd_steps(&fcd), sizes })
+}
+
+/// SUMO's FCD output of a drive, and the vTypes' (length, width).
+struct Record {
+    steps: Vec<(f64, Vec<Probe>)>,
+    sizes: HashMap<String, [f64; 2]>,
+}
+
+/// One step as recomputed from SUMO's record: the ego's speed, the least TTC and the
+/// vehicles below each threshold (3 s, 1.5 s).
+struct Recomputed {
+    speed: f64,
+    min_ttc: Option<f64>,
+    below: [Vec<String>; 2],
+}
+
+impl Record {
+    /// The steps at the simulation times `times` (TraCI's, after each step), with the vehicles
+    /// within `radius` of the ego. SUMO labels a step's output with the time the step began,
+    /// one step length before TraCI's.
+    fn recompute(&self, times: &[f64], dt: f64, radius: f64) -> Vec<Option<Recomputed>> {
+        let step_at = |t: f64| self.steps.iter().find(|(at, _)| (at + dt - t).abs() < 1e-6);
+        let size = |p: &Probe| self.sizes[&p.vtype];
+        times
+            .iter()
+            .map(|&t| {
+                let vehicles = &step_at(t)?.1;
+                let ego = vehicles.iter().find(|v| v.id == "ego")?;
+                let mut step =
+                    Recomputed { speed: ego.speed, min_ttc: None, below: Default::default() };
+                for other in vehicles.iter().filter(|v| v.id != "ego") {
+                    let gap = (other.front[0] - ego.front[0]).hypot(other.front[1] - ego.front[1]);
+                    let Some(ttc) = cast_ttc_s((ego, size(ego)), (other, size(other)))
+                        .filter(|_| gap <= radius)
+                    else {
+                        continue;
+                    };
+                    for (threshold, below) in [3.0, 1.5].iter().zip(&mut step.below) {
+                        if ttc < *threshold {
+                            below.push(other.id.clone());
+                        }
+                    }
+                    step.min_ttc = Some(step.min_ttc.map_or(ttc, |m| m.min(ttc)));
+                }
+                Some(step)
+            })
+            .collect()
+    }
+}
+
+#[test]
+fn the_per_step_measures_are_those_recomputed_from_sumos_own_record_of_the_episode() {
+    let scenario = load("intersection").scenario;
+    let (dt, radius) = (0.1, scenario.observation.perception_radius_m);
+    let (mut exposed, mut serious, mut braked) = (0, 0, 0);
+    let actions = [Action::Faster, Action::Idle, Action::Slower];
+    for (seed, action) in (0..6).zip(actions.into_iter().cycle()) {
+        let (summary, log, record) = recorded_episode(seed, action);
         let e = summary.exposure.expect("per-step measures");
-        // Recomputed from the log: Minderhoud & Bovy's sums, speeds differenced twice.
-        let log = stepped.step_samples();
-        let (mut tet, mut tit, mut tet_serious) = (0.0, 0.0, 0.0);
-        for ttc in log.iter().filter_map(|s| s.min_ttc_s) {
+        let why = format!("seed {seed} {action:?}: cosim {e:?}");
+        let times: Vec<f64> = log.iter().map(|s| s.time_s).collect();
+        let steps: Vec<Recomputed> =
+            record.recompute(&times, dt, radius).into_iter().flatten().collect();
+        assert_eq!(steps.len(), times.len(), "SUMO's record has every step of the log: {why}");
+        // The log has every simulation step from the ego's first observation on, up to a crash.
+        let gaps = times.windows(2).filter(|w| (w[1] - w[0] - dt).abs() > 1e-6).count();
+        assert!(gaps == 0 || summary.outcome == Some(Outcome::Collision), "{why}");
+        let (mut tet, mut tit, mut tet_serious, mut tit_serious) = (0.0, 0.0, 0.0, 0.0);
+        for ttc in steps.iter().filter_map(|s| s.min_ttc) {
             if ttc < 3.0 {
                 (tet, tit) = (tet + dt, tit + (3.0 - ttc) * dt);
             }
             if ttc < 1.5 {
-                tet_serious += dt;
+                (tet_serious, tit_serious) = (tet_serious + dt, tit_serious + (1.5 - ttc) * dt);
             }
         }
-        let accel: Vec<f64> =
-            log.windows(2).map(|w| (w[1].speed_mps - w[0].speed_mps) / dt).collect();
+        let distinct =
+            |k: usize| steps.iter().flat_map(|s| &s.below[k]).collect::<BTreeSet<_>>().len();
+        let least = steps.iter().filter_map(|s| s.min_ttc).reduce(f64::min);
+        let accel: Vec<f64> = steps.windows(2).map(|w| (w[1].speed - w[0].speed) / dt).collect();
         let jerk: Vec<f64> = accel.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
-        let hard =
-            (0..accel.len()).filter(|&i| accel[i] <= -4.0 && (i == 0 || accel[i - 1] > -4.0));
-        let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
-        let why = format!("seed {seed} {action:?}: {e:?}");
+        let near = |a: f64, b: f64, tol: f64| (a - b).abs() < tol;
         assert!(
-            near(e.tet_s, tet) && near(e.tit_s2, tit) && near(e.tet_serious_s, tet_serious),
+            near(e.tet_s, tet, 1e-9) && near(e.tet_serious_s, tet_serious, 1e-9),
+            "TET {tet} {tet_serious}, {why}"
+        );
+        assert!(
+            near(e.tit_s2, tit, 1e-4) && near(e.tit_serious_s2, tit_serious, 1e-4),
+            "TIT {tit} {tit_serious}, {why}"
+        );
+        assert_eq!(
+            (e.conflicts as usize, e.serious_conflicts as usize),
+            (distinct(0), distinct(1)),
             "{why}"
         );
+        match (e.min_ttc_s, least) {
+            (Some(a), Some(b)) => assert!(near(a, b, 1e-4), "least TTC {b}, {why}"),
+            (a, b) => assert_eq!(a, b, "least TTC, {why}"),
+        }
         let max_decel = accel.iter().fold(0.0f64, |m, a| m.max(-a));
         let max_jerk = jerk.iter().fold(0.0f64, |m, j| m.max(j.abs()));
-        let rms = if jerk.is_empty() {
-            0.0
-        } else {
-            (jerk.iter().map(|j| j * j).sum::<f64>() / jerk.len() as f64).sqrt()
-        };
+        let rms = (jerk.iter().map(|j| j * j).sum::<f64>() / jerk.len().max(1) as f64).sqrt();
+        assert!(near(e.max_decel_mps2, max_decel, 1e-3), "max decel {max_decel}, {why}");
         assert!(
-            near(e.max_decel_mps2, max_decel)
-                && near(e.max_jerk_mps3, max_jerk)
-                && near(e.rms_jerk_mps3, rms),
-            "{why}"
+            near(e.max_jerk_mps3, max_jerk, 1e-2) && near(e.rms_jerk_mps3, rms, 1e-2),
+            "jerk {max_jerk} {rms}, {why}"
         );
+        let hard =
+            (0..accel.len()).filter(|&i| accel[i] <= -4.0 && (i == 0 || accel[i - 1] > -4.0));
         assert_eq!(e.hard_brakings as usize, hard.count(), "{why}");
-        let least = log.iter().filter_map(|s| s.min_ttc_s).reduce(f64::min);
-        assert_eq!(e.min_ttc_s, least, "{why}");
-        // The log has every simulation step from the ego's first observation on.
-        let span = log.last().unwrap().time_s - log[0].time_s;
-        assert!(
-            near(span, dt * (log.len() - 1) as f64)
-                || summary.outcome == Some(cosim::env::outcome::Outcome::Collision),
-            "{why}"
-        );
-        braked += usize::from(e.hard_brakings > 0);
-        exposed += usize::from(e.tet_s > 0.0);
+        exposed += usize::from(tet > 0.0);
+        serious += distinct(1);
+        braked += e.hard_brakings;
     }
-    assert!(braked > 0 && exposed > 0, "episodes that brake hard and that spend time below 3 s");
-    stepped.close().unwrap();
-    plain.close().unwrap();
+    assert!(
+        exposed > 0 && serious > 0 && braked > 0,
+        "episodes below 3 s, vehicles below 1.5 s, hard brakings: {exposed}, {serious}, {braked}"
+    );
 }

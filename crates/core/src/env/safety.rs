@@ -155,8 +155,10 @@ pub struct Exposure {
     /// The same below `safety.serious_ttc_s`.
     pub tet_serious_s: f64,
     pub tit_serious_s2: f64,
-    /// Vehicles whose TTC with the ego fell below `safety.conflict_ttc_s`.
+    /// Vehicles whose TTC with the ego fell below `safety.conflict_ttc_s`, and below
+    /// `safety.serious_ttc_s` (the near misses below each threshold, a vehicle counted once).
     pub conflicts: u32,
+    pub serious_conflicts: u32,
     /// The least per-step [`box_ttc_s`], seconds.
     pub min_ttc_s: Option<f64>,
     /// The ego's largest |jerk| and its root mean square over the steps, m/s³.
@@ -178,7 +180,8 @@ pub struct ExposureMeter {
     accel: Option<f64>,
     jerk_squares: f64,
     jerks: u32,
-    conflicting: std::collections::BTreeSet<String>,
+    /// The vehicles below each threshold so far (conflict, serious).
+    conflicting: [std::collections::BTreeSet<String>; 2],
 }
 
 impl ExposureMeter {
@@ -200,12 +203,14 @@ impl ExposureMeter {
         let mut min_ttc: Option<f64> = None;
         for other in others {
             let Some(ttc) = box_ttc_s(ego, other) else { continue };
-            if ttc < self.thresholds[0] {
-                self.conflicting.insert(other.id.clone());
+            for (threshold, below) in self.thresholds.iter().zip(&mut self.conflicting) {
+                if ttc < *threshold {
+                    below.insert(other.id.clone());
+                }
             }
             min_ttc = Some(min_ttc.map_or(ttc, |m| m.min(ttc)));
         }
-        e.conflicts = self.conflicting.len() as u32;
+        [e.conflicts, e.serious_conflicts] = self.conflicting.each_ref().map(|s| s.len() as u32);
         if let Some(ttc) = min_ttc {
             e.min_ttc_s = Some(e.min_ttc_s.map_or(ttc, |m| m.min(ttc)));
             let [conflict, serious] = self.thresholds;

@@ -156,8 +156,11 @@ pub const EXPOSURE_COLUMNS: [(&str, ExposureField<f64>); 7] = [
 pub const EXPOSURE_MIN_TTC: &str = "min_ttc_box_s";
 
 /// The per-step counts' columns.
-pub const EXPOSURE_COUNTS: [(&str, ExposureField<u32>); 2] =
-    [("conflicts", |e| &mut e.conflicts), ("hard_brakings", |e| &mut e.hard_brakings)];
+pub const EXPOSURE_COUNTS: [(&str, ExposureField<u32>); 3] = [
+    ("conflicts", |e| &mut e.conflicts),
+    ("serious_conflicts", |e| &mut e.serious_conflicts),
+    ("hard_brakings", |e| &mut e.hard_brakings),
+];
 
 /// The records as a table with the documented column names.
 pub fn episodes_frame(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {

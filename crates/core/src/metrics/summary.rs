@@ -32,7 +32,7 @@ pub const NEAR_MISS_DRAC_MPS2: f64 = 3.4;
 /// The scorecard: near misses (percent of the episodes counting in rates that did not
 /// collide but came this close, from the SSM extremes), then the per-step measures' means
 /// per counted episode that did not collide.
-pub const SCORECARD: [ScoreLine; 10] = [
+pub const SCORECARD: [ScoreLine; 11] = [
     line("near_miss_ttc_1_5", "near miss: min TTC < 1.5 s (%)", |e| {
         Some(near_miss_pct(e, |s| s.min_ttc_s.is_some_and(|t| t < SERIOUS_TTC_S)))
     }),
@@ -49,6 +49,9 @@ pub const SCORECARD: [ScoreLine; 10] = [
     line("tit", "TIT, TTC below safety.conflict_ttc_s (s²)", |e| exposure_mean(e, |x| x.tit_s2)),
     line("tet_serious", "TET, TTC below safety.serious_ttc_s (s)", |e| {
         exposure_mean(e, |x| x.tet_serious_s)
+    }),
+    line("serious_conflicts", "vehicles within safety.serious_ttc_s per episode", |e| {
+        exposure_mean(e, |x| f64::from(x.serious_conflicts))
     }),
     line("rms_jerk", "RMS jerk (m/s³)", |e| exposure_mean(e, |x| x.rms_jerk_mps3)),
     line("max_decel", "max deceleration (m/s²)", |e| exposure_mean(e, |x| x.max_decel_mps2)),
