@@ -271,10 +271,16 @@ fn vtype_sizes(scenario: &cosim::scenario::LoadedScenario) -> HashMap<String, [f
     sizes
 }
 
+/// A vehicle's unit heading in the network's frame (SUMO's angle: 0° north, clockwise).
+fn heading(p: &Probe) -> [f64; 2] {
+    let (sin, cos) = p.angle.to_radians().sin_cos();
+    [sin, cos]
+}
+
 /// A vehicle's rectangle: its corners, from its front, heading and size.
 fn corners(p: &Probe, [length, width]: [f64; 2]) -> [[f64; 2]; 4] {
-    let (sin, cos) = p.angle.to_radians().sin_cos();
-    let (f, l, front) = ([sin, cos], [-cos, sin], p.front);
+    let f = heading(p);
+    let (l, front) = ([-f[1], f[0]], p.front);
     let at = |along: f64, side: f64| {
         [front[0] - f[0] * along + l[0] * side, front[1] - f[1] * along + l[1] * side]
     };
@@ -308,10 +314,7 @@ fn cast_ttc_s(a: (&Probe, [f64; 2]), b: (&Probe, [f64; 2])) -> Option<f64> {
     if overlap(&pa, &pb) {
         return Some(0.0);
     }
-    let velocity = |p: &Probe| {
-        let (sin, cos) = p.angle.to_radians().sin_cos();
-        [p.speed * sin, p.speed * cos]
-    };
+    let velocity = |p: &Probe| heading(p).map(|h| h * p.speed);
     let (va, vb) = (velocity(a.0), velocity(b.0));
     let w = [vb[0] - va[0], vb[1] - va[1]];
     let cross = |u: [f64; 2], v: [f64; 2]| u[0] * v[1] - u[1] * v[0];
@@ -326,12 +329,9 @@ fn cast_ttc_s(a: (&Probe, [f64; 2]), b: (&Probe, [f64; 2])) -> Option<f64> {
         let (t, s) = (cross(d, e) / denominator, cross(d, w) / denominator);
         (t >= 0.0 && (0.0..=1.0).contains(&s)).then_some(t)
     };
-    let casts = |from: &[[f64; 2]; 4], w: [f64; 2], onto: &[[f64; 2]; 4]| {
-        let hits: Vec<f64> = from
-            .iter()
-            .flat_map(|&p| (0..4).filter_map(move |i| hit(p, w, onto[i], onto[(i + 1) % 4])))
-            .collect();
-        hits
+    let casts = |from: &[[f64; 2]; 4], w: [f64; 2], onto: &[[f64; 2]; 4]| -> Vec<f64> {
+        let edges = |p: [f64; 2]| (0..4).filter_map(move |i| hit(p, w, onto[i], onto[(i + 1) % 4]));
+        from.iter().flat_map(|&p| edges(p)).collect()
     };
     casts(&pb, w, &pa).into_iter().chain(casts(&pa, [-w[0], -w[1]], &pb)).reduce(f64::min)
 }
