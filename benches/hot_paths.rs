@@ -4,7 +4,7 @@
 
 use bytes::{BufMut, BytesMut};
 use cosim::backend::VehicleState;
-use cosim::env::observation::observe;
+use cosim::env::observation::{EgoOnly, observe};
 use cosim::scenario::Scenario;
 use cosim::traci::codec::{self, Reader, Value};
 use cosim::traci::constants::*;
@@ -96,7 +96,7 @@ fn observation(c: &mut Criterion) {
             std::hint::black_box(observe(
                 &config,
                 [0.0, 0.0],
-                None,
+                EgoOnly { signal: None, time_left: 1.0 },
                 None,
                 &vehicles[0],
                 &vehicles,

@@ -176,6 +176,25 @@ def test_overrides_reach_the_scenario():
     env.close()
 
 
+def test_the_time_left_feature_is_a_bounded_clock_in_the_egos_row():
+    features = ["presence", "x", "y", "vx", "vy", "cos_h", "sin_h", "time_left"]
+    env = gymnasium.make("cosim/Roundabout-v0", overrides={"observation.features": features})
+    assert env.observation_space.shape == (15, 8)
+    space = env.observation_space
+    assert (space.low[:, 7] == 0).all() and (space.high[:, 7] == 1).all()
+    obs, _ = env.reset(seed=2)
+    clock = [obs[0, 7]]
+    done = False
+    while not done:
+        obs, _, terminated, truncated, _ = env.step(4)  # SLOWER: wait to the time limit
+        assert env.observation_space.contains(obs) and not obs[1:, 7].any()
+        clock.append(obs[0, 7])
+        done = terminated or truncated
+    env.close()
+    assert truncated and clock[-1] == 0.0
+    assert np.all(np.diff(clock) < 0), clock
+
+
 @pytest.mark.parametrize(
     "kwargs, message",
     [

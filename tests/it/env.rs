@@ -100,6 +100,38 @@ fn the_lane_change_term_is_paid_for_the_action_whether_or_not_a_lane_is_there() 
 }
 
 #[test]
+fn the_time_left_feature_counts_the_time_limit_down_in_the_egos_row_only() {
+    let features =
+        r#"observation.features=["presence", "x", "y", "vx", "vy", "cos_h", "sin_h", "time_left"]"#;
+    let mut env = make_env("roundabout", &[features], BackendKind::Traci);
+    let (obs, _) = env.reset(3).unwrap();
+    // The ego is first seen one SUMO step (0.1 s) after its departure, where the clock starts.
+    let left_at = |elapsed: f64| (1.0 - elapsed / 13.0) as f32;
+    assert_eq!(obs.features, 8);
+    assert!((obs.row(0)[7] - left_at(0.1)).abs() < 1e-6, "{:?}", obs.row(0));
+    let slower = env.scenario().scenario.actions.set.iter().position(|a| *a == Action::Slower);
+    let mut left = vec![];
+    loop {
+        let step = env.step(slower.unwrap()).unwrap();
+        left.push(step.obs.row(0)[7]);
+        for row in 1..step.obs.rows {
+            assert_eq!(step.obs.row(row)[7], 0.0, "row {row} has no clock");
+        }
+        if step.terminated || step.truncated {
+            assert!(step.truncated, "waiting runs to the time limit");
+            break;
+        }
+    }
+    // One decision a second; the last is cut short at the 13 s limit, where the clock is 0.
+    let mut expected: Vec<f32> = (1..=12).map(|k| left_at(0.1 + k as f64)).collect();
+    expected.push(0.0);
+    assert_eq!(left.len(), expected.len(), "{left:?}");
+    for (got, want) in left.iter().zip(&expected) {
+        assert!((got - want).abs() < 1e-6, "{left:?}");
+    }
+}
+
+#[test]
 fn the_time_limit_is_terminal_for_the_learners_unless_they_bootstrap_through_it() {
     let mut env = make_env(
         "intersection",

@@ -1,7 +1,7 @@
 //! The observation's geometry and the reward function on hand-made inputs.
 
 use cosim::backend::VehicleState;
-use cosim::env::observation::{Kinematics, observe};
+use cosim::env::observation::{EgoOnly, Kinematics, observe};
 use cosim::env::reward::{Decision, reward};
 use cosim::scenario::{Order, ReferenceFrame};
 use rand::SeedableRng;
@@ -29,6 +29,9 @@ fn rng() -> rand_chacha::ChaCha8Rng {
 }
 
 const EPS: f64 = 1e-12;
+
+/// No light ahead, the whole time limit to run.
+const START: EgoOnly = EgoOnly { signal: None, time_left: 1.0 };
 
 #[test]
 fn front_bumper_becomes_the_centre_and_headings_point_the_right_way() {
@@ -58,7 +61,7 @@ fn rows_are_normalised_clipped_ordered_and_padded() {
         vehicle("gone", 0.0, 200.0, 0.0, 0.0),    // 260 m away: out of the 180 m radius
         ego.clone(),                              // the ego itself is not repeated
     ];
-    let obs = observe(&config, [0.0, 0.0], None, None, &ego, &others, &mut rng());
+    let obs = observe(&config, [0.0, 0.0], START, None, &ego, &others, &mut rng());
     assert_eq!((obs.rows, obs.features), (15, 7));
     assert_eq!(obs.ids[..3], [Some("ego".into()), Some("near".into()), Some("far".into())]);
     assert!(obs.ids[3..].iter().all(Option::is_none));
@@ -82,7 +85,7 @@ fn relative_frame_and_shuffled_order() {
     let others: Vec<_> = (1..=6)
         .map(|i| vehicle(&format!("v{i}"), 0.0, -60.0 + 10.0 * i as f64, 8.0, 0.0))
         .collect();
-    let obs = observe(&config, [0.0, 0.0], None, None, &ego, &others, &mut rng());
+    let obs = observe(&config, [0.0, 0.0], START, None, &ego, &others, &mut rng());
     // The ego row stays absolute; the others are relative to it.
     assert!((obs.row(0)[2] as f64 + 0.625).abs() < 1e-6);
     assert!((obs.row(1)[2] as f64 - 0.1).abs() < 1e-6, "{:?}", obs.row(1));
@@ -93,7 +96,7 @@ fn relative_frame_and_shuffled_order() {
         let shuffled = observe(
             &config,
             [0.0, 0.0],
-            None,
+            START,
             None,
             &ego,
             &others,
@@ -136,7 +139,7 @@ fn vehicles_far_behind_the_ego_are_left_out_unless_it_sees_behind() {
     ];
     let seen = |config: &cosim::scenario::ObservationSpec| {
         let mut ids: Vec<String> =
-            observe(config, [0.0, 0.0], None, None, &ego, &others, &mut rng())
+            observe(config, [0.0, 0.0], START, None, &ego, &others, &mut rng())
                 .ids
                 .into_iter()
                 .flatten()
@@ -156,10 +159,27 @@ fn only_the_nearest_fill_the_rows() {
     let ego = vehicle("ego", 0.0, 0.0, 0.0, 0.0);
     let others: Vec<_> =
         (1..=30).map(|i| vehicle(&format!("v{i:02}"), i as f64 * 3.0, 0.0, 0.0, 90.0)).collect();
-    let obs = observe(&config, [0.0, 0.0], None, None, &ego, &others, &mut rng());
+    let obs = observe(&config, [0.0, 0.0], START, None, &ego, &others, &mut rng());
     let ids: Vec<_> = obs.ids.iter().flatten().cloned().collect();
     assert_eq!(ids.len(), 15);
     assert_eq!(ids[1..], (1..=14).map(|i| format!("v{i:02}")).collect::<Vec<_>>()[..]);
+}
+
+#[test]
+fn the_ego_only_features_fill_the_egos_row_and_are_bounded() {
+    use cosim::env::observation::bounds;
+    use cosim::scenario::Feature;
+    let mut config = load("roundabout").scenario.observation;
+    config.features.push(Feature::TimeLeft);
+    let ego = vehicle("ego", 0.0, -40.0, 8.0, 0.0);
+    let others = [vehicle("v", 10.0, 0.0, 8.0, 90.0)];
+    let at = EgoOnly::at(None, 4.0, 13.0);
+    let obs = observe(&config, [0.0, 0.0], at, None, &ego, &others, &mut rng());
+    assert!((obs.row(0)[7] as f64 - 9.0 / 13.0).abs() < 1e-6, "{:?}", obs.row(0));
+    assert!(obs.values.chunks(8).skip(1).all(|row| row[7] == 0.0), "only the ego's row");
+    // Past the limit (a decision that overran it) the clock stays at 0.
+    assert_eq!(EgoOnly::at(None, 14.0, 13.0).time_left, 0.0);
+    assert_eq!(bounds(&config)[7], (0.0, 1.0));
 }
 
 #[test]
@@ -229,7 +249,7 @@ fn nearness_is_the_distance_along_the_egos_lane_for_the_order_and_the_cut() {
     let others =
         [vehicle("ahead", 0.0, -38.0, 9.0, 0.0), vehicle("abreast", 30.0, -51.0, 9.0, 0.0)];
     let order = |config: &cosim::scenario::ObservationSpec| -> Vec<String> {
-        observe(config, [0.0, 0.0], None, Some(&lane), &ego, &others, &mut rng())
+        observe(config, [0.0, 0.0], START, Some(&lane), &ego, &others, &mut rng())
             .ids
             .into_iter()
             .flatten()

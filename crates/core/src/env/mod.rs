@@ -339,11 +339,10 @@ impl JunctionEnv {
                 "the ego vanished right after its departure".into(),
             ))
         })?;
-        let signal = signal_ahead(&self.scenario, &ego, report.time);
         let obs = observe(
             &s.observation,
             s.sumo.junction_centre_m,
-            signal,
+            ego_only(&self.scenario, &ego, report.time, departure_s),
             self.scenario.net.lane(&ego.lane),
             &ego,
             &report.watched,
@@ -520,7 +519,7 @@ impl JunctionEnv {
             episode.obs = observe(
                 &s.observation,
                 s.sumo.junction_centre_m,
-                signal_ahead(&self.scenario, ego, report.time),
+                ego_only(&self.scenario, ego, report.time, episode.departure_s),
                 self.scenario.net.lane(&ego.lane),
                 ego,
                 &report.watched,
@@ -772,17 +771,21 @@ fn warmup_jitter_s(scenario: &LoadedScenario, seed: u64) -> f64 {
     rng.random_range(0..steps) as f64 * s.sumo.step_length_s
 }
 
-/// The light ahead of the ego, where the observation has the signal features.
-fn signal_ahead(
+/// What the ego's row carries at `time_s` of an episode that departed at `departure_s`: the
+/// light ahead (looked up only where the observation has the signal features) and the time left.
+fn ego_only(
     scenario: &LoadedScenario,
     ego: &VehicleState,
     time_s: f64,
-) -> Option<observation::NextSignal> {
+    departure_s: f64,
+) -> observation::EgoOnly {
     let s = &scenario.scenario;
-    if !s.observation.features.iter().any(|f| f.is_signal()) {
-        return None;
-    }
-    observation::next_signal(&scenario.net, &s.ego.route, ego, time_s, s.sumo.step_length_s)
+    let signal = if s.observation.features.iter().any(|f| f.is_signal()) {
+        observation::next_signal(&scenario.net, &s.ego.route, ego, time_s, s.sumo.step_length_s)
+    } else {
+        None
+    };
+    observation::EgoOnly::at(signal, time_s - departure_s, s.episode.time_limit_s)
 }
 
 /// The id of the challenger vehicle ([`crate::scenario::Traffic::challenger`]).

@@ -1,7 +1,8 @@
 //! The V×F kinematic observation (docs/design.md, "Observation"): the ego's row first, then the
 //! nearest other vehicles within the perception radius, each `[presence, x, y, vx, vy, cos_h,
-//! sin_h]` (in the scenario's feature order), normalised and clipped; absent rows all zero. The
-//! SUMO ids of the rows travel beside the numbers.
+//! sin_h]` (in the scenario's feature order), normalised and clipped; absent rows all zero; the
+//! ego-only features (the light ahead, the time left) in the ego's row. The SUMO ids of the rows
+//! travel beside the numbers.
 
 use rand::seq::SliceRandom;
 
@@ -37,6 +38,22 @@ pub fn next_signal(
         stop: !matches!(state, b'G' | b'g' | b'O' | b'o'),
         distance_m: (length - ego.lane_position).max(0.0),
     })
+}
+
+/// What only the ego's row carries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EgoOnly {
+    /// The light ahead (the `signal` features), where there is one.
+    pub signal: Option<NextSignal>,
+    /// The share of the episode's time limit still to run, within [0, 1] (`time_left`).
+    pub time_left: f64,
+}
+
+impl EgoOnly {
+    /// At `elapsed_s` into an episode of `time_limit_s`, with `signal` ahead.
+    pub fn at(signal: Option<NextSignal>, elapsed_s: f64, time_limit_s: f64) -> EgoOnly {
+        EgoOnly { signal, time_left: (1.0 - elapsed_s / time_limit_s).clamp(0.0, 1.0) }
+    }
 }
 
 /// One observation: `rows × features` numbers, row-major, and the id behind each row.
@@ -87,14 +104,14 @@ impl Kinematics {
 /// Builds the observation from the ego and the vehicles around it (`others` may include the
 /// ego and vehicles beyond the radius: they are left out here, as are vehicles more than
 /// [`BEHIND_CUT_M`] behind the ego unless `see_behind`). Absolute positions are measured from
-/// `centre`, the junction's; `signal` is the light ahead of the ego, for the signal features;
+/// `centre`, the junction's; `ego_only` holds what only the ego's row carries;
 /// `ego_lane` the lane the ego is on, along which nearness is measured (straight-line where it
 /// is unknown or the scenario says so). `rng` shuffles rows 1.. (empty rows included) when the
 /// scenario asks for it.
 pub fn observe(
     config: &ObservationSpec,
     centre: [f64; 2],
-    signal: Option<NextSignal>,
+    ego_only: EgoOnly,
     ego_lane: Option<&Lane>,
     ego: &VehicleState,
     others: &[VehicleState],
@@ -143,13 +160,14 @@ pub fn observe(
         write_row(&mut obs, row, config, &v.id, k, origin);
     }
     for (j, feature) in config.features.iter().enumerate() {
-        obs.values[j] = match (feature, signal) {
+        obs.values[j] = match (feature, ego_only.signal) {
             (Feature::Signal, Some(light)) => f32::from(u8::from(light.stop)),
             (Feature::Signal, None) => 0.0,
             (Feature::SignalDistance, Some(light)) => {
                 (light.distance_m / config.position_range_m).min(1.0) as f32
             }
             (Feature::SignalDistance, None) => 1.0,
+            (Feature::TimeLeft, _) => ego_only.time_left as f32,
             _ => continue,
         };
     }
@@ -158,14 +176,16 @@ pub fn observe(
 
 /// Each feature's range in an observation of `config` (low, high): presence, cos and sin as
 /// they are; positions and velocities within [−1, 1] when clipped, unbounded otherwise; the
-/// signal features within [0, 1].
+/// ego-only features within [0, 1].
 pub fn bounds(config: &ObservationSpec) -> Vec<(f32, f32)> {
     let scaled = if config.clip { (-1.0, 1.0) } else { (f32::NEG_INFINITY, f32::INFINITY) };
     config
         .features
         .iter()
         .map(|feature| match feature {
-            Feature::Presence | Feature::Signal | Feature::SignalDistance => (0.0, 1.0),
+            Feature::Presence | Feature::Signal | Feature::SignalDistance | Feature::TimeLeft => {
+                (0.0, 1.0)
+            }
             Feature::X | Feature::Y | Feature::Vx | Feature::Vy => scaled,
             Feature::CosH | Feature::SinH => (-1.0, 1.0),
         })
@@ -194,8 +214,8 @@ fn write_row(
             Feature::Vy => scale(k.vy - o.vy, v),
             Feature::CosH => k.cos_h,
             Feature::SinH => k.sin_h,
-            // The ego's row has them (`observe`); nobody else's light is observed.
-            Feature::Signal | Feature::SignalDistance => 0.0,
+            // The ego's row has them (`observe`); nobody else's light or clock is observed.
+            Feature::Signal | Feature::SignalDistance | Feature::TimeLeft => 0.0,
         };
         obs.values[row * obs.features + j] = value as f32;
     }

@@ -314,6 +314,11 @@ pub enum Feature {
     /// The ego's row only: the distance to that light's stop line over `position_range_m`,
     /// clipped to 1; 1 without a light ahead (other rows 0).
     SignalDistance,
+    /// The ego's row only: the share of the episode's time limit still to run, 1 at the ego's
+    /// departure and 0 at the limit (other rows 0). Not the study's: its observation had no
+    /// clock. A learner that cannot see the time limit it is stopped by takes one more
+    /// decision of waiting to be worth more than going now (docs/experiments.md).
+    TimeLeft,
 }
 
 impl Feature {
