@@ -109,19 +109,15 @@ fn the_time_left_feature_counts_the_time_limit_down_in_the_egos_row_only() {
     let left_at = |elapsed: f64| (1.0 - elapsed / 13.0) as f32;
     assert_eq!(obs.features, 8);
     assert!((obs.row(0)[7] - left_at(0.1)).abs() < 1e-6, "{:?}", obs.row(0));
-    let slower = env.scenario().scenario.actions.set.iter().position(|a| *a == Action::Slower);
-    let mut left = vec![];
-    loop {
-        let step = env.step(slower.unwrap()).unwrap();
-        left.push(step.obs.row(0)[7]);
+    // The same seed again, played to its end.
+    let steps = episode(&mut env, 3, Action::Slower);
+    assert!(steps.last().unwrap().truncated, "waiting runs to the time limit");
+    for step in &steps {
         for row in 1..step.obs.rows {
             assert_eq!(step.obs.row(row)[7], 0.0, "row {row} has no clock");
         }
-        if step.terminated || step.truncated {
-            assert!(step.truncated, "waiting runs to the time limit");
-            break;
-        }
     }
+    let left: Vec<f32> = steps.iter().map(|s| s.obs.row(0)[7]).collect();
     // One decision a second; the last is cut short at the 13 s limit, where the clock is 0.
     let mut expected: Vec<f32> = (1..=12).map(|k| left_at(0.1 + k as f64)).collect();
     expected.push(0.0);
