@@ -287,6 +287,15 @@ impl JunctionEnv {
         }
     }
 
+    /// Blocks until the standby has prepared the episode [`JunctionEnv::prefetch`] asked for
+    /// (at once without a standby or a request): for measurements and tests that need the
+    /// standby idle.
+    pub fn wait_for_prefetch(&mut self) {
+        if let Some(standby) = self.standby.as_mut() {
+            standby.wait();
+        }
+    }
+
     /// Lets SUMO's own driver model drive the ego (with its safety checks and right of way):
     /// the safe reference. Actions are then ignored.
     pub fn with_sumo_driver(mut self) -> JunctionEnv {

@@ -38,8 +38,10 @@ pub(crate) struct Standby {
     thread: Option<JoinHandle<()>>,
     /// The standby backend while it has nothing to do.
     idle: Option<Placed>,
-    /// The seed being prepared, while the thread has the backend.
+    /// The seed being prepared, while the thread has the backend (or until it is taken).
     pending: Option<u64>,
+    /// The prepared start, once [`Standby::wait`] has received it.
+    ready: Option<Prepared>,
     /// The CPU of the environment's current backend.
     active_cpu: Option<usize>,
 }
@@ -82,6 +84,7 @@ impl Standby {
             thread,
             idle: Some((standby, standby_cpu)),
             pending: None,
+            ready: None,
             active_cpu,
         }
     }
@@ -99,6 +102,13 @@ impl Standby {
         }
     }
 
+    /// Blocks until the episode being prepared (if any) is ready to be taken.
+    pub(crate) fn wait(&mut self) {
+        if self.pending.is_some() && self.ready.is_none() {
+            self.ready = self.prepared.recv().ok();
+        }
+    }
+
     /// The start of `seed` if that is what was prepared: its backend becomes `active`, and the
     /// calling thread moves to its CPU. Otherwise `None` (after waiting for the standby to
     /// finish what it was doing).
@@ -110,7 +120,7 @@ impl Standby {
         self.pending.take()?;
         let waiting = std::time::Instant::now();
         let Prepared { seed: prepared_seed, backend: (backend, cpu), start } =
-            self.prepared.recv().ok()?;
+            self.ready.take().or_else(|| self.prepared.recv().ok())?;
         tracing::trace!(seed, waited_us = waiting.elapsed().as_micros() as u64, "standby: ready");
         if prepared_seed != seed {
             self.idle = Some((backend, cpu));
@@ -125,9 +135,9 @@ impl Standby {
 
     /// Ends the standby's simulation and its thread.
     pub(crate) fn close(&mut self) -> Result<(), BackendError> {
-        if self.pending.take().is_some()
-            && let Ok(prepared) = self.prepared.recv()
-        {
+        self.wait();
+        self.pending = None;
+        if let Some(prepared) = self.ready.take() {
             self.idle = Some(prepared.backend);
         }
         let closed = match self.idle.as_mut() {
