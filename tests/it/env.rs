@@ -426,8 +426,8 @@ fn a_prefetching_env_whose_simulations_are_killed_loses_at_most_the_next_episode
         }
     }
     env.play_then(51, Some(52), &mut Idle).unwrap();
-    // Both SUMOs go, the one that played and the one that prepared episode 52 (after it has:
-    // a SUMO killed while it loads is replaced within that start).
+    // Both SUMOs go, the one that played and the one that prepared episode 52, once it has
+    // (a SUMO killed midway, as while it builds a pool state, is replaced by the start's load).
     env.wait_for_prefetch();
     let sumo = crate::support::children_named("sumo");
     assert_eq!(sumo.len(), 2, "a simulation and its standby: {sumo:?}");
