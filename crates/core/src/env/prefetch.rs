@@ -117,10 +117,10 @@ impl Standby {
         seed: u64,
         active: &mut Box<dyn Backend>,
     ) -> Option<Result<Start, EnvError>> {
-        self.pending.take()?;
         let waiting = std::time::Instant::now();
-        let Prepared { seed: prepared_seed, backend: (backend, cpu), start } =
-            self.ready.take().or_else(|| self.prepared.recv().ok())?;
+        self.wait();
+        self.pending.take()?;
+        let Prepared { seed: prepared_seed, backend: (backend, cpu), start } = self.ready.take()?;
         tracing::trace!(seed, waited_us = waiting.elapsed().as_micros() as u64, "standby: ready");
         if prepared_seed != seed {
             self.idle = Some((backend, cpu));
